@@ -1,0 +1,1 @@
+"""The ``oi`` command line."""

@@ -1,0 +1,49 @@
+"""Argument types shared by commands: they reject bad values with a message naming the value."""
+
+from __future__ import annotations
+
+import argparse
+import os
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """An integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
+def default_jobs() -> int:
+    """Worker processes by default: the cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def add_run_arguments(parser: argparse.ArgumentParser, *, runs: int, episodes: int, out: str) -> None:
+    """``--runs --episodes --seed --out --jobs``: the arguments every ``reproduce`` command takes."""
+    parser.add_argument("--runs", type=positive_int, default=runs, help=f"independent runs ({runs})")
+    parser.add_argument(
+        "--episodes", type=positive_int, default=episodes, help=f"episodes per run ({episodes})"
+    )
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="master seed (0)")
+    parser.add_argument("--out", default=out, help=f"output folder ({out})")
+    parser.add_argument(
+        "--jobs", type=positive_int, default=None, help="worker processes (all cores)"
+    )

@@ -1,0 +1,65 @@
+"""Entry point of the ``oi`` command.
+
+Each concern registers its own sub-commands (``register(groups)`` in its ``oi.cli`` module) into the
+shared verbs: ``oi reproduce NAME``, ``oi bench NAME``, ``oi train NAME``, ``oi render NAME`` and
+top-level commands (``oi explore``, ``oi eval``, ...). Library errors (:class:`oi.errors.OIError`)
+become one line on stderr and exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from oi import __version__
+from oi.errors import OIError
+
+#: Modules that add commands; each defines ``register(groups: dict[str, argparse._SubParsersAction])``.
+COMMAND_MODULES = ("oi.cli.fourrooms", "oi.cli.exploration", "oi.cli.deep")
+
+#: Verbs under which concerns add named sub-commands.
+GROUPS = {
+    "reproduce": "reproduce a figure or table of the paper",
+    "bench": "print speed figures (steps or frames per second)",
+    "train": "train an agent",
+    "render": "write an episode to a GIF or MP4",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser, with every registered command."""
+    parser = argparse.ArgumentParser(
+        prog="oi", description="Option-Interruption: learn when to interrupt hand-designed options."
+    )
+    parser.add_argument("--version", action="version", version=f"oi {__version__}")
+    top = parser.add_subparsers(dest="command", metavar="COMMAND")
+    top.required = True
+    groups: dict[str, argparse._SubParsersAction] = {"top": top}
+    for verb, help_text in GROUPS.items():
+        sub = top.add_parser(verb, help=help_text, description=help_text)
+        inner = sub.add_subparsers(dest="target", metavar="NAME")
+        inner.required = True
+        groups[verb] = inner
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(groups)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except OIError as err:
+        print(f"oi: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("oi: interrupted; results written so far are kept", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

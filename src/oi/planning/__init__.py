@@ -1,0 +1,1 @@
+"""Planners on occupancy grids that options (and reference explorers) are built from."""

@@ -1,0 +1,82 @@
+"""Breadth-first search on 4-connected occupancy grids."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+#: Moves in action order: up, down, left, right (row, column deltas).
+MOVES: tuple[tuple[int, int], ...] = ((-1, 0), (1, 0), (0, -1), (0, 1))
+
+
+def distance_field(free: np.ndarray, targets: list[tuple[int, int]]) -> np.ndarray:
+    """Shortest 4-connected path length from every cell to the nearest target.
+
+    Args:
+        free: ``bool[H, W]``, true where a cell can be entered.
+        targets: Cells ``(row, col)`` at distance 0; each must be free.
+
+    Returns:
+        ``int64[H, W]`` distances, ``-1`` where no target can be reached (walls included).
+    """
+    if free.ndim != 2:
+        raise ValueError(f"free must be a 2-D grid, got shape {free.shape}")
+    dist = np.full(free.shape, -1, dtype=np.int64)
+    queue: deque[tuple[int, int]] = deque()
+    for r, c in targets:
+        if not free[r, c]:
+            raise ValueError(f"target {(r, c)} is not a free cell")
+        dist[r, c] = 0
+        queue.append((r, c))
+    h, w = free.shape
+    while queue:
+        r, c = queue.popleft()
+        for dr, dc in MOVES:
+            nr, nc = r + dr, c + dc
+            if 0 <= nr < h and 0 <= nc < w and free[nr, nc] and dist[nr, nc] < 0:
+                dist[nr, nc] = dist[r, c] + 1
+                queue.append((nr, nc))
+    return dist
+
+
+def greedy_moves(dist: np.ndarray) -> np.ndarray:
+    """For each cell, the first move (index into :data:`MOVES`) that decreases ``dist``.
+
+    Ties are broken by move order. Cells at distance 0 or unreachable get ``-1``.
+    """
+    h, w = dist.shape
+    moves = np.full((h, w), -1, dtype=np.int64)
+    for r in range(h):
+        for c in range(w):
+            d = dist[r, c]
+            if d <= 0:
+                continue
+            for m, (dr, dc) in enumerate(MOVES):
+                nr, nc = r + dr, c + dc
+                if 0 <= nr < h and 0 <= nc < w and dist[nr, nc] == d - 1:
+                    moves[r, c] = m
+                    break
+    return moves
+
+
+def connected_components(free: np.ndarray) -> np.ndarray:
+    """Label the 4-connected components of free cells ``0, 1, ...``; walls get ``-1``."""
+    labels = np.full(free.shape, -1, dtype=np.int64)
+    h, w = free.shape
+    n = 0
+    for r0 in range(h):
+        for c0 in range(w):
+            if not free[r0, c0] or labels[r0, c0] >= 0:
+                continue
+            labels[r0, c0] = n
+            queue = deque([(r0, c0)])
+            while queue:
+                r, c = queue.popleft()
+                for dr, dc in MOVES:
+                    nr, nc = r + dr, c + dc
+                    if 0 <= nr < h and 0 <= nc < w and free[nr, nc] and labels[nr, nc] < 0:
+                        labels[nr, nc] = n
+                        queue.append((nr, nc))
+            n += 1
+    return labels
