@@ -1,0 +1,1 @@
+"""Learned parts: the update rules, one function per equation, compiled with numba."""
