@@ -1,0 +1,107 @@
+"""Checkpoints: a dict of tensors and plain types, written atomically, loaded weights-only.
+
+Layout (``checkpoint.pt`` in the run folder)::
+
+    {"format": 1, "agent": "oi"|"ac", "config_json": str,
+     "model": state_dict, "optimizer": state_dict,
+     "counters": {"frames": int, "updates": int, "episodes": [int per worker]},
+     "generator": ByteTensor (the sampling generator's state, sync mode)}
+
+Loading uses ``torch.load(..., weights_only=True)``: nothing but tensors and plain containers is
+ever unpickled.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from oi.errors import CheckpointError
+from oi.utils.atomic import atomic_open
+
+#: Version of the layout above.
+CHECKPOINT_FORMAT = 1
+#: File name of the checkpoint inside a run folder.
+CHECKPOINT_NAME = "checkpoint.pt"
+
+
+def save_checkpoint(
+    path: str | os.PathLike[str],
+    *,
+    agent: str,
+    config: dict[str, Any],
+    model: dict[str, torch.Tensor],
+    optimizer: dict[str, Any],
+    counters: dict[str, Any],
+    generator: torch.Tensor | None = None,
+) -> None:
+    """Write a checkpoint atomically (a crash leaves the previous one intact).
+
+    Args:
+        path: The ``.pt`` file.
+        agent: ``"oi"`` or ``"ac"``.
+        config: The run's config.json content (stored as JSON text).
+        model: The network's state dict.
+        optimizer: The optimiser's state dict.
+        counters: ``frames``, ``updates`` and per-worker ``episodes``.
+        generator: State of the sampling generator, if any.
+    """
+    state: dict[str, Any] = {
+        "format": CHECKPOINT_FORMAT,
+        "agent": agent,
+        "config_json": json.dumps(config, sort_keys=True),
+        "model": {k: v.detach().cpu().clone() for k, v in model.items()},
+        "optimizer": optimizer,
+        "counters": counters,
+    }
+    if generator is not None:
+        state["generator"] = generator
+    with atomic_open(path, "wb") as handle:
+        torch.save(state, handle)
+
+
+def load_checkpoint(
+    path: str | os.PathLike[str], *, expected_agent: str | None = None
+) -> dict[str, Any]:
+    """Read a checkpoint written by :func:`save_checkpoint` (weights only).
+
+    Raises:
+        CheckpointError: the file is missing or malformed, or holds another agent than
+            ``expected_agent``.
+    """
+    target = Path(path)
+    if target.is_dir():
+        target = target / CHECKPOINT_NAME
+    if not target.is_file():
+        raise CheckpointError(
+            f"no checkpoint at {str(target)!r}; expected a file {CHECKPOINT_NAME}"
+        )
+    try:
+        state = torch.load(target, map_location="cpu", weights_only=True)
+    except Exception as err:
+        raise CheckpointError(f"cannot read checkpoint {str(target)!r}: {err}") from err
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(
+            f"{str(target)!r} is not an oi checkpoint of format {CHECKPOINT_FORMAT}"
+        )
+    for key in ("agent", "config_json", "model", "optimizer", "counters"):
+        if key not in state:
+            raise CheckpointError(f"checkpoint {str(target)!r} lacks its {key!r} entry")
+    if expected_agent is not None and state["agent"] != expected_agent:
+        raise CheckpointError(
+            f"checkpoint {str(target)!r} holds agent {state['agent']!r}; "
+            f"expected {expected_agent!r}"
+        )
+    return dict(state)
+
+
+def checkpoint_config(state: dict[str, Any]) -> dict[str, Any]:
+    """The config.json content stored in a loaded checkpoint."""
+    config = json.loads(state["config_json"])
+    if not isinstance(config, dict):
+        raise CheckpointError("checkpoint config is not a JSON object")
+    return config

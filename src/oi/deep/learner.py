@@ -1,0 +1,61 @@
+"""The learner: a segment's losses (Algorithm 1 with A3C segments) and one optimiser step."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from oi.deep.config import ActorCriticConfig, OptionInterruptionConfig
+from oi.deep.losses import entropy_bonus, meta_policy_loss, termination_loss, value_loss
+from oi.deep.returns import advantages, option_returns
+from oi.deep.rollout import Batch
+
+#: Scalar names of the update, as logged (``losses/...``).
+LOSS_NAMES = (
+    "losses/policy_loss",
+    "losses/value_loss",
+    "losses/termination_loss",
+    "losses/entropy",
+    "losses/total_loss",
+)
+
+
+def segment_loss(config: ActorCriticConfig, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
+    """The total loss of a segment and its parts.
+
+    ``policy + value_coef·value − entropy_coef·entropy + termination_coef·termination``, where the
+    termination part (Eq. 7) exists for Option-Interruption with ``"straight"`` options only: with
+    one-step options β_ω is never sampled, so its gradient would only disturb the shared torso.
+    """
+    R = option_returns(batch.reward, batch.discount, batch.option_end, batch.v_tp1)
+    A = advantages(R, batch.value)
+    policy = meta_policy_loss(batch.log_prob, A, batch.option_start)
+    critic = value_loss(R, batch.value)
+    entropy = entropy_bonus(batch.entropy, batch.option_start)
+    total = policy + config.value_coef * critic - config.entropy_coef * entropy
+    termination = torch.zeros((), device=total.device)
+    if (
+        isinstance(config, OptionInterruptionConfig)
+        and config.option_mode == "straight"
+        and batch.termination_prob is not None
+    ):
+        termination = termination_loss(batch.termination_prob, A)
+        total = total + config.termination_coef * termination
+    parts = torch.stack([policy, critic, termination, entropy, total]).detach().cpu().tolist()
+    return total, dict(zip(LOSS_NAMES, parts, strict=True))
+
+
+def make_optimizer(params: list[nn.Parameter], config: ActorCriticConfig) -> torch.optim.Adam:
+    """Adam over every head and the torso; the fused kernel wherever torch offers it."""
+    try:
+        return torch.optim.Adam(params, lr=config.learning_rate, eps=config.adam_eps, fused=True)
+    except (RuntimeError, TypeError):  # pragma: no cover - a device without fused Adam
+        return torch.optim.Adam(params, lr=config.learning_rate, eps=config.adam_eps)
+
+
+def clip_gradients(model: nn.Module, max_grad_norm: float) -> float:
+    """Clip the global gradient norm (0: no clipping); returns the norm before clipping."""
+    params = [p for p in model.parameters() if p.grad is not None]
+    if max_grad_norm <= 0:
+        return float(torch.norm(torch.stack([p.grad.norm() for p in params])))  # type: ignore[union-attr]
+    return float(nn.utils.clip_grad_norm_(params, max_grad_norm))
