@@ -1,0 +1,1 @@
+"""Experiments of the paper: runners, statistics, figures and diagnostics."""

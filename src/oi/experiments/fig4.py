@@ -1,0 +1,97 @@
+"""Fig. 4 of the paper: the blocked-hallway Four-Rooms, with and without interruption:
+(a) average episode length, (b) average option duration."""
+
+from __future__ import annotations
+
+import io
+import os
+from typing import Any
+
+import numpy as np
+
+from oi.agents.config import METHOD_LABELS, OptionInterruptionConfig, config_to_dict
+from oi.envs.fourrooms_layout import four_rooms_layout
+from oi.experiments.diagnostics import ending_shares, write_diagnostics
+from oi.experiments.plots import save_curves_figure
+from oi.experiments.problems import Problem
+from oi.experiments.runs import run_methods
+from oi.experiments.stats import mean_band
+from oi.utils.atomic import write_json, write_text
+
+
+def _window_means(values: np.ndarray, size: int) -> list[float]:
+    """Run-averaged values, averaged over consecutive windows of ``size`` episodes."""
+    mean = values.mean(axis=0)
+    n = mean.shape[0] // size
+    return [round(float(mean[i * size:(i + 1) * size].mean()), 3) for i in range(n)]
+
+
+def reproduce_fig4(problem: Problem, configs: dict[str, OptionInterruptionConfig], runs: int,
+                   episodes: int, seed: int, jobs: int, out: str | os.PathLike[str],
+                   progress: bool = True) -> dict[str, Any]:
+    """Run Option-Interruption and No-Interruption on the blocked world; write ``fig4.json``,
+    ``fig4.png``, ``fig4_curves.csv`` and diagnostics; return the JSON document."""
+    os.makedirs(out, exist_ok=True)
+    results = run_methods(problem, dict(configs), runs, episodes, seed, jobs, progress)
+    window = max(1, episodes // 20)
+    summary: dict[str, Any] = {}
+    for method, result in results.items():
+        lengths = result.lengths.astype(float)
+        duration = result.option_duration
+        tail = slice(max(0, episodes - max(1, episodes // 5)), episodes)
+        summary[method] = {
+            "label": METHOD_LABELS[method],
+            "episode_length_last_fifth": round(float(lengths[:, tail].mean()), 3),
+            "option_duration_last_fifth": round(float(duration[:, tail].mean()), 3),
+            "episode_length_windows": _window_means(lengths, window),
+            "option_duration_windows": _window_means(duration, window),
+            "option_endings": ending_shares(result),
+            "config": config_to_dict(result.config),
+        }
+    crossover = None
+    if "oi" in results and "noint" in results:
+        gap = results["noint"].lengths.mean(axis=0) - results["oi"].lengths.mean(axis=0)
+        smooth = np.convolve(gap, np.ones(window) / window, mode="valid")
+        after = np.flatnonzero(smooth > 0)
+        # The first episode from which interruption stays ahead (smoothed over a window).
+        for e in after:
+            if np.all(smooth[e:] > 0):
+                crossover = int(e + window // 2)
+                break
+    grid = four_rooms_layout()
+    diagnostics = {}
+    if "oi" in results:
+        for block in range(1, 4):
+            blocked = grid.cells[grid.hallways[[0, 1, 3][block - 1]]]
+            diagnostics[f"block_{block}"] = write_diagnostics(
+                out, f"oi_block{block}", grid, problem.tables, results["oi"], block=block,
+                label=f"Option-Interruption, hallway {tuple(int(v) for v in blocked)} blocked")
+    document = {
+        "env": {"id": problem.env_id, **problem.env_kwargs, "max_steps": problem.max_steps},
+        "runs": runs, "episodes": episodes, "seed": seed, "window": window,
+        "methods": summary,
+        "interruption_ahead_from_episode": crossover,
+        "diagnostics": diagnostics,
+    }
+    write_json(os.path.join(out, "fig4.json"), document)
+    buf = io.StringIO()
+    cols = ["episode"]
+    data = []
+    for method, result in results.items():
+        for name, values in (("length", result.lengths.astype(float)),
+                             ("duration", result.option_duration)):
+            mean, low, high = mean_band(values)
+            cols += [f"{method}_{name}_mean", f"{method}_{name}_low", f"{method}_{name}_high"]
+            data += [mean, low, high]
+    buf.write(",".join(cols) + "\n")
+    for e in range(episodes):
+        buf.write(f"{e}," + ",".join(f"{c[e]:.4f}" for c in data) + "\n")
+    write_text(os.path.join(out, "fig4_curves.csv"), buf.getvalue())
+    labels = {"oi": "with interruption", "noint": "without interruption"}
+    save_curves_figure(os.path.join(out, "fig4.png"), [
+        ("(a) average episode length", {labels[m]: r.lengths for m, r in results.items()},
+         "episode length", True),
+        ("(b) average option duration", {labels[m]: r.option_duration
+                                          for m, r in results.items()}, "steps per option", False),
+    ])
+    return document

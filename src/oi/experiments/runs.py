@@ -1,0 +1,132 @@
+"""Independent runs of tabular methods, spread over worker processes with a progress bar.
+
+Each run's seed is derived from the master seed, the method and the run index alone
+(``SeedSequence([seed, method, run])``), and results are stored by index, so the outcome does not
+depend on ``--jobs`` or on the order in which workers finish.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from oi.agents.config import METHODS, AgentConfig
+from oi.experiments.problems import Problem, make_problem
+from oi.fast.fourrooms import train_fast
+
+#: Stable method numbers for seeding.
+_METHOD_NUMBER = {name: i for i, name in enumerate(sorted(METHODS))}
+
+
+def run_seed(seed: int, method: str, run: int) -> int:
+    """The seed of one run: a pure function of the master seed, the method and the run index."""
+    state = np.random.SeedSequence([seed, _METHOD_NUMBER[method], run]).generate_state(1)
+    return int(state[0] & 0x7FFFFFFF)
+
+
+@dataclass
+class MethodResult:
+    """All runs of one method.
+
+    Attributes:
+        method: Short name.
+        config: The config every run used.
+        stats: ``int64[runs, episodes, 3]``: length, options started, options interrupted.
+        arrays: Learned arrays stacked over runs (``name -> [runs, ...]``).
+        seeds: The per-run seeds.
+    """
+
+    method: str
+    config: AgentConfig
+    stats: np.ndarray
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
+    seeds: list[int] = field(default_factory=list)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """``[runs, episodes]`` episode lengths."""
+        return self.stats[:, :, 0]
+
+    @property
+    def option_duration(self) -> np.ndarray:
+        """``[runs, episodes]`` mean option duration per episode."""
+        return self.stats[:, :, 0] / np.maximum(self.stats[:, :, 1], 1)
+
+
+_PROBLEM: Problem | None = None
+_PROBLEM_SPEC: tuple[str, int, tuple[tuple[str, Any], ...]] | None = None
+
+
+def _worker_problem(spec: tuple[str, int, tuple[tuple[str, Any], ...]]) -> Problem:
+    global _PROBLEM, _PROBLEM_SPEC
+    if _PROBLEM is None or spec != _PROBLEM_SPEC:
+        _PROBLEM = make_problem(spec[0], spec[1], **dict(spec[2]))
+        _PROBLEM_SPEC = spec
+    return _PROBLEM
+
+
+def _one_run(task: tuple[Any, ...]) -> tuple[str, int, np.ndarray, dict[str, np.ndarray]]:
+    spec, method, config, run, n_episodes, seed = task
+    problem = _worker_problem(spec)
+    stats, arrays = train_fast(config, problem.world, problem.n_states, problem.tables,
+                               n_episodes, problem.max_steps, seed)
+    return method, run, stats, arrays
+
+
+def run_methods(problem: Problem, configs: dict[str, AgentConfig], runs: int, episodes: int,
+                seed: int, jobs: int = 1, progress: bool = True,
+                keep_arrays: Sequence[str] = ("oi", "noint")) -> dict[str, MethodResult]:
+    """Run every method ``runs`` times for ``episodes`` episodes each.
+
+    Args:
+        problem: The environment and options.
+        configs: Method short name -> config.
+        runs: Independent runs per method.
+        episodes: Episodes per run.
+        seed: Master seed.
+        jobs: Worker processes (1: in this process).
+        progress: Show a progress bar on stderr.
+        keep_arrays: Methods whose learned arrays are kept (for diagnostics).
+    """
+    spec = (problem.env_id, problem.max_steps, tuple(sorted(problem.env_kwargs.items())))
+    # Compile (or load from numba's cache) once in this process so that forked workers inherit it.
+    for config in configs.values():
+        train_fast(config, problem.world, problem.n_states, problem.tables, 1, 2, 0)
+    tasks = [(spec, m, c, r, episodes, run_seed(seed, m, r))
+             for m, c in configs.items() for r in range(runs)]
+    results = {m: MethodResult(m, c, np.zeros((runs, episodes, 3), dtype=np.int64),
+                               seeds=[run_seed(seed, m, r) for r in range(runs)])
+               for m, c in configs.items()}
+    bar = tqdm(total=len(tasks), desc="runs", unit="run", disable=not progress, file=sys.stderr,
+               dynamic_ncols=True)
+    try:
+        if jobs <= 1:
+            outputs = map(_one_run, tasks)
+            _collect(outputs, results, keep_arrays, runs, bar)
+        else:
+            context = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+            with context.Pool(jobs) as pool:
+                _collect(pool.imap_unordered(_one_run, tasks, chunksize=max(1, runs // (4 * jobs))),
+                         results, keep_arrays, runs, bar)
+    finally:
+        bar.close()
+    return results
+
+
+def _collect(outputs: Any, results: dict[str, MethodResult], keep: Sequence[str], runs: int,
+             bar: tqdm) -> None:
+    for method, run, stats, arrays in outputs:
+        result = results[method]
+        result.stats[run] = stats
+        if method in keep:
+            for name, value in arrays.items():
+                if name not in result.arrays:
+                    result.arrays[name] = np.zeros((runs, *value.shape), dtype=value.dtype)
+                result.arrays[name][run] = value
+        bar.update(1)
