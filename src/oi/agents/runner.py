@@ -86,4 +86,4 @@ def evaluate(env: gym.Env, agent: TabularAgent, n_episodes: int, seed: int | Non
     return EpisodeStats(lengths, returns, zeros, zeros)
 
 
-__all__ = ["K", "EpisodeStats", "evaluate", "train"]
+__all__ = ["EpisodeStats", "K", "evaluate", "train"]

@@ -123,6 +123,8 @@ class OptionInterruptionAgent(TabularAgent):
         max_duration: Longest option the n-step (Algorithm 1) buffer holds.
     """
 
+    config: OptionInterruptionConfig
+
     def __init__(self, tables: OptionTables, n_actions: int,
                  config: OptionInterruptionConfig | None = None, seed: int | None = None,
                  max_duration: int = 100_000) -> None:
@@ -231,6 +233,8 @@ def oi_parameters(config: OptionInterruptionConfig) -> tuple[np.ndarray, np.ndar
 class OptionCriticAgent(TabularAgent):
     """Option-Critic (Bacon, Harb and Precup 2017): options learned from scratch."""
 
+    config: OptionCriticConfig
+
     def __init__(self, n_states: int, n_actions: int, config: OptionCriticConfig | None = None,
                  seed: int | None = None) -> None:
         super().__init__(n_states, n_actions, seed)
@@ -307,6 +311,8 @@ def oc_parameters(config: OptionCriticConfig) -> np.ndarray:
 
 class ActorCriticAgent(TabularAgent):
     """Actor-Critic on primitive actions: Boltzmann policy, one-step TD critic."""
+
+    config: ActorCriticConfig
 
     def __init__(self, n_states: int, n_actions: int, config: ActorCriticConfig | None = None,
                  seed: int | None = None) -> None:

@@ -61,7 +61,7 @@ _COLOURS = {
 class FourRoomsEnv(gym.Env[np.int64, np.int64]):
     """The Four-Rooms grid world; see the module docstring for its card."""
 
-    metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 8}
+    metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 8}  # noqa: RUF012
 
     def __init__(
         self,

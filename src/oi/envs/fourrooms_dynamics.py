@@ -94,7 +94,7 @@ def draw_start(n_cells: int, goal: int, blocked_cell: int, u: float) -> int:
     count = n_cells - 1 - (1 if excluded_blocked else 0)
     pick = min(int(u * count), count - 1)
     for c in range(n_cells):
-        if c == goal or c == blocked_cell:
+        if c in (goal, blocked_cell):
             continue
         if pick == 0:
             return c

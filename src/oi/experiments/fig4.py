@@ -48,15 +48,15 @@ def reproduce_fig4(problem: Problem, configs: dict[str, OptionInterruptionConfig
             "option_endings": ending_shares(result),
             "config": config_to_dict(result.config),
         }
-    crossover = None
+    crossover: int | None = None
     if "oi" in results and "noint" in results:
         gap = results["noint"].lengths.mean(axis=0) - results["oi"].lengths.mean(axis=0)
         smooth = np.convolve(gap, np.ones(window) / window, mode="valid")
         after = np.flatnonzero(smooth > 0)
         # The first episode from which interruption stays ahead (smoothed over a window).
-        for e in after:
-            if np.all(smooth[e:] > 0):
-                crossover = int(e + window // 2)
+        for first in after:
+            if np.all(smooth[first:] > 0):
+                crossover = int(first + window // 2)
                 break
     grid = four_rooms_layout()
     diagnostics = {}

@@ -35,7 +35,7 @@ def sweep(method: str, grid: dict[str, list[Any]], runs: int, episodes: int, see
           preset_name: str = "fourrooms") -> list[dict[str, Any]]:
     """Score every combination of ``grid``; rows sorted best (shortest mean length) first."""
     problem = make_problem("oi/FourRooms-v0", max_steps, slip=slip)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for values in itertools.product(*grid.values()):
         setting = dict(zip(grid, values, strict=True))
         config = preset(method, preset_name, **setting)

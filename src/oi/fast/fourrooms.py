@@ -44,14 +44,13 @@ class World:
     @classmethod
     def of(cls, env: FourRoomsEnv) -> World:
         """Read the world off a (unwrapped) Four-Rooms environment."""
-        blocked = isinstance(env, FourRoomsBlockedEnv)
         layout = env.layout
-        return cls(
-            layout.move, layout.neighbours, layout.n_neighbours, layout.goal, layout.n_cells,
-            env.slip_model, env.slip_prob,
-            np.array(env.blockable if blocked else (), dtype=np.int64),
-            env.max_block if blocked else 1, env.p_open if blocked else 0.0,
-        )
+        blockable, max_block, p_open = np.zeros(0, dtype=np.int64), 1, 0.0
+        if isinstance(env, FourRoomsBlockedEnv):
+            blockable = np.array(env.blockable, dtype=np.int64)
+            max_block, p_open = env.max_block, env.p_open
+        return cls(layout.move, layout.neighbours, layout.n_neighbours, layout.goal,
+                   layout.n_cells, env.slip_model, env.slip_prob, blockable, max_block, p_open)
 
 
 @njit(cache=True)
