@@ -3,6 +3,6 @@ interrupt them (Li, Pan, Zhu, Meng, "Learning to Interrupt", 2018)."""
 
 __version__ = "0.1.0"
 
-from oi.options.option import Option, OptionSet, OptionTables  # noqa: E402
+from oi.options.option import Option, OptionSet, OptionTables
 
 __all__ = ["Option", "OptionSet", "OptionTables", "__version__"]
