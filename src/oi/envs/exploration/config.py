@@ -1,0 +1,115 @@
+"""Configuration of the exploration environment: one frozen dataclass, checked on construction."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+from oi.envs.exploration.floorplan import DEFAULT_RESOLUTION
+from oi.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ExplorationConfig:
+    """Every tunable of :class:`oi.envs.exploration.env.ExplorationEnv`.
+
+    The reward is the paper's Eq. 8 (Li et al. 2018, Sec. IV-B): ``s_t * c_s + p_time`` on a step
+    without collision (``s_t`` = free pixels newly seen), ``p_collision`` on a collision, and
+    ``r_success`` added on the step that completes the exploration.
+
+    Attributes:
+        resolution: Map raster resolution, pixels per metre.
+        robot_radius: Radius of the disk robot, metres.
+        step_length: Length of every move, metres (rounded to whole pixels; default 0.5 m, more
+            than the robot's 0.4 m diameter).
+        laser_range: Range of the 2D laser, metres.
+        laser_fov: Field of view of the laser, degrees, centred on the heading (360 = all round).
+        laser_resolution: Angle between two beams, degrees.
+        area_reward: ``c_s``: reward per newly seen free pixel (1/256: one per square metre at
+            16 px/m).
+        time_penalty: ``p_time``: added on every step without collision.
+        collision_penalty: ``p_collision``: the reward of a step that collides.
+        success_reward: ``r_success``: added when the coverage threshold is reached.
+        coverage_threshold: Fraction of the reachable free area that counts as "all explored".
+        max_steps: Step cap: the episode is truncated after this many steps.
+    """
+
+    resolution: float = DEFAULT_RESOLUTION
+    robot_radius: float = 0.2
+    step_length: float = 0.5
+    laser_range: float = 2.0
+    laser_fov: float = 360.0
+    laser_resolution: float = 1.0
+    area_reward: float = 1.0 / 256.0
+    time_penalty: float = -0.05
+    collision_penalty: float = -0.5
+    success_reward: float = 10.0
+    coverage_threshold: float = 0.95
+    max_steps: int = 2000
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigError(f"{name} must be a number, got {value!r}")
+            if not math.isfinite(value):
+                raise ConfigError(f"{name} must be finite, got {value!r}")
+        _check(2.0 <= self.resolution <= 64.0, "resolution", self.resolution, "in [2, 64] px/m")
+        _check(self.robot_radius > 0, "robot_radius", self.robot_radius, "> 0 m")
+        _check(self.step_length > 0, "step_length", self.step_length, "> 0 m")
+        _check(self.step_pixels >= 1, "step_length", self.step_length, "at least one pixel")
+        _check(self.step_pixels <= 64, "step_length", self.step_length, "at most 64 pixels")
+        _check(self.laser_range > 0, "laser_range", self.laser_range, "> 0 m")
+        _check(self.range_pixels <= 256, "laser_range", self.laser_range, "at most 256 pixels")
+        _check(0 < self.laser_fov <= 360, "laser_fov", self.laser_fov, "in (0, 360] degrees")
+        _check(
+            0 < self.laser_resolution <= min(self.laser_fov, 90),
+            "laser_resolution",
+            self.laser_resolution,
+            "in (0, min(laser_fov, 90)] degrees",
+        )
+        _check(
+            0 < self.coverage_threshold <= 1,
+            "coverage_threshold",
+            self.coverage_threshold,
+            "in (0, 1]",
+        )
+        _check(
+            isinstance(self.max_steps, int) and self.max_steps >= 1,
+            "max_steps",
+            self.max_steps,
+            "an integer >= 1",
+        )
+
+    @property
+    def step_pixels(self) -> int:
+        """Move length in pixels."""
+        return round(self.step_length * self.resolution)
+
+    @property
+    def radius_pixels(self) -> float:
+        """Robot radius in pixels."""
+        return self.robot_radius * self.resolution
+
+    @property
+    def range_pixels(self) -> float:
+        """Laser range in pixels."""
+        return self.laser_range * self.resolution
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> ExplorationConfig:
+        """Build from keyword arguments, naming any unknown one.
+
+        Raises:
+            ConfigError: an unknown keyword or a bad value.
+        """
+        known = set(cls.__dataclass_fields__)
+        unknown = sorted(set(kwargs) - known)
+        if unknown:
+            raise ConfigError(f"unknown exploration option(s) {unknown}; expected some of {sorted(known)}")
+        return cls(**kwargs)
+
+
+def _check(ok: bool, name: str, value: Any, expected: str) -> None:
+    if not ok:
+        raise ConfigError(f"{name} must be {expected}, got {value!r}")

@@ -1,0 +1,273 @@
+"""The indoor exploration environment of the paper's Sec. IV-B, as a Gymnasium environment."""
+
+from __future__ import annotations
+
+import os
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from oi.envs.exploration.builtin import DEFAULT_MAP
+from oi.envs.exploration.config import ExplorationConfig
+from oi.envs.exploration.constants import PATCH_SIZE
+from oi.envs.exploration.kernels import advance
+from oi.envs.exploration.raycast import build_ray_tree
+from oi.envs.exploration.world import World, disk_offsets, load_world
+from oi.errors import ConfigError
+from oi.planning.bfs import MOVES
+
+
+class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
+    """A range-sensing disk robot explores an unknown indoor floor plan.
+
+    **Description.** The robot (a disk, radius 0.2 m) starts at a random collision-free pose in a
+    floor plan (a built-in generated house, or a HouseExpo JSON, PNG or text map file). Every step
+    it moves a fixed length (0.5 m) up, down, left or right in the map frame; the whole swept path
+    is checked and on a collision it stays where it was. After every move a 2D laser (2 m range,
+    360 degrees, 1 degree between beams) reveals free space and obstacles. The task is to see the
+    whole reachable free area with a short path (Li et al. 2018, Sec. IV-B).
+
+    **Actions.** ``Discrete(4)``: 0 up (decreasing row), 1 down, 2 left, 3 right, in the order of
+    :data:`oi.planning.bfs.MOVES`. ``info["action_mask"]`` says which moves are collision-free.
+
+    **Observation.** ``Box(0, 255, (80, 80), uint8)``: the patch of the known map centred at the
+    robot (the robot's pixel is ``(40, 40)``): ``FREE`` 255, ``UNKNOWN`` 128, ``OBSTACLE`` 0; the
+    robot's disk is drawn ``ROBOT`` 64 with a line ``ROBOT_HEADING`` 192 from its centre toward its
+    heading, the direction of its last move. Beyond the edge of the map the patch reads
+    ``OBSTACLE``.
+
+    **Reward.** Eq. 8 of the paper: ``c_s * s_t + p_time`` on a step without collision (``s_t``:
+    free pixels newly seen), ``p_collision`` on a collision, plus ``r_success`` on the step that
+    reaches the coverage threshold. Defaults: ``c_s = 1/256`` (1 per square metre at 16 px/m),
+    ``p_time = -0.05``, ``p_collision = -0.5``, ``r_success = 10``.
+
+    **Termination.** Terminated when the seen free area reaches ``coverage_threshold`` (0.95) of the
+    reachable free area; truncated after ``max_steps`` (2000) steps.
+
+    **Registered ids.** ``oi/Exploration-v0``.
+
+    Args:
+        map_name: A built-in map name (:data:`oi.envs.exploration.BUILTIN_MAPS`) or a map file path.
+        render_mode: ``None`` or ``"rgb_array"``.
+        **config: Fields of :class:`oi.envs.exploration.config.ExplorationConfig`.
+    """
+
+    # Gymnasium declares ``metadata`` as an instance attribute, so it cannot be a ClassVar here.
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 8}  # noqa: RUF012
+
+    def __init__(
+        self,
+        map_name: str | os.PathLike[str] = DEFAULT_MAP,
+        *,
+        render_mode: str | None = None,
+        **config: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.config = ExplorationConfig.from_kwargs(**config)
+        cfg = self.config
+        self.map_name = str(map_name)
+        self.world: World = load_world(map_name, cfg.resolution, cfg.radius_pixels, cfg.step_pixels)
+        self._tree = build_ray_tree(cfg.range_pixels, cfg.laser_fov, cfg.laser_resolution)
+        self._step_pixels = cfg.step_pixels
+        body = disk_offsets(cfg.radius_pixels)
+        self._body_row = np.ascontiguousarray(body[:, 0])
+        self._body_col = np.ascontiguousarray(body[:, 1])
+        reach = np.arange(int(np.floor(cfg.radius_pixels)) + 1)
+        self._head_row = np.array([reach * dr for dr, _ in MOVES], dtype=np.int64)
+        self._head_col = np.array([reach * dc for _, dc in MOVES], dtype=np.int64)
+        self.observation_space = spaces.Box(0, 255, shape=(PATCH_SIZE, PATCH_SIZE), dtype=np.uint8)
+        self.action_space = spaces.Discrete(4)
+        self._known = self.world.known_template.copy()
+        self._state = np.zeros(3, dtype=np.int64)
+        self._mask = np.zeros(4, dtype=np.bool_)
+        self._seen_free = 0
+        self._steps = 0
+        self._collisions = 0
+        self._moves = 0
+        self._success = False
+        self._episode = -1
+        self._path: list[tuple[int, int]] = []
+
+    # ------------------------------------------------------------------ gymnasium API
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode at a random collision-free pose (or ``options["start"]``).
+
+        Args:
+            seed: Seeds ``self.np_random`` (the start pose and heading are drawn from it).
+            options: Optional ``{"start": (row, col), "heading": int}`` in map pixels (unpadded).
+        """
+        super().reset(seed=seed)
+        world = self.world
+        width = world.padded_shape[1]
+        flat = int(world.start_cells[self.np_random.integers(world.start_cells.size)])
+        row, col = divmod(flat, width)
+        heading = int(self.np_random.integers(4))
+        if options:
+            row, col, heading = self._start_from_options(options, row, col, heading)
+        np.copyto(self._known, world.known_template)
+        self._state[:] = (row, col, heading)
+        self._steps = self._collisions = self._moves = 0
+        self._success = False
+        self._episode += 1
+        self._path = [(row, col)]
+        obs = np.empty((PATCH_SIZE, PATCH_SIZE), dtype=np.uint8)
+        _, new = self._advance(-1, obs)
+        self._seen_free = int(new)
+        return obs, self._info(int(new), False)
+
+    def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Move one step (see the class docstring for reward and termination)."""
+        a = int(action)
+        if not 0 <= a < 4:
+            raise ConfigError(f"action must be 0 (up), 1 (down), 2 (left) or 3 (right), got {action!r}")
+        cfg = self.config
+        obs = np.empty((PATCH_SIZE, PATCH_SIZE), dtype=np.uint8)
+        collided, new = self._advance(a, obs)
+        self._steps += 1
+        if collided:
+            self._collisions += 1
+            reward = cfg.collision_penalty
+        else:
+            self._moves += 1
+            self._seen_free += new
+            self._path.append((int(self._state[0]), int(self._state[1])))
+            reward = cfg.area_reward * new + cfg.time_penalty
+        terminated = False
+        if not self._success and self.coverage >= cfg.coverage_threshold:
+            self._success = terminated = True
+            reward += cfg.success_reward
+        truncated = not terminated and self._steps >= cfg.max_steps
+        return obs, float(reward), terminated, truncated, self._info(int(new), bool(collided))
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """An RGB frame of the true map, what is known, the path and the robot (``rgb_array``)."""
+        if self.render_mode != "rgb_array":
+            return None
+        from oi.envs.exploration.rendering import render_frame
+
+        return render_frame(self)
+
+    # ------------------------------------------------------------------ robot's view
+
+    def action_mask(self) -> np.ndarray:
+        """``bool[4]``: which moves are collision-free from the current pose (a copy)."""
+        return self._mask.copy()
+
+    def move_is_free(self, action: int) -> bool:
+        """Whether move ``action`` is collision-free from the current pose."""
+        return bool(self._mask[action])
+
+    @property
+    def coverage(self) -> float:
+        """Fraction of the reachable free area seen so far."""
+        return self._seen_free / self.world.reachable_free
+
+    @property
+    def known_map(self) -> np.ndarray:
+        """The known map (``FREE``, ``UNKNOWN``, ``OBSTACLE``) over the map, unpadded; a view."""
+        m = self.world.margin
+        view = self._known[m:-m, m:-m]
+        view.flags.writeable = False
+        return view
+
+    @property
+    def robot_cell(self) -> tuple[int, int]:
+        """The robot's pixel ``(row, col)`` in map coordinates (unpadded)."""
+        m = self.world.margin
+        return int(self._state[0]) - m, int(self._state[1]) - m
+
+    @property
+    def heading(self) -> int:
+        """Direction of the last move (an action index)."""
+        return int(self._state[2])
+
+    @property
+    def step_pixels(self) -> int:
+        """Move length in pixels."""
+        return self._step_pixels
+
+    @property
+    def path(self) -> list[tuple[int, int]]:
+        """Robot pixels visited this episode, in map coordinates (unpadded)."""
+        m = self.world.margin
+        return [(r - m, c - m) for r, c in self._path]
+
+    @property
+    def elapsed_steps(self) -> int:
+        """Steps taken since the last reset."""
+        return self._steps
+
+    @property
+    def episode_index(self) -> int:
+        """Resets so far, minus one: identifies the current episode."""
+        return self._episode
+
+    # ------------------------------------------------------------------ internals
+
+    def _advance(self, action: int, obs: np.ndarray) -> tuple[bool, int]:
+        tree = self._tree
+        world = self.world
+        return advance(  # type: ignore[no-any-return]
+            world.occupied,
+            world.pose_free,
+            self._known,
+            tree.d_row,
+            tree.d_col,
+            tree.skip,
+            tree.bounds,
+            self._state,
+            action,
+            self._step_pixels,
+            self._mask,
+            obs,
+            self._body_row,
+            self._body_col,
+            self._head_row,
+            self._head_col,
+        )
+
+    def _info(self, new: int, collided: bool) -> dict[str, Any]:
+        return {
+            "action_mask": self._mask.copy(),
+            "coverage": self.coverage,
+            "path_length": self._moves * self._step_pixels / self.config.resolution,
+            "collisions": self._collisions,
+            "success": self._success,
+            "new_area": new,
+            "collided": collided,
+            "steps": self._steps,
+        }
+
+    def _start_from_options(
+        self, options: dict[str, Any], row: int, col: int, heading: int
+    ) -> tuple[int, int, int]:
+        unknown = sorted(set(options) - {"start", "heading"})
+        if unknown:
+            raise ConfigError(f"unknown reset option(s) {unknown}; expected 'start' and/or 'heading'")
+        m = self.world.margin
+        if "start" in options:
+            try:
+                r, c = (int(v) for v in options["start"])
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"reset option 'start' must be (row, col), got {options['start']!r}"
+                ) from None
+            h, w = self.world.plan.shape
+            if not (0 <= r < h and 0 <= c < w and self.world.pose_free[r + m, c + m]):
+                raise ConfigError(
+                    f"reset option 'start' {(r, c)} is not a collision-free pose of map "
+                    f"{self.map_name!r} ({h} x {w} pixels)"
+                )
+            row, col = r + m, c + m
+        if "heading" in options:
+            heading = int(options["heading"])
+            if not 0 <= heading < 4:
+                raise ConfigError(f"reset option 'heading' must be in 0..3, got {heading}")
+        return row, col, heading

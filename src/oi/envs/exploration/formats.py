@@ -1,0 +1,238 @@
+"""Map files: HouseExpo JSON contours, occupancy images (PNG) and text grids.
+
+Every loader checks its input and raises :class:`oi.errors.MapError` naming the file and the field
+that is wrong, never an exception from deep inside a parser.
+
+* **HouseExpo JSON** (``.json``): an object with ``verts`` (the closed free-space contour, a list of
+  at least three ``[x, y]`` points in metres) and, optionally, ``id``, ``room_num``, ``bbox``
+  (``{"min": [x, y], "max": [x, y]}``) and ``room_category`` (room type -> list of
+  ``[x_min, y_min, x_max, y_max]``).
+* **Occupancy image** (``.png``, any mode Pillow reads): a pixel is free when its gray level is at
+  least 128 (white free, black obstacle, as in the HouseExpo images), one image pixel per map pixel.
+* **Text grid** (``.txt``): one line per row, ``.`` free and ``#`` obstacle, lines of one length.
+
+Images and text grids get the same obstacle border as rasterised contours.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from oi.envs.exploration.floorplan import (
+    DEFAULT_BORDER,
+    DEFAULT_RESOLUTION,
+    MAX_MAP_SIDE,
+    FloorPlan,
+    HouseLayout,
+    check_raster_size,
+    rasterise,
+)
+from oi.errors import MapError
+from oi.utils.atomic import write_json
+
+#: File suffixes the loaders accept.
+MAP_SUFFIXES: tuple[str, ...] = (".json", ".png", ".txt")
+
+
+def read_houseexpo(path: str | os.PathLike[str]) -> HouseLayout:
+    """Read and validate a HouseExpo JSON file.
+
+    Raises:
+        MapError: the file cannot be read, is not JSON, or a field is missing or malformed.
+    """
+    where = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise MapError(f"{where}: cannot read the map file ({err})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise MapError(f"{where}: not valid JSON ({err.msg} at line {err.lineno})") from None
+    return parse_houseexpo(data, where=where, default_id=Path(path).stem)
+
+
+def parse_houseexpo(data: Any, *, where: str, default_id: str) -> HouseLayout:
+    """Validate the decoded JSON of a HouseExpo file (``where`` names it in errors)."""
+    if not isinstance(data, dict):
+        raise MapError(f"{where}: expected a JSON object with a 'verts' field, got {_kind(data)}")
+    if "verts" not in data:
+        raise MapError(f"{where}: field 'verts' is missing; expected a list of [x, y] points")
+    verts = _points(data["verts"], where)
+    layout_id = data.get("id", default_id)
+    if not isinstance(layout_id, str):
+        raise MapError(f"{where}: field 'id' must be a string, got {_kind(layout_id)}")
+    room_num = data.get("room_num", 0)
+    if isinstance(room_num, bool) or not isinstance(room_num, int) or room_num < 0:
+        raise MapError(f"{where}: field 'room_num' must be an integer >= 0, got {room_num!r}")
+    bbox = _bbox(data.get("bbox", {}), where)
+    rooms = _room_category(data.get("room_category", {}), where)
+    return HouseLayout(verts=verts, id=layout_id, room_num=room_num, bbox=bbox, room_category=rooms)
+
+
+def write_houseexpo(layout: HouseLayout, path: str | os.PathLike[str]) -> None:
+    """Write ``layout`` as a HouseExpo JSON file (atomically)."""
+    write_json(path, layout.to_json())
+
+
+def read_occupancy_image(
+    path: str | os.PathLike[str],
+    *,
+    resolution: float = DEFAULT_RESOLUTION,
+    border: int = DEFAULT_BORDER,
+) -> FloorPlan:
+    """Read a PNG occupancy image: gray level >= 128 is free, darker is obstacle.
+
+    Raises:
+        MapError: the file is not a readable image, is too large, or has no free pixel.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    where = str(path)
+    try:
+        with Image.open(path) as image:
+            width, height = image.size
+            check_raster_size((height + 2 * border, width + 2 * border), where, "image size")
+            gray = np.asarray(image.convert("L"))
+    except (OSError, UnidentifiedImageError) as err:
+        raise MapError(f"{where}: cannot read the occupancy image ({err})") from None
+    return _from_free_mask(
+        gray >= 128,
+        where=where,
+        field="pixels",
+        resolution=resolution,
+        border=border,
+        name=Path(path).stem,
+    )
+
+
+def read_text_grid(
+    path: str | os.PathLike[str],
+    *,
+    resolution: float = DEFAULT_RESOLUTION,
+    border: int = DEFAULT_BORDER,
+) -> FloorPlan:
+    """Read a text grid: ``.`` free, ``#`` obstacle, one line per row.
+
+    Raises:
+        MapError: unreadable file, ragged lines, an unknown character, or no free cell.
+    """
+    where = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise MapError(f"{where}: cannot read the map file ({err})") from None
+    lines = text.rstrip("\n").split("\n") if text.strip() else []
+    if not lines:
+        raise MapError(f"{where}: field 'rows': the grid is empty; expected lines of '.' and '#'")
+    width = len(lines[0])
+    check_raster_size((len(lines) + 2 * border, width + 2 * border), where, "rows")
+    for number, line in enumerate(lines, start=1):
+        if len(line) != width:
+            raise MapError(
+                f"{where}: field 'rows': line {number} has {len(line)} characters; "
+                f"expected {width} like line 1"
+            )
+        bad = set(line) - {".", "#"}
+        if bad:
+            col = min(line.index(ch) for ch in bad) + 1
+            raise MapError(
+                f"{where}: field 'rows': line {number} column {col} holds {line[col - 1]!r}; "
+                "expected '.' (free) or '#' (obstacle)"
+            )
+    free = np.array([[ch == "." for ch in line] for line in lines], dtype=bool)
+    return _from_free_mask(
+        free, where=where, field="rows", resolution=resolution, border=border, name=Path(path).stem
+    )
+
+
+def read_map_file(
+    path: str | os.PathLike[str],
+    *,
+    resolution: float = DEFAULT_RESOLUTION,
+    border: int = DEFAULT_BORDER,
+) -> FloorPlan:
+    """Read any supported map file, chosen by suffix (see :data:`MAP_SUFFIXES`)."""
+    suffix = Path(path).suffix.lower()
+    if not Path(path).is_file():
+        raise MapError(f"{path}: no such map file")
+    if suffix == ".json":
+        layout = read_houseexpo(path)
+        return rasterise(layout, resolution=resolution, border=border, source=str(path))
+    if suffix == ".png":
+        return read_occupancy_image(path, resolution=resolution, border=border)
+    if suffix == ".txt":
+        return read_text_grid(path, resolution=resolution, border=border)
+    raise MapError(f"{path}: unknown map format {suffix!r}; expected one of {list(MAP_SUFFIXES)}")
+
+
+def _from_free_mask(
+    free: np.ndarray, *, where: str, field: str, resolution: float, border: int, name: str
+) -> FloorPlan:
+    if not free.any():
+        raise MapError(f"{where}: field {field!r}: no free pixel; expected some free space")
+    occupied = np.pad(~free, border, constant_values=True)
+    return FloorPlan(occupied=occupied, resolution=resolution, name=name, source=where)
+
+
+def _kind(value: Any) -> str:
+    return f"{type(value).__name__} {value!r}"[:80]
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(float(value))
+
+
+def _points(value: Any, where: str) -> np.ndarray:
+    if not isinstance(value, list):
+        raise MapError(f"{where}: field 'verts' must be a list of [x, y] points, got {_kind(value)}")
+    for i, point in enumerate(value):
+        if not (isinstance(point, (list, tuple)) and len(point) == 2 and all(map(_number, point))):
+            raise MapError(
+                f"{where}: field 'verts': point {i} is {point!r}; expected [x, y] of finite numbers"
+            )
+    if len(value) < 3:
+        raise MapError(f"{where}: field 'verts' has {len(value)} point(s); a contour needs at least 3")
+    verts = np.asarray(value, dtype=np.float64)
+    extent = verts.max(axis=0) - verts.min(axis=0)
+    limit_m = MAX_MAP_SIDE / DEFAULT_RESOLUTION
+    if extent.max() > 4 * limit_m:
+        raise MapError(
+            f"{where}: field 'verts' spans {extent.max():g} m; beyond any raster within the size "
+            f"limit of {MAX_MAP_SIDE} pixels per side"
+        )
+    return verts
+
+
+def _bbox(value: Any, where: str) -> dict[str, list[float]]:
+    if value == {}:
+        return {}
+    ok = isinstance(value, dict) and all(
+        isinstance(value.get(k), list) and len(value[k]) == 2 and all(map(_number, value[k]))
+        for k in ("min", "max")
+    )
+    if not ok:
+        raise MapError(f"{where}: field 'bbox' is {value!r}; expected {{'min': [x, y], 'max': [x, y]}}")
+    return {k: [float(v) for v in value[k]] for k in ("min", "max")}
+
+
+def _room_category(value: Any, where: str) -> dict[str, list[list[float]]]:
+    if not isinstance(value, dict):
+        raise MapError(f"{where}: field 'room_category' must be an object, got {_kind(value)}")
+    rooms: dict[str, list[list[float]]] = {}
+    for name, boxes in value.items():
+        if not isinstance(boxes, list) or not all(
+            isinstance(b, list) and len(b) == 4 and all(map(_number, b)) for b in boxes
+        ):
+            raise MapError(
+                f"{where}: field 'room_category': entry {name!r} is {boxes!r}; expected a list of "
+                "[x_min, y_min, x_max, y_max] boxes"
+            )
+        rooms[str(name)] = [[float(v) for v in b] for b in boxes]
+    return rooms

@@ -1,0 +1,252 @@
+"""A seeded procedural house generator: rooms, doors and corridors, written as a HouseExpo contour.
+
+The house rectangle is cut into rooms by binary space partitioning (an optional corridor strip
+first, along the long side), walls of ``wall`` metres separate neighbouring rooms, and doors are
+cut through the walls along a random spanning tree of the room adjacency graph: every room is
+reachable, and because the doors form a tree the free space has no hole, so its boundary is one
+closed contour, exactly what the HouseExpo format stores.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from oi.envs.exploration.floorplan import HouseLayout
+from oi.errors import ConfigError
+
+#: Side of the construction grid, in metres: every coordinate of a generated house is a multiple.
+CELL: float = 0.1
+
+_ROOM_TYPES = ("bedroom", "kitchen", "bathroom", "dining_room", "office", "storage", "bedroom")
+
+
+@dataclass(frozen=True)
+class HouseSpec:
+    """Parameters of a generated house.
+
+    Attributes:
+        width: Outer width, metres.
+        height: Outer height, metres.
+        n_rooms: Rooms to cut, the corridor included (fewer if the house is too small for them).
+        corridor: Start with a corridor strip along the long side (needs ``n_rooms >= 3``).
+        door_width: Width of every door, metres.
+        wall: Thickness of interior walls, metres.
+        min_room: Smallest side of a room, metres.
+        corridor_width: Width of the corridor strip, metres.
+    """
+
+    width: float = 12.0
+    height: float = 9.0
+    n_rooms: int = 5
+    corridor: bool = True
+    door_width: float = 1.0
+    wall: float = 0.2
+    min_room: float = 2.4
+    corridor_width: float = 1.4
+
+    def validate(self) -> None:
+        """Raise :class:`ConfigError` on a value outside what the generator accepts."""
+        if self.n_rooms < 1:
+            raise ConfigError(f"n_rooms must be >= 1, got {self.n_rooms}")
+        if not (self.wall > 0 and self.door_width > 0 and self.min_room > 0):
+            raise ConfigError(
+                f"wall, door_width and min_room must be positive, got {self.wall}, "
+                f"{self.door_width}, {self.min_room}"
+            )
+        if min(self.width, self.height) < self.min_room:
+            raise ConfigError(
+                f"house of {self.width} x {self.height} m is smaller than min_room={self.min_room} m"
+            )
+        if self.min_room < self.door_width + 2 * self.wall:
+            raise ConfigError(
+                f"min_room={self.min_room} m cannot hold a door of {self.door_width} m between walls"
+            )
+        if max(self.width, self.height) > 200:
+            raise ConfigError(f"house sides must be at most 200 m, got {self.width} x {self.height}")
+
+
+def generate_house(spec: HouseSpec, seed: int, *, name: str | None = None) -> HouseLayout:
+    """Generate a house from ``spec``; the same ``(spec, seed)`` always gives the same layout.
+
+    Raises:
+        ConfigError: ``spec`` is invalid, or no connected layout was found for it.
+    """
+    spec.validate()
+    rng = np.random.default_rng(seed)
+    for _ in range(50):
+        rooms, kinds = _partition(spec, rng)
+        doors = _doors(rooms, kinds, spec, rng)
+        if doors is not None:
+            break
+    else:
+        raise ConfigError(f"no connected house found for {spec} with seed {seed}")
+    free = _free_cells(rooms, doors, spec)
+    verts = _trace_contour(free) * CELL
+    categories: dict[str, list[list[float]]] = {}
+    for rect, kind in zip(rooms, kinds, strict=True):
+        categories.setdefault(kind, []).append([round(v * CELL, 6) for v in rect])
+    w, h = _cells(spec.width), _cells(spec.height)
+    return HouseLayout(
+        verts=verts,
+        id=name or f"generated-{seed}",
+        room_num=len(rooms),
+        bbox={"min": [0.0, 0.0], "max": [round(w * CELL, 6), round(h * CELL, 6)]},
+        room_category=categories,
+    )
+
+
+def _cells(metres: float) -> int:
+    return round(metres / CELL)
+
+
+Rect = tuple[int, int, int, int]  # x0, y0, x1, y1 in cells, half-open
+
+
+def _partition(spec: HouseSpec, rng: np.random.Generator) -> tuple[list[Rect], list[str]]:
+    w, h = _cells(spec.width), _cells(spec.height)
+    min_side = _cells(spec.min_room)
+    rooms: list[Rect] = [(0, 0, w, h)]
+    kinds = ["room"]
+    cw = _cells(spec.corridor_width)
+    if spec.corridor and spec.n_rooms >= 3:
+        long_x = w >= h
+        span = h if long_x else w
+        if span >= 2 * min_side + cw:
+            at = int(rng.integers(min_side, span - min_side - cw + 1))
+            if long_x:
+                rooms = [(0, 0, w, at), (0, at, w, at + cw), (0, at + cw, w, h)]
+            else:
+                rooms = [(0, 0, at, h), (at, 0, at + cw, h), (at + cw, 0, w, h)]
+            kinds = ["room", "corridor", "room"]
+    while len(rooms) < spec.n_rooms:
+        order = sorted(
+            (i for i, k in enumerate(kinds) if k != "corridor"),
+            key=lambda i: -(rooms[i][2] - rooms[i][0]) * (rooms[i][3] - rooms[i][1]),
+        )
+        for i in order:
+            halves = _split(rooms[i], min_side, rng)
+            if halves is not None:
+                rooms[i : i + 1] = list(halves)
+                kinds[i : i + 1] = ["room", "room"]
+                break
+        else:
+            break
+    order = sorted(
+        range(len(rooms)), key=lambda i: -(rooms[i][2] - rooms[i][0]) * (rooms[i][3] - rooms[i][1])
+    )
+    names = iter(_ROOM_TYPES[int(j) % len(_ROOM_TYPES)] for j in rng.permutation(64))
+    labels = list(kinds)
+    first = True
+    for i in order:
+        if labels[i] == "corridor":
+            continue
+        labels[i] = "living_room" if first else next(names)
+        first = False
+    return rooms, labels
+
+
+def _split(rect: Rect, min_side: int, rng: np.random.Generator) -> tuple[Rect, Rect] | None:
+    x0, y0, x1, y1 = rect
+    w, h = x1 - x0, y1 - y0
+    vertical = w >= h  # cut across the longer side
+    span = w if vertical else h
+    if span < 2 * min_side:
+        return None
+    at = int(rng.integers(min_side, span - min_side + 1))
+    if vertical:
+        return (x0, y0, x0 + at, y1), (x0 + at, y0, x1, y1)
+    return (x0, y0, x1, y0 + at), (x0, y0 + at, x1, y1)
+
+
+def _doors(
+    rooms: list[Rect], kinds: list[str], spec: HouseSpec, rng: np.random.Generator
+) -> list[Rect] | None:
+    """Doors along a random spanning tree of the adjacency graph (corridor links first)."""
+    door = _cells(spec.door_width)
+    half = max(1, _cells(spec.wall) // 2)
+    candidates: list[tuple[int, int, int, Rect]] = []
+    for a in range(len(rooms)):
+        for b in range(a + 1, len(rooms)):
+            cut = _door_between(rooms[a], rooms[b], door, half, rng)
+            if cut is not None:
+                corridor = "corridor" in (kinds[a], kinds[b])
+                candidates.append((0 if corridor else 1, a, b, cut))
+    keys = rng.permutation(len(candidates))
+    ranked = sorted(zip(keys.tolist(), candidates, strict=True), key=lambda kc: (kc[1][0], kc[0]))
+    parent = list(range(len(rooms)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    doors: list[Rect] = []
+    for _, (_, a, b, cut) in ranked:
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[ra] = rb
+            doors.append(cut)
+    return doors if len(doors) == len(rooms) - 1 else None
+
+
+def _door_between(a: Rect, b: Rect, door: int, half: int, rng: np.random.Generator) -> Rect | None:
+    ax0, ay0, ax1, ay1 = a
+    bx0, by0, bx1, by1 = b
+    margin = half + 1
+    for shared, lo, hi, vertical in (
+        (ax1 if ax1 == bx0 else bx1 if bx1 == ax0 else None, max(ay0, by0), min(ay1, by1), True),
+        (ay1 if ay1 == by0 else by1 if by1 == ay0 else None, max(ax0, bx0), min(ax1, bx1), False),
+    ):
+        if shared is None or hi - lo < door + 2 * margin:
+            continue
+        at = int(rng.integers(lo + margin, hi - margin - door + 1))
+        if vertical:
+            return (shared - half, at, shared + half, at + door)
+        return (at, shared - half, at + door, shared + half)
+    return None
+
+
+def _free_cells(rooms: list[Rect], doors: list[Rect], spec: HouseSpec) -> np.ndarray:
+    w, h = _cells(spec.width), _cells(spec.height)
+    half = max(1, _cells(spec.wall) // 2)
+    free = np.zeros((h, w), dtype=bool)
+    for x0, y0, x1, y1 in rooms:
+        free[y0 + half : y1 - half, x0 + half : x1 - half] = True
+    for x0, y0, x1, y1 in doors:
+        free[y0:y1, x0:x1] = True
+    return free
+
+
+def _trace_contour(free: np.ndarray) -> np.ndarray:
+    """The boundary of a simply connected set of cells, as corner points ``(x, y)`` in cells."""
+    _h, _w = free.shape
+    padded = np.pad(free, 1)
+    nxt: dict[tuple[int, int], tuple[int, int]] = {}
+    rows, cols = np.nonzero(free)
+    for r, c in zip(rows.tolist(), cols.tolist(), strict=True):
+        pr, pc = r + 1, c + 1
+        if not padded[pr - 1, pc]:
+            nxt[(c + 1, r)] = (c, r)
+        if not padded[pr + 1, pc]:
+            nxt[(c, r + 1)] = (c + 1, r + 1)
+        if not padded[pr, pc - 1]:
+            nxt[(c, r)] = (c, r + 1)
+        if not padded[pr, pc + 1]:
+            nxt[(c + 1, r + 1)] = (c + 1, r)
+    start = min(nxt)
+    loop = [start]
+    point = nxt[start]
+    while point != start:
+        loop.append(point)
+        point = nxt[point]
+    if len(loop) != len(nxt):
+        raise ConfigError("the generated free space has a hole; it cannot be a single contour")
+    pts = np.array(loop, dtype=np.float64)
+    prev, after = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
+    cross = (pts[:, 0] - prev[:, 0]) * (after[:, 1] - pts[:, 1]) - (pts[:, 1] - prev[:, 1]) * (
+        after[:, 0] - pts[:, 0]
+    )
+    return pts[cross != 0]

@@ -1,0 +1,143 @@
+"""Compiled per-step work of the exploration simulator (numba).
+
+All arrays live on the padded map (see :mod:`oi.envs.exploration.world`), so no index ever leaves
+them and no bounds are checked. Every function here does work that depends on the laser and the
+robot, never on the size of the map, except :func:`label_components` (run once per map).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from oi.envs.exploration.constants import FREE, OBSTACLE, PATCH_SIZE, ROBOT, ROBOT_HEADING, UNKNOWN
+
+_MOVE_ROW = np.array([-1, 1, 0, 0], dtype=np.int64)
+_MOVE_COL = np.array([0, 0, -1, 1], dtype=np.int64)
+
+
+@njit(cache=True)
+def scan(occupied, known, row, col, d_row, d_col, skip, start, end):  # type: ignore[no-untyped-def]
+    """Cast the laser from ``(row, col)``; mark what it sees in ``known``; return new free pixels.
+
+    Walks the ray tree ``[start, end)``: a free cell becomes ``FREE``; an obstacle cell becomes
+    ``OBSTACLE`` and every beam continuation behind it is skipped.
+    """
+    new = 0
+    if known[row, col] == UNKNOWN:
+        known[row, col] = FREE
+        new += 1
+    i = start
+    while i < end:
+        r = row + d_row[i]
+        c = col + d_col[i]
+        if occupied[r, c]:
+            if known[r, c] == UNKNOWN:
+                known[r, c] = OBSTACLE
+            i = skip[i]
+        else:
+            if known[r, c] == UNKNOWN:
+                known[r, c] = FREE
+                new += 1
+            i += 1
+    return new
+
+
+@njit(cache=True)
+def advance(  # type: ignore[no-untyped-def]
+    occupied,
+    pose_free,
+    known,
+    d_row,
+    d_col,
+    skip,
+    bounds,
+    state,
+    action,
+    step_pixels,
+    mask,
+    obs,
+    body_row,
+    body_col,
+    head_row,
+    head_col,
+):
+    """One simulator step: move (or collide), scan, update the action mask, write the observation.
+
+    Args:
+        occupied: ``bool[H, W]`` true map (padded).
+        pose_free: ``bool[H, W]``: the robot's disk fits when centred on the pixel.
+        known: ``uint8[H, W]`` known map, updated in place.
+        d_row, d_col, skip, bounds: The ray tree (:class:`oi.envs.exploration.raycast.RayTree`).
+        state: ``int64[3]``: row, column, heading; updated in place.
+        action: Move index (0 up, 1 down, 2 left, 3 right), or -1 to scan without moving (reset).
+        step_pixels: Move length in pixels.
+        mask: ``bool[4]``: on entry the mask of the current pose; on exit that of the new pose.
+        obs: ``uint8[80, 80]`` written with the observation patch.
+        body_row, body_col: Offsets of the robot's body pixels (drawn in the observation).
+        head_row, head_col: ``int64[4, k]``: offsets of the heading line per heading.
+
+    Returns:
+        ``(collided, new_free_pixels)``.
+    """
+    collided = False
+    new = 0
+    if action >= 0:
+        if mask[action]:
+            state[0] += _MOVE_ROW[action] * step_pixels
+            state[1] += _MOVE_COL[action] * step_pixels
+            state[2] = action
+        else:
+            collided = True
+    row, col, heading = state[0], state[1], state[2]
+    if not collided:
+        new = scan(occupied, known, row, col, d_row, d_col, skip, bounds[heading, 0], bounds[heading, 1])
+        for m in range(4):
+            ok = True
+            for k in range(1, step_pixels + 1):
+                if not pose_free[row + k * _MOVE_ROW[m], col + k * _MOVE_COL[m]]:
+                    ok = False
+                    break
+            mask[m] = ok
+    half = PATCH_SIZE // 2
+    for i in range(PATCH_SIZE):
+        for j in range(PATCH_SIZE):
+            obs[i, j] = known[row - half + i, col - half + j]
+    for k in range(body_row.shape[0]):
+        obs[half + body_row[k], half + body_col[k]] = ROBOT
+    for k in range(head_row.shape[1]):
+        obs[half + head_row[heading, k], half + head_col[heading, k]] = ROBOT_HEADING
+    return collided, new
+
+
+@njit(cache=True)
+def label_components(free):  # type: ignore[no-untyped-def]
+    """4-connected components of ``free``: labels ``int64[H, W]`` (``-1`` off) and their sizes."""
+    h, w = free.shape
+    labels = np.full((h, w), -1, dtype=np.int64)
+    sizes = []
+    stack = np.empty(h * w, dtype=np.int64)
+    n = 0
+    for start in range(h * w):
+        r0, c0 = start // w, start % w
+        if not free[r0, c0] or labels[r0, c0] >= 0:
+            continue
+        labels[r0, c0] = n
+        top = 0
+        stack[0] = start
+        top = 1
+        size = 0
+        while top > 0:
+            top -= 1
+            cell = stack[top]
+            r, c = cell // w, cell % w
+            size += 1
+            for m in range(4):
+                nr, nc = r + _MOVE_ROW[m], c + _MOVE_COL[m]
+                if 0 <= nr < h and 0 <= nc < w and free[nr, nc] and labels[nr, nc] < 0:
+                    labels[nr, nc] = n
+                    stack[top] = nr * w + nc
+                    top += 1
+        sizes.append(size)
+        n += 1
+    return labels, np.array(sizes, dtype=np.int64)

@@ -1,0 +1,178 @@
+"""Behaviour of oi/Exploration-v0: the Gymnasium contract, determinism, reward bookkeeping."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import oi.envs  # noqa: F401  (registers the environments)
+from oi.envs.exploration import (
+    BUILTIN_MAPS,
+    DEFAULT_MAP,
+    FREE,
+    OBSTACLE,
+    ROBOT,
+    ROBOT_HEADING,
+    SMALL_MAP,
+    UNKNOWN,
+)
+from oi.envs.exploration.env import ExplorationEnv
+from oi.errors import ConfigError, MapError
+
+
+def _rollout(env: gym.Env, seed: int, n: int) -> tuple[list[np.ndarray], list[float], list[dict]]:
+    rng = np.random.default_rng(seed)
+    obs, info = env.reset(seed=seed)
+    observations, rewards, infos = [obs], [], [info]
+    for _ in range(n):
+        obs, reward, terminated, truncated, info = env.step(int(rng.integers(4)))
+        observations.append(obs)
+        rewards.append(float(reward))
+        infos.append(info)
+        if terminated or truncated:
+            break
+    return observations, rewards, infos
+
+
+def test_check_env_passes_on_registered_env() -> None:
+    env = gym.make("oi/Exploration-v0", map_name=SMALL_MAP, render_mode="rgb_array")
+    check_env(env.unwrapped, skip_render_check=False)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
+
+
+def test_public_names_and_spaces() -> None:
+    assert DEFAULT_MAP in BUILTIN_MAPS and SMALL_MAP in BUILTIN_MAPS
+    assert isinstance(BUILTIN_MAPS, tuple)
+    assert len({FREE, UNKNOWN, OBSTACLE, ROBOT, ROBOT_HEADING}) == 5
+    env = ExplorationEnv(map_name=SMALL_MAP)
+    assert env.observation_space == gym.spaces.Box(0, 255, (80, 80), np.uint8)
+    assert env.action_space == gym.spaces.Discrete(4)
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (80, 80) and obs.dtype == np.uint8
+    assert set(np.unique(obs)) <= {FREE, UNKNOWN, OBSTACLE, ROBOT, ROBOT_HEADING}
+    assert obs[40, 40] == ROBOT_HEADING
+    for key in ("action_mask", "coverage", "path_length", "collisions", "success", "new_area"):
+        assert key in info
+    assert info["action_mask"].dtype == bool and info["action_mask"].shape == (4,)
+
+
+def test_same_seed_same_episode() -> None:
+    env_a = ExplorationEnv(map_name=DEFAULT_MAP)
+    env_b = gym.make("oi/Exploration-v0", map_name=DEFAULT_MAP)
+    obs_a, rew_a, info_a = _rollout(env_a, seed=5, n=200)
+    obs_b, rew_b, info_b = _rollout(env_b, seed=5, n=200)
+    assert rew_a == rew_b
+    assert all(np.array_equal(a, b) for a, b in zip(obs_a, obs_b, strict=True))
+    assert [i["coverage"] for i in info_a] == [i["coverage"] for i in info_b]
+    _, rew_c, _ = _rollout(env_a, seed=6, n=200)
+    assert rew_c != rew_a
+
+
+def test_rewards_add_up_to_area_seen_plus_penalties() -> None:
+    cfg = dict(area_reward=0.01, time_penalty=-0.1, collision_penalty=-2.0, success_reward=7.0)
+    env = ExplorationEnv(map_name=SMALL_MAP, **cfg)
+    _, rewards, infos = _rollout(env, seed=3, n=3000)
+    first, last = infos[0], infos[-1]
+    reachable = env.world.reachable_free
+    seen_after_reset = round(first["coverage"] * reachable)
+    seen_total = round(last["coverage"] * reachable)
+    assert seen_total - seen_after_reset == sum(i["new_area"] for i in infos[1:])
+    collisions = last["collisions"]
+    moves = len(rewards) - collisions
+    expected = (
+        0.01 * (seen_total - seen_after_reset) + -0.1 * moves + -2.0 * collisions + 7.0 * last["success"]
+    )
+    assert last["success"], "a random walk of 3000 steps should explore the studio"
+    assert collisions > 0
+    assert sum(rewards) == pytest.approx(expected, rel=1e-12, abs=1e-9)
+    assert last["path_length"] == pytest.approx(moves * env.step_pixels / 16.0)
+
+
+def test_action_mask_matches_collisions() -> None:
+    env = ExplorationEnv(map_name=SMALL_MAP)
+    rng = np.random.default_rng(1)
+    _, info = env.reset(seed=1)
+    checked_blocked = 0
+    for _ in range(400):
+        action = int(rng.integers(4))
+        before = env.robot_cell
+        free = bool(info["action_mask"][action])
+        _, reward, terminated, _, info = env.step(action)
+        assert info["collided"] is (not free)
+        if free:
+            dr, dc = ((-1, 0), (1, 0), (0, -1), (0, 1))[action]
+            assert env.robot_cell == (before[0] + dr * env.step_pixels, before[1] + dc * env.step_pixels)
+        else:
+            checked_blocked += 1
+            assert env.robot_cell == before and reward == env.config.collision_penalty
+        if terminated:
+            _, info = env.reset()
+    assert checked_blocked > 10
+
+
+def test_mask_agrees_with_the_swept_disk_on_the_true_map() -> None:
+    env = ExplorationEnv(map_name=DEFAULT_MAP)
+    env.reset(seed=2)
+    occupied = env.world.plan.occupied
+    disk = env.world.footprint
+    for _ in range(60):
+        row, col = env.robot_cell
+        mask = env.action_mask()
+        for action, (dr, dc) in enumerate(((-1, 0), (1, 0), (0, -1), (0, 1))):
+            swept = [
+                occupied[row + k * dr + disk[:, 0], col + k * dc + disk[:, 1]].any()
+                for k in range(1, env.step_pixels + 1)
+            ]
+            assert mask[action] == (not any(swept))
+        env.step(int(np.flatnonzero(mask)[0]) if mask.any() else 0)
+        env.step(int(env.np_random.integers(4)))
+
+
+def test_success_terminates_and_truncation_at_step_cap() -> None:
+    env = ExplorationEnv(map_name=SMALL_MAP, max_steps=5)
+    env.reset(seed=0)
+    truncated = False
+    for _ in range(5):
+        _, _, terminated, truncated, _ = env.step(0)
+        assert not terminated
+    assert truncated
+    easy = ExplorationEnv(map_name=SMALL_MAP, coverage_threshold=0.01)
+    _, info = easy.reset(seed=0)
+    action = int(np.flatnonzero(info["action_mask"])[0])
+    _, reward, terminated, _, info = easy.step(action)
+    assert terminated and info["success"] and reward >= easy.config.success_reward - 1
+
+
+def test_reset_from_a_given_start() -> None:
+    env = ExplorationEnv(map_name=SMALL_MAP)
+    env.reset(seed=4)
+    start = env.robot_cell
+    env.reset(seed=9, options={"start": start, "heading": 2})
+    assert env.robot_cell == start and env.heading == 2
+    with pytest.raises(ConfigError, match="start"):
+        env.reset(options={"start": (0, 0)})
+
+
+def test_bad_configuration_and_map_names_are_rejected() -> None:
+    with pytest.raises(ConfigError, match="laser_range"):
+        ExplorationEnv(map_name=SMALL_MAP, laser_range=-1.0)
+    with pytest.raises(ConfigError, match="bogus"):
+        ExplorationEnv(map_name=SMALL_MAP, bogus=1)
+    with pytest.raises(MapError, match="nowhere"):
+        ExplorationEnv(map_name="nowhere")
+    env = ExplorationEnv(map_name=SMALL_MAP)
+    env.reset(seed=0)
+    with pytest.raises(ConfigError, match="action"):
+        env.step(7)
+
+
+def test_narrow_field_of_view_sees_less() -> None:
+    wide = ExplorationEnv(map_name=DEFAULT_MAP)
+    narrow = ExplorationEnv(map_name=DEFAULT_MAP, laser_fov=90.0)
+    _, info_w = wide.reset(seed=0)
+    _, info_n = narrow.reset(seed=0)
+    assert 0 < info_n["new_area"] < info_w["new_area"]
