@@ -1,0 +1,61 @@
+"""Writing episodes to animated GIF or MP4 files, atomically."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from oi.errors import ConfigError
+
+#: Suffixes :func:`write_animation` can write.
+ANIMATION_SUFFIXES: tuple[str, ...] = (".gif", ".mp4")
+
+
+def write_animation(frames: Sequence[np.ndarray], path: str | os.PathLike[str], fps: int) -> None:
+    """Write RGB ``frames`` to ``path`` (``.gif`` via Pillow, ``.mp4`` via ffmpeg).
+
+    The file is written beside its target under a temporary name and renamed onto it, so an
+    interrupted run never leaves half a video.
+
+    Raises:
+        ConfigError: an unsupported suffix, no frames, or ``fps < 1``.
+    """
+    target = Path(path)
+    suffix = target.suffix.lower()
+    if suffix not in ANIMATION_SUFFIXES:
+        raise ConfigError(f"--out {path}: expected a file ending in {' or '.join(ANIMATION_SUFFIXES)}")
+    if not frames:
+        raise ConfigError("no frames to write")
+    if fps < 1:
+        raise ConfigError(f"fps must be >= 1, got {fps}")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent)
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates the file private; give it the usual mode
+    try:
+        if suffix == ".gif":
+            import imageio.v3 as iio
+
+            iio.imwrite(tmp, np.stack(frames), duration=1000.0 / fps, loop=0)
+        else:
+            import imageio.v2 as imageio
+
+            imageio.mimwrite(tmp, [_even(f) for f in frames], fps=fps, format="FFMPEG", macro_block_size=1)
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def _even(frame: np.ndarray) -> np.ndarray:
+    """Pad to even sides (the H.264 encoder needs them) with white."""
+    h, w = frame.shape[:2]
+    return np.pad(frame, ((0, h % 2), (0, w % 2), (0, 0)), constant_values=255)
