@@ -223,3 +223,13 @@ def run_episode(
         success=bool(info["success"]),
         total_reward=total,
     )
+
+
+def run_frontier_episode(
+    env: gym.Env[Any, Any] | ExplorationEnv,
+    *,
+    seed: int | None = None,
+    options: dict[str, Any] | None = None,
+) -> EpisodeResult:
+    """One episode of a fresh :class:`FrontierExplorer` from ``env.reset(seed=seed)``."""
+    return run_episode(env, FrontierExplorer(env), seed=seed, options=options)
