@@ -1,0 +1,168 @@
+"""Map files and generated houses: rasterising, round trips, and clear errors on malformed input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from oi.envs.exploration import BUILTIN_MAPS, DEFAULT_MAP, LARGE_MAP
+from oi.envs.exploration.builtin import builtin_layout
+from oi.envs.exploration.env import ExplorationEnv
+from oi.envs.exploration.floorplan import MAX_MAP_SIDE, HouseLayout, rasterise
+from oi.envs.exploration.formats import (
+    read_houseexpo,
+    read_map_file,
+    read_occupancy_image,
+    read_text_grid,
+    write_houseexpo,
+)
+from oi.envs.exploration.generator import HouseSpec, generate_house
+from oi.envs.exploration.kernels import label_components
+from oi.errors import ConfigError, MapError
+
+
+def _write(tmp_path: Path, name: str, content: object) -> Path:
+    path = tmp_path / name
+    path.write_text(content if isinstance(content, str) else json.dumps(content))
+    return path
+
+
+def test_rasterise_a_worked_square_and_l_shape() -> None:
+    square = HouseLayout(verts=np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float), id="sq")
+    plan = rasterise(square, resolution=4, border=2)
+    assert plan.shape == (8, 8)
+    assert (~plan.occupied).sum() == 16
+    assert not plan.occupied[2:6, 2:6].any() and plan.occupied[:2].all()
+    ell = HouseLayout(verts=np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2]], float), id="ell")
+    plan = rasterise(ell, resolution=8, border=1)
+    assert (~plan.occupied).sum() == 3 * 64  # three square metres
+    assert plan.occupied[1 + 12, 1 + 12]  # the notch is obstacle
+    assert plan.free_area_m2 == pytest.approx(3.0)
+
+
+def test_generated_house_is_deterministic_connected_and_one_contour() -> None:
+    spec = HouseSpec(width=12, height=9, n_rooms=5)
+    a, b = generate_house(spec, 4), generate_house(spec, 4)
+    np.testing.assert_array_equal(a.verts, b.verts)
+    assert not np.array_equal(a.verts, generate_house(spec, 5).verts)
+    assert a.room_num == 5 and "corridor" in a.room_category
+    plan = rasterise(a)
+    _, sizes = label_components(~plan.occupied)
+    assert sizes.size == 1  # one free region: every room reachable through doors
+    assert 0.75 * 12 * 9 < plan.free_area_m2 < 12 * 9
+
+
+def test_houseexpo_round_trip(tmp_path: Path) -> None:
+    layout = builtin_layout(DEFAULT_MAP)
+    path = tmp_path / "apartment.json"
+    write_houseexpo(layout, path)
+    data = json.loads(path.read_text())
+    assert set(data) == {"id", "room_num", "bbox", "room_category", "verts"}
+    back = read_houseexpo(path)
+    np.testing.assert_array_equal(back.verts, layout.verts)
+    assert (back.id, back.room_num, back.bbox) == (layout.id, layout.room_num, layout.bbox)
+    assert back.room_category == layout.room_category
+    np.testing.assert_array_equal(rasterise(back).occupied, rasterise(layout).occupied)
+    env = ExplorationEnv(map_name=str(path))
+    _, info = env.reset(seed=0)
+    assert env.world.plan.shape == rasterise(layout).shape and info["coverage"] > 0
+
+
+def test_png_and_text_grids(tmp_path: Path) -> None:
+    free = np.zeros((30, 40), dtype=bool)
+    free[3:27, 3:37] = True
+    free[3:27, 20] = False
+    free[14:20, 20] = True  # a door
+    Image.fromarray(np.where(free, 255, 0).astype(np.uint8)).save(tmp_path / "m.png")
+    plan = read_occupancy_image(tmp_path / "m.png", border=2)
+    np.testing.assert_array_equal(plan.occupied, np.pad(~free, 2, constant_values=True))
+    text = "\n".join("".join("." if v else "#" for v in row) for row in free) + "\n"
+    (tmp_path / "m.txt").write_text(text)
+    np.testing.assert_array_equal(read_text_grid(tmp_path / "m.txt").occupied, plan.occupied)
+    env = ExplorationEnv(map_name=str(tmp_path / "m.png"))
+    env.reset(seed=1)
+    assert env.world.reachable_free == free.sum()
+
+
+@pytest.mark.parametrize(
+    ("content", "field"),
+    [
+        ("{not json", "not valid JSON"),
+        ([1, 2, 3], "expected a JSON object"),
+        ({"id": "x"}, "'verts' is missing"),
+        ({"verts": "square"}, "'verts' must be a list"),
+        ({"verts": [[0, 0], [1, "a"], [1, 1]]}, "point 1"),
+        ({"verts": [[0, 0], [1, 0], [1, 1, 2]]}, "point 2"),
+        ({"verts": [[0, 0], [1, 0]]}, "at least 3"),
+        ({"verts": [[0, 0], [1, 1], [2, 2]]}, "encloses no free"),
+        ({"verts": [[0, 0], [300, 0], [300, 300], [0, 300]]}, "size limit"),
+        ({"verts": [[0, 0], [1, 0], [1, 1]], "bbox": [0, 1]}, "'bbox'"),
+        ({"verts": [[0, 0], [1, 0], [1, 1]], "room_num": -2}, "'room_num'"),
+        ({"verts": [[0, 0], [1, 0], [1, 1]], "room_category": {"k": [1]}}, "'room_category'"),
+    ],
+)
+def test_malformed_houseexpo_files_name_the_file_and_field(
+    tmp_path: Path, content: object, field: str
+) -> None:
+    path = _write(tmp_path, "bad_map.json", content)
+    with pytest.raises(MapError, match=r"bad_map\.json") as err:
+        read_map_file(path)
+    assert field in str(err.value)
+    with pytest.raises(MapError, match=field.replace("'", ".")):
+        ExplorationEnv(map_name=str(path))
+
+
+def test_size_limit_is_the_documented_one(tmp_path: Path) -> None:
+    side_m = (MAX_MAP_SIDE + 10) / 16
+    path = _write(tmp_path, "huge.json", {"verts": [[0, 0], [side_m, 0], [side_m, 1], [0, 1]]})
+    with pytest.raises(MapError, match=f"huge.json: field 'verts'.*{MAX_MAP_SIDE} pixels"):
+        read_map_file(path)
+
+
+@pytest.mark.parametrize(
+    ("name", "content", "message"),
+    [
+        ("ragged.txt", "....\n...\n", "line 2 has 3 characters"),
+        ("letters.txt", "..#.\n..x.\n", "line 2 column 3"),
+        ("walls.txt", "####\n####\n", "no free pixel"),
+        ("empty.txt", "\n", "empty"),
+        ("fake.png", "not a png", "cannot read the occupancy image"),
+        ("map.yaml", "verts: []", "unknown map format"),
+    ],
+)
+def test_malformed_grid_files(tmp_path: Path, name: str, content: str, message: str) -> None:
+    path = _write(tmp_path, name, content)
+    with pytest.raises(MapError, match=name) as err:
+        read_map_file(path)
+    assert message in str(err.value)
+
+
+def test_missing_file_and_tiny_free_space(tmp_path: Path) -> None:
+    with pytest.raises(MapError, match="no such map file"):
+        read_map_file(tmp_path / "absent.json")
+    path = _write(tmp_path, "closet.json", {"verts": [[0, 0], [0.3, 0], [0.3, 0.3], [0, 0.3]]})
+    with pytest.raises(MapError, match=r"closet\.json.*fits"):
+        ExplorationEnv(map_name=str(path))
+
+
+def test_builtin_maps() -> None:
+    areas = {}
+    for name in BUILTIN_MAPS:
+        plan = rasterise(builtin_layout(name))
+        _, sizes = label_components(~plan.occupied)
+        assert sizes.size == 1, name
+        areas[name] = plan.free_area_m2
+    assert 3.5 < areas[LARGE_MAP] / areas[DEFAULT_MAP] < 4.5
+    with pytest.raises(MapError, match="unknown map 'nope'"):
+        builtin_layout("nope")
+
+
+def test_generator_rejects_bad_specs() -> None:
+    with pytest.raises(ConfigError, match="n_rooms"):
+        generate_house(HouseSpec(n_rooms=0), 0)
+    with pytest.raises(ConfigError, match="smaller than"):
+        generate_house(HouseSpec(width=2, height=2), 0)
