@@ -59,3 +59,27 @@ def test_bad_input_is_one_line_and_exit_code_2(capsys: pytest.CaptureFixture[str
     with pytest.raises(SystemExit) as exit_info:
         main(["explore", "--episodes", "0"])
     assert exit_info.value.code == 2
+
+
+def test_generate_map_writes_a_usable_houseexpo_file(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out, png = tmp_path / "h.json", tmp_path / "h.png"
+    assert main(["generate-map", "--rooms", "4", "--seed", "2", "--out", str(out), "--png", str(png)]) == 0
+    assert "4 rooms" in capsys.readouterr().out
+    assert json.loads(out.read_text())["room_num"] == 4
+    assert main(["explore", "--map", str(out), "--json"]) == 0
+    from_json = json.loads(capsys.readouterr().out)["episodes"][0]
+    assert main(["explore", "--map", str(png), "--json"]) == 0
+    from_png = json.loads(capsys.readouterr().out)["episodes"][0]
+    assert from_json == from_png  # the PNG is the same raster
+    assert main(["generate-map", "--width", "1", "--out", str(out)]) == 2
+
+
+def test_map_names_in_help_match_the_builtin_maps() -> None:
+    from oi.cli.exploration import register  # noqa: F401
+    from oi.envs.exploration import BUILTIN_MAPS, DEFAULT_MAP
+
+    source = Path(__file__).parents[2] / "src" / "oi" / "cli" / "exploration.py"
+    text = source.read_text()
+    assert f"({', '.join(BUILTIN_MAPS)})" in text and f'default="{DEFAULT_MAP}"' in text

@@ -1,5 +1,5 @@
-"""Commands of the exploration concern: ``oi explore``, ``oi bench exploration``,
-``oi render exploration``."""
+"""Commands of the exploration concern: ``oi explore``, ``oi generate-map``,
+``oi bench exploration`` and ``oi render exploration``."""
 
 from __future__ import annotations
 
@@ -28,6 +28,21 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     explore.add_argument("--out", default=None, help="also write the results to this JSON file")
     explore.set_defaults(func=_explore)
 
+    generate = groups["top"].add_parser(
+        "generate-map",
+        help="generate a house floor plan and write it as a HouseExpo JSON file",
+        description="Generate a seeded house (rooms, doors, corridor) and write it in the HouseExpo "
+        "JSON format, usable as --map FILE by every exploration command.",
+    )
+    generate.add_argument("--width", type=_metres, default=12.0, help="outer width, m (12)")
+    generate.add_argument("--height", type=_metres, default=9.0, help="outer height, m (9)")
+    generate.add_argument("--rooms", type=positive_int, default=5, help="rooms, corridor included (5)")
+    generate.add_argument("--no-corridor", action="store_true", help="no corridor strip")
+    generate.add_argument("--seed", type=non_negative_int, default=0, help="seed (0)")
+    generate.add_argument("--out", required=True, help="output .json file")
+    generate.add_argument("--png", default=None, help="also write the rasterised map as a PNG")
+    generate.set_defaults(func=_generate)
+
     bench = groups["bench"].add_parser(
         "exploration",
         help="environment steps per second on small, default and large maps",
@@ -53,18 +68,50 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
 
 
 def _add_episode_arguments(parser: argparse.ArgumentParser) -> None:
-    from oi.envs.exploration.builtin import BUILTIN_MAPS, DEFAULT_MAP
-
+    # The map names are not imported here: building the parser must not load numpy.
     parser.add_argument("--policy", choices=POLICIES, default="frontier", help="policy (frontier)")
     parser.add_argument(
         "--map",
-        default=DEFAULT_MAP,
-        help=f"built-in map ({', '.join(BUILTIN_MAPS)}) or a .json/.png/.txt file ({DEFAULT_MAP})",
+        default="apartment",
+        help="built-in map (studio, apartment, house, office, villa) or a .json/.png/.txt file (apartment)",
     )
     parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of the first episode")
     parser.add_argument(
         "--max-steps", type=positive_int, default=None, help="step cap (the environment's 2000)"
     )
+
+
+def _metres(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a length in metres, got {text!r}") from None
+    if not 0 < value <= 200:
+        raise argparse.ArgumentTypeError(f"expected a length in (0, 200] m, got {value}")
+    return value
+
+
+def _generate(args: argparse.Namespace) -> int:
+    import numpy as np
+    from PIL import Image
+
+    from oi.envs.exploration.floorplan import rasterise
+    from oi.envs.exploration.formats import write_houseexpo
+    from oi.envs.exploration.generator import HouseSpec, generate_house
+    from oi.utils.atomic import atomic_open
+
+    spec = HouseSpec(width=args.width, height=args.height, n_rooms=args.rooms, corridor=not args.no_corridor)
+    layout = generate_house(spec, args.seed, name=f"house-{args.seed}")
+    write_houseexpo(layout, args.out)
+    plan = rasterise(layout)
+    if args.png:
+        with atomic_open(args.png, "wb") as handle:
+            Image.fromarray(np.where(plan.occupied, 0, 255).astype(np.uint8)).save(handle, "PNG")
+    print(
+        f"wrote {args.out}: {layout.room_num} rooms, {len(layout.verts)} contour points, "
+        f"{plan.free_area_m2:.1f} m2 free"
+    )
+    return 0
 
 
 def _make_env(args: argparse.Namespace, render_mode: str | None = None) -> Any:
