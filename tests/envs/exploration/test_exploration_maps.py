@@ -49,7 +49,7 @@ def test_generated_house_is_deterministic_connected_and_one_contour() -> None:
     a, b = generate_house(spec, 4), generate_house(spec, 4)
     np.testing.assert_array_equal(a.verts, b.verts)
     assert not np.array_equal(a.verts, generate_house(spec, 5).verts)
-    assert a.room_num == 5 and "corridor" in a.room_category
+    assert a.room_num == 5 and "hallway" in a.room_category
     plan = rasterise(a)
     _, sizes = label_components(~plan.occupied)
     assert sizes.size == 1  # one free region: every room reachable through doors

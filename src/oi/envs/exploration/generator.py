@@ -19,7 +19,8 @@ from oi.errors import ConfigError
 #: Side of the construction grid, in metres: every coordinate of a generated house is a multiple.
 CELL: float = 0.1
 
-_ROOM_TYPES = ("bedroom", "kitchen", "bathroom", "dining_room", "office", "storage", "bedroom")
+#: Room types written to ``room_category``, from the HouseExpo vocabulary.
+_ROOM_TYPES = ("bedroom", "kitchen", "bathroom", "dining_room", "office", "bedroom", "bathroom")
 
 
 @dataclass(frozen=True)
@@ -86,7 +87,8 @@ def generate_house(spec: HouseSpec, seed: int, *, name: str | None = None) -> Ho
     verts = _trace_contour(free) * CELL
     categories: dict[str, list[list[float]]] = {}
     for rect, kind in zip(rooms, kinds, strict=True):
-        categories.setdefault(kind, []).append([round(v * CELL, 6) for v in rect])
+        category = "hallway" if kind == "corridor" else kind  # HouseExpo's name for it
+        categories.setdefault(category, []).append([round(v * CELL, 6) for v in rect])
     w, h = _cells(spec.width), _cells(spec.height)
     return HouseLayout(
         verts=verts,

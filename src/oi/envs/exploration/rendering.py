@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from oi.envs.exploration.constants import FREE, OBSTACLE, UNKNOWN
+from oi.envs.exploration.constants import FREE, OBSTACLE
 from oi.planning.bfs import MOVES
 
 if TYPE_CHECKING:
@@ -38,7 +38,7 @@ def render_frame(env: ExplorationEnv, scale: int = 2) -> np.ndarray:
     frame[~occupied] = COLOURS["unseen_free"]
     frame[occupied] = COLOURS["unseen_obstacle"]
     frame[known == FREE] = COLOURS["known_free"]
-    frame[(known == OBSTACLE) & (known != UNKNOWN)] = COLOURS["known_obstacle"]
+    frame[known == OBSTACLE] = COLOURS["known_obstacle"]
     path = env.path
     for (r0, c0), (r1, c1) in itertools.pairwise(path):
         frame[min(r0, r1) : max(r0, r1) + 1, min(c0, c1) : max(c0, c1) + 1] = COLOURS["path"]
