@@ -5,7 +5,9 @@ It repeatedly
 
 1. finds the frontiers, known free pixels next to unknown ones (:mod:`oi.planning.frontier`);
 2. builds the robot's pose lattice on the known map, where a move is allowed only if the swept
-   disk stays on known free space (:mod:`oi.planning.lattice`), so it never collides;
+   disk stays on known free space or on ground the robot has already covered
+   (:mod:`oi.planning.lattice`), and the moves from where it stands are those its obstacle
+   sensing allows (``info["action_mask"]``), so it never collides, even with a narrow laser;
 3. takes as goal the nearest lattice pose (by path length, a breadth-first search) that has a
    frontier pixel within ``goal_radius`` pixels and has not been a goal before;
 4. plans a path there with A* (:mod:`oi.planning.astar`) and follows it, re-planning when the goal
@@ -84,6 +86,8 @@ class FrontierExplorer:
         self._plan: list[int] = []
         self._goal: tuple[int, int] | None = None
         self._tried: set[tuple[int, int]] = set()
+        self._traversed = np.zeros(self.env.world.plan.shape, dtype=bool)
+        self._last_cell: tuple[int, int] | None = None
         self._episode = -2
 
     def reset(self) -> None:
@@ -92,6 +96,8 @@ class FrontierExplorer:
         self._plan = []
         self._goal = None
         self._tried = set()
+        self._traversed = np.zeros(self.env.world.plan.shape, dtype=bool)
+        self._last_cell = None
         self._episode = self.env.episode_index
 
     def act(self, observation: Any, info: dict[str, Any]) -> int:
@@ -99,14 +105,26 @@ class FrontierExplorer:
         if self._episode != self.env.episode_index:
             self.reset()
         mask = info["action_mask"]
+        self._cover(self.env.robot_cell)
         if not (self._plan and mask[self._plan[0]] and self._goal_is_useful()):
-            self._replan()
+            self._replan(mask)
         if self._plan and mask[self._plan[0]]:
             return self._plan.pop(0)
         free = np.flatnonzero(mask)
         return int(free[0]) if free.size else 0
 
     __call__ = act
+
+    def _cover(self, cell: tuple[int, int]) -> None:
+        """Mark the ground the robot's disk has swept since the last call as free."""
+        last = self._last_cell if self._last_cell is not None else cell
+        self._last_cell = cell
+        rows = np.linspace(last[0], cell[0], abs(cell[0] - last[0]) + abs(cell[1] - last[1]) + 1)
+        cols = np.linspace(last[1], cell[1], rows.size)
+        footprint = self.env.world.footprint
+        r = (rows.astype(np.int64)[:, None] + footprint[None, :, 0]).ravel()
+        c = (cols.astype(np.int64)[:, None] + footprint[None, :, 1]).ravel()
+        self._traversed[r, c] = True
 
     def _goal_is_useful(self) -> bool:
         if self._goal is None:
@@ -117,7 +135,7 @@ class FrontierExplorer:
         window = known[max(r - k, 0) : r + k + 1, max(c - k, 0) : c + k + 1]
         return bool(frontier_cells(window == FREE, window == UNKNOWN).any())
 
-    def _replan(self) -> None:
+    def _replan(self, mask: np.ndarray) -> None:
         env = self.env
         here = env.robot_cell
         self._tried.add(here)
@@ -128,8 +146,10 @@ class FrontierExplorer:
         if not frontier.any():
             self.done = True
             return
-        lattice = pose_lattice(known != FREE, env.world.footprint, here, env.step_pixels)
+        blocked = (known != FREE) & ~self._traversed
+        lattice = pose_lattice(blocked, env.world.footprint, here, env.step_pixels)
         start = lattice.node_of(here)
+        _sense_moves(lattice, start, mask)
         candidate = _nodes_near(lattice, frontier, self.goal_radius)
         tried = np.array(sorted(self._tried), dtype=np.int64).reshape(-1, 2)
         dr = tried[:, 0] - lattice.origin[0]
@@ -150,6 +170,17 @@ class FrontierExplorer:
         self._goal = lattice.cell_of(goal_node)
         self._tried.add(self._goal)
         self._plan = path_to_actions(path)
+
+
+def _sense_moves(lattice: PoseLattice, node: tuple[int, int], mask: np.ndarray) -> None:
+    """Moves from ``node`` (and back) are what the obstacle sensing says, known map or not."""
+    h, w = lattice.safe.shape
+    i, j = node
+    for m, (dr, dc, back) in enumerate(((-1, 0, 1), (1, 0, 0), (0, -1, 3), (0, 1, 2))):
+        ok = bool(mask[m]) and 0 <= i + dr < h and 0 <= j + dc < w
+        lattice.moves[m, i, j] = ok
+        if 0 <= i + dr < h and 0 <= j + dc < w:
+            lattice.moves[back, i + dr, j + dc] = ok
 
 
 def _nodes_near(lattice: PoseLattice, mask: np.ndarray, radius: int) -> np.ndarray:

@@ -77,7 +77,7 @@ def test_rewards_add_up_to_area_seen_plus_penalties() -> None:
     env = ExplorationEnv(map_name=SMALL_MAP, **cfg)
     _, rewards, infos = _rollout(env, seed=3, n=3000)
     first, last = infos[0], infos[-1]
-    reachable = env.world.reachable_free
+    reachable = env.reachable_free
     seen_after_reset = round(first["coverage"] * reachable)
     seen_total = round(last["coverage"] * reachable)
     assert seen_total - seen_after_reset == sum(i["new_area"] for i in infos[1:])

@@ -85,7 +85,8 @@ def test_png_and_text_grids(tmp_path: Path) -> None:
     np.testing.assert_array_equal(read_text_grid(tmp_path / "m.txt").occupied, plan.occupied)
     env = ExplorationEnv(map_name=str(tmp_path / "m.png"))
     env.reset(seed=1)
-    assert env.world.reachable_free == free.sum()
+    assert env.world.free_region == free.sum()
+    assert 0.9 * free.sum() < env.reachable_free <= free.sum()
 
 
 @pytest.mark.parametrize(

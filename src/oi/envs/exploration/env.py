@@ -71,7 +71,8 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
         cfg = self.config
         self.map_name = str(map_name)
         self.world: World = load_world(map_name, cfg.resolution, cfg.radius_pixels, cfg.step_pixels)
-        self._tree = build_ray_tree(cfg.range_pixels, cfg.laser_fov, cfg.laser_resolution)
+        self._laser = (cfg.range_pixels, cfg.laser_fov, cfg.laser_resolution)
+        self._tree = build_ray_tree(*self._laser)
         self._step_pixels = cfg.step_pixels
         body = disk_offsets(cfg.radius_pixels)
         self._body_row = np.ascontiguousarray(body[:, 0])
@@ -85,6 +86,7 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
         self._state = np.zeros(3, dtype=np.int64)
         self._mask = np.zeros(4, dtype=np.bool_)
         self._seen_free = 0
+        self._reachable = 1
         self._steps = 0
         self._collisions = 0
         self._moves = 0
@@ -120,6 +122,7 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
         obs = np.empty((PATCH_SIZE, PATCH_SIZE), dtype=np.uint8)
         _, new = self._advance(-1, obs)
         self._seen_free = int(new)
+        self._reachable = self.world.seeable_free(row, col, self._tree, self._laser)
         return obs, self._info(int(new), False)
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
@@ -167,7 +170,17 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
     @property
     def coverage(self) -> float:
         """Fraction of the reachable free area seen so far."""
-        return self._seen_free / self.world.reachable_free
+        return self._seen_free / self._reachable
+
+    @property
+    def reachable_free(self) -> int:
+        """Free pixels the laser can see from the poses reachable from this episode's start.
+
+        The robot moves on the lattice of whole steps through its start pose; this is the union
+        of what the laser sees from every pose of that lattice it can reach (from every heading
+        when the field of view is narrow), the area coverage is measured against.
+        """
+        return self._reachable
 
     @property
     def known_map(self) -> np.ndarray:

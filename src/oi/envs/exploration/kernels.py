@@ -141,3 +141,61 @@ def label_components(free):  # type: ignore[no-untyped-def]
         sizes.append(size)
         n += 1
     return labels, np.array(sizes, dtype=np.int64)
+
+
+@njit(cache=True)
+def lattice_view(  # type: ignore[no-untyped-def]
+    occupied, pose_free, d_row, d_col, skip, bounds, row, col, step, all_headings, labels, label
+):
+    """Free pixels the laser can see from any pose reachable from ``(row, col)`` (run per map).
+
+    Breadth-first search over the poses the robot can reach by collision-free moves of ``step``
+    pixels (its pose lattice), scanning from each (from every heading if ``all_headings``).
+
+    Args:
+        occupied, pose_free: As in :func:`advance`.
+        d_row, d_col, skip, bounds: The ray tree.
+        row, col: The start pose (padded pixels).
+        step: Move length in pixels.
+        all_headings: Scan with the tree of each of the four headings (narrow field of view).
+        labels: ``int64[h, w]`` lattice-node labels of this lattice (``-1``: not yet visited),
+            node ``(i, j)`` being pixel ``(row % step + i * step, col % step + j * step)``;
+            the nodes reached are set to ``label``.
+        label: The label of this component.
+
+    Returns:
+        The number of distinct free pixels seen.
+    """
+    h, w = occupied.shape
+    seen = np.full((h, w), UNKNOWN, dtype=np.uint8)
+    r0 = row % step
+    c0 = col % step
+    queue = np.empty(labels.shape[0] * labels.shape[1], dtype=np.int64)
+    lw = labels.shape[1]
+    i0, j0 = (row - r0) // step, (col - c0) // step
+    labels[i0, j0] = label
+    queue[0] = i0 * lw + j0
+    head, tail = 0, 1
+    total = 0
+    n_headings = 4 if all_headings else 1
+    while head < tail:
+        node = queue[head]
+        head += 1
+        i, j = node // lw, node % lw
+        r, c = r0 + i * step, c0 + j * step
+        for hd in range(n_headings):
+            total += scan(occupied, seen, r, c, d_row, d_col, skip, bounds[hd, 0], bounds[hd, 1])
+        for m in range(4):
+            ni, nj = i + _MOVE_ROW[m], j + _MOVE_COL[m]
+            if ni < 0 or nj < 0 or ni >= labels.shape[0] or nj >= lw or labels[ni, nj] >= 0:
+                continue
+            ok = True
+            for k in range(1, step + 1):
+                if not pose_free[r + k * _MOVE_ROW[m], c + k * _MOVE_COL[m]]:
+                    ok = False
+                    break
+            if ok:
+                labels[ni, nj] = label
+                queue[tail] = ni * lw + nj
+                tail += 1
+    return total

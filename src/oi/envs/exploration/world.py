@@ -10,7 +10,7 @@ observation shows obstacle.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 
@@ -20,7 +20,8 @@ from oi.envs.exploration.builtin import BUILTIN_SPECS, builtin_layout
 from oi.envs.exploration.constants import OBSTACLE, PATCH_SIZE, UNKNOWN
 from oi.envs.exploration.floorplan import FloorPlan, rasterise
 from oi.envs.exploration.formats import read_map_file
-from oi.envs.exploration.kernels import label_components
+from oi.envs.exploration.kernels import label_components, lattice_view
+from oi.envs.exploration.raycast import RayTree
 from oi.errors import MapError
 
 
@@ -37,9 +38,9 @@ class World:
             map, ``OBSTACLE`` in the margin.
         start_cells: ``int64[K]``: flat indices (padded) of the start poses: every pixel of the
             largest 4-connected region where the robot fits.
-        reachable_free: Free pixels in the 4-connected free region that holds the start poses: the
-            area coverage is measured against.
+        free_region: Free pixels in the 4-connected free region that holds the start poses.
         footprint: ``int64[n, 2]``: pixel offsets covered by the robot's disk.
+        step_pixels: Move length the world was prepared for.
     """
 
     plan: FloorPlan
@@ -48,8 +49,51 @@ class World:
     pose_free: np.ndarray
     known_template: np.ndarray
     start_cells: np.ndarray
-    reachable_free: int
+    free_region: int
     footprint: np.ndarray
+    step_pixels: int
+    _views: dict[tuple[object, ...], tuple[np.ndarray, list[int]]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
+
+    def seeable_free(self, row: int, col: int, tree: RayTree, laser: tuple[float, float, float]) -> int:
+        """Free pixels the laser can see from the poses reachable from padded pixel ``(row, col)``.
+
+        This is the area coverage is measured against: what an explorer could see at all, given
+        that the robot moves on the lattice of whole steps through its start. It is computed once
+        per lattice component (a breadth-first search that scans from every pose) and cached.
+
+        Args:
+            row, col: The start pose (padded pixels).
+            tree: The ray tree of the laser.
+            laser: ``(range_pixels, fov_degrees, resolution_degrees)`` of ``tree`` (cache key).
+        """
+        step = self.step_pixels
+        all_headings = laser[1] < 360.0
+        key = (row % step, col % step, *laser)
+        if key not in self._views:
+            h, w = self.padded_shape
+            shape = ((h - key[0] + step - 1) // step, (w - key[1] + step - 1) // step)
+            self._views[key] = (np.full(shape, -1, dtype=np.int64), [])
+        labels, counts = self._views[key]
+        i, j = (row - key[0]) // step, (col - key[1]) // step
+        if labels[i, j] < 0:
+            count = lattice_view(
+                self.occupied,
+                self.pose_free,
+                tree.d_row,
+                tree.d_col,
+                tree.skip,
+                tree.bounds,
+                row,
+                col,
+                step,
+                all_headings,
+                labels,
+                len(counts),
+            )
+            counts.append(int(count))
+        return counts[int(labels[i, j])]
 
     @property
     def padded_shape(self) -> tuple[int, int]:
@@ -116,9 +160,9 @@ def _load_world(name: str, stamp: float, resolution: float, radius_pixels: float
     largest = int(np.argmax(sizes))
     start_cells = np.flatnonzero(labels.ravel() == largest).astype(np.int64)
     free_labels, free_sizes = label_components(~occupied)
-    reachable = int(free_sizes[free_labels.ravel()[start_cells[0]]])
+    region = int(free_sizes[free_labels.ravel()[start_cells[0]]])
     known = np.full(occupied.shape, OBSTACLE, dtype=np.uint8)
     known[margin:-margin, margin:-margin] = UNKNOWN
     for array in (occupied, pose_free, known, start_cells, footprint):
         array.setflags(write=False)
-    return World(plan, margin, occupied, pose_free, known, start_cells, reachable, footprint)
+    return World(plan, margin, occupied, pose_free, known, start_cells, region, footprint, step_pixels)
