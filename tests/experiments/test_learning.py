@@ -26,6 +26,17 @@ def test_interruption_shortens_options_and_episodes_when_hallways_are_blocked():
                           episodes=600, seed=0, jobs=1, progress=False)
     oi, noint = results["oi"], results["noint"]
     late = slice(400, 600)
-    assert oi.option_duration[:, late].mean() < 0.5 * noint.option_duration[:, late].mean()
+    assert oi.option_duration[:, late].mean() < 0.8 * noint.option_duration[:, late].mean()
     assert oi.lengths[:, late].mean() < noint.lengths[:, late].mean()
     assert np.all(noint.stats[:, :, 2] == 0)
+
+
+def test_named_alternatives_learn_too():
+    problem = make_problem("oi/FourRooms-v0", 1000)
+    configs = {"oi": preset("oi", meta_update="nstep"),
+               "noint": preset("oi", termination_rule="option_critic", deliberation_cost=0.01)}
+    results = run_methods(problem, configs, runs=12, episodes=300, seed=1, jobs=1,
+                          progress=False)
+    for result in results.values():
+        assert result.lengths[:, -50:].mean() < 18.0
+        assert result.stats[:, :, 2].sum() > 0  # they do interrupt

@@ -66,9 +66,9 @@ class OptionInterruptionConfig:
     """
 
     method: ClassVar[str] = "oi"
-    lr_meta: float = 0.1
-    lr_termination: float = 0.5
-    lr_critic: float = 0.5
+    lr_meta: float = 20.0
+    lr_termination: float = 10.0
+    lr_critic: float = 0.25
     gamma: float = 0.99
     temperature: float = 1.0
     interruption: bool = True
@@ -108,10 +108,10 @@ class OptionCriticConfig:
     method: ClassVar[str] = "oc"
     n_options: int = 4
     lr_critic: float = 0.5
-    lr_intra: float = 0.25
-    lr_termination: float = 0.25
+    lr_intra: float = 10.0
+    lr_termination: float = 5.0
     gamma: float = 0.99
-    temperature: float = 0.01
+    temperature: float = 0.001
     intra_temperature: float = 1.0
     deliberation_cost: float = 0.0
 
@@ -137,7 +137,7 @@ class ActorCriticConfig:
     """
 
     method: ClassVar[str] = "ac"
-    lr_policy: float = 0.5
+    lr_policy: float = 5.0
     lr_critic: float = 0.5
     gamma: float = 0.99
     temperature: float = 1.0
@@ -168,7 +168,12 @@ METHOD_LABELS = {
 
 #: Named presets: method -> field overrides of the class defaults.
 PRESETS: dict[str, dict[str, dict[str, Any]]] = {
-    "fourrooms": {"ac": {}, "oc": {}, "oi": {}, "noint": {"interruption": False}},
+    "fourrooms": {
+        "ac": {},
+        "oc": {},
+        "oi": {},
+        "noint": {"interruption": False, "lr_critic": 0.1},
+    },
 }
 
 

@@ -61,7 +61,7 @@ def save_diagnostics_figure(path: str | os.PathLike[str], layout: GridLayout,
     """Termination heatmaps per option (``termination[option, cell]`` where available) and the
     greedy meta-policy as arrows (``greedy_action[cell]``, a move index or -1)."""
     k = len(option_names)
-    fig, axes = plt.subplots(1, k + 1, figsize=(3.2 * (k + 1), 3.4))
+    fig, axes = plt.subplots(1, k + 1, figsize=(2.9 * (k + 1) + 1.0, 3.2), layout="constrained")
     walls = np.where(layout.free, np.nan, 1.0)
     for w, ax in enumerate(axes[:k]):
         img = cell_image(layout, termination[w], available[w])
