@@ -172,7 +172,8 @@ def _bench(args: argparse.Namespace) -> int:
     for name, row in report["maps"].items():
         print(
             f"{name:>8} {row['map']:>10} {row['free_area_m2']:7.1f} m2  "
-            f"{row['steps_per_second']:9.0f} steps/s  {row['microseconds_per_step']:6.1f} us/step"
+            f"{row['steps_per_second']:9.0f} steps/s  {row['microseconds_per_step']:6.1f} us/step  "
+            f"{row['milliseconds_per_reset']:6.2f} ms/reset"
         )
     print(f"large / default time per step: {report['large_over_default_time_per_step']:.2f}")
     return 0

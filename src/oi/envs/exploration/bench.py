@@ -12,10 +12,13 @@ from oi.envs.exploration.env import ExplorationEnv
 
 
 def steps_per_second(map_name: str, steps: int, seed: int = 0, **config: Any) -> dict[str, Any]:
-    """Time ``steps`` environment steps of random collision-free moves (resets included).
+    """Time ``steps`` environment steps of random collision-free moves.
 
     The policy draws a random move and, if it is blocked, takes the next free one in action order,
-    so nearly every step moves and scans, the expensive case.
+    so nearly every step moves and scans, the expensive case. Steps and resets are timed apart:
+    a reset copies the known map and, the first time a start falls in a new lattice component,
+    computes the area the laser can see from it (cached afterwards), so its cost does grow with
+    the map, once per episode.
     """
     env = ExplorationEnv(map_name=map_name, **config)
     rng = np.random.default_rng(seed)
@@ -25,7 +28,9 @@ def steps_per_second(map_name: str, steps: int, seed: int = 0, **config: Any) ->
         _, _, terminated, truncated, info = env.step(int(np.flatnonzero(info["action_mask"])[0]))
     _, info = env.reset(seed=seed)
     moves = 0
-    start = time.perf_counter()
+    resets: list[float] = []
+    clock = time.perf_counter
+    start = clock()
     for a in draws:
         mask = info["action_mask"]
         if not mask[a]:
@@ -33,8 +38,10 @@ def steps_per_second(map_name: str, steps: int, seed: int = 0, **config: Any) ->
         _, _, terminated, truncated, info = env.step(a)
         moves += not info["collided"]
         if terminated or truncated:
+            began = clock()
             _, info = env.reset()
-    elapsed = time.perf_counter() - start
+            resets.append(clock() - began)
+    elapsed = clock() - start - sum(resets)
     return {
         "map": map_name,
         "map_pixels": list(env.world.plan.shape),
@@ -44,6 +51,9 @@ def steps_per_second(map_name: str, steps: int, seed: int = 0, **config: Any) ->
         "seconds": round(elapsed, 4),
         "steps_per_second": round(steps / elapsed, 1),
         "microseconds_per_step": round(1e6 * elapsed / steps, 2),
+        "resets": len(resets),
+        "milliseconds_per_reset": round(1e3 * sum(resets) / max(len(resets), 1), 3),
+        "steps_per_second_with_resets": round(steps / (elapsed + sum(resets)), 1),
     }
 
 
