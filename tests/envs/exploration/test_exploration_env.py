@@ -176,3 +176,44 @@ def test_narrow_field_of_view_sees_less() -> None:
     _, info_w = wide.reset(seed=0)
     _, info_n = narrow.reset(seed=0)
     assert 0 < info_n["new_area"] < info_w["new_area"]
+
+
+def test_observation_is_the_known_map_around_the_robot() -> None:
+    env = ExplorationEnv(map_name=SMALL_MAP)
+    env.reset(seed=0)
+    start = next(
+        (r, c)
+        for r in range(env.world.plan.shape[0])
+        for c in range(env.world.plan.shape[1])
+        if env.world.pose_free[r + env.world.margin, c + env.world.margin]
+    )  # the top-left-most pose: the patch reaches beyond the map's top and left edges
+    obs, _ = env.reset(seed=0, options={"start": start, "heading": 3})
+    row, col = start
+    assert row < 40 and col < 40
+    np.testing.assert_array_equal(obs[: 40 - row], OBSTACLE)  # above the map
+    np.testing.assert_array_equal(obs[:, : 40 - col], OBSTACLE)  # left of the map
+    known = env.known_map
+    patch = obs[40 - row :, 40 - col :]
+    crop = known[: patch.shape[0], : patch.shape[1]]
+    marker = np.isin(patch, (ROBOT, ROBOT_HEADING))
+    np.testing.assert_array_equal(patch[~marker], crop[~marker])
+    assert marker.sum() == len(env.world.footprint)
+    assert (obs[40, 40:44] == ROBOT_HEADING).all()  # heading right
+    assert UNKNOWN in obs and FREE in obs
+
+
+def test_rendered_frame_shows_map_path_and_robot() -> None:
+    from oi.envs.exploration.rendering import COLOURS
+
+    env = ExplorationEnv(map_name=SMALL_MAP, render_mode="rgb_array")
+    _, info = env.reset(seed=1)
+    for _ in range(6):
+        _, _, _, _, info = env.step(int(np.flatnonzero(info["action_mask"])[0]))
+    frame = env.render()
+    h, w = env.world.plan.shape
+    assert frame.shape == (2 * h, 2 * w, 3)
+    colours = {tuple(c) for c in frame.reshape(-1, 3)}
+    for name in ("unseen_obstacle", "known_free", "known_obstacle", "path", "robot", "heading"):
+        assert COLOURS[name] in colours, name
+    row, col = env.robot_cell
+    assert tuple(frame[2 * row, 2 * col]) == COLOURS["heading"]
