@@ -73,7 +73,7 @@ class FrontierExplorer:
             default half the laser range.
     """
 
-    def __init__(self, env: gym.Env[Any, Any] | ExplorationEnv, goal_radius: int | None = None):
+    def __init__(self, env: gym.Env[Any, Any] | ExplorationEnv, goal_radius: int | None = None) -> None:
         base = env.unwrapped if isinstance(env, gym.Env) else env
         if not isinstance(base, ExplorationEnv):
             raise ConfigError(f"FrontierExplorer needs an ExplorationEnv, got {type(base).__name__}")

@@ -6,7 +6,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from oi.envs.exploration.floorplan import DEFAULT_RESOLUTION
+from oi.envs.exploration.floorplan import DEFAULT_RESOLUTION, RESOLUTION_RANGE
 from oi.errors import ConfigError
 
 
@@ -54,7 +54,8 @@ class ExplorationConfig:
                 raise ConfigError(f"{name} must be a number, got {value!r}")
             if not math.isfinite(value):
                 raise ConfigError(f"{name} must be finite, got {value!r}")
-        _check(2.0 <= self.resolution <= 64.0, "resolution", self.resolution, "in [2, 64] px/m")
+        lo, hi = RESOLUTION_RANGE
+        _check(lo <= self.resolution <= hi, "resolution", self.resolution, f"in [{lo:g}, {hi:g}] px/m")
         _check(self.robot_radius > 0, "robot_radius", self.robot_radius, "> 0 m")
         _check(self.step_length > 0, "step_length", self.step_length, "> 0 m")
         _check(self.step_pixels >= 1, "step_length", self.step_length, "at least one pixel")

@@ -27,6 +27,8 @@ DEFAULT_RESOLUTION: float = 16.0
 DEFAULT_BORDER: int = 2
 #: Largest raster side accepted, in pixels (border included): 4096 px is 256 m at 16 px/m.
 MAX_MAP_SIDE: int = 4096
+#: Coarsest and finest raster resolutions accepted, pixels per metre.
+RESOLUTION_RANGE: tuple[float, float] = (2.0, 64.0)
 
 
 @dataclass(frozen=True)

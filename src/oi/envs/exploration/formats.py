@@ -28,6 +28,7 @@ from oi.envs.exploration.floorplan import (
     DEFAULT_BORDER,
     DEFAULT_RESOLUTION,
     MAX_MAP_SIDE,
+    RESOLUTION_RANGE,
     FloorPlan,
     HouseLayout,
     check_raster_size,
@@ -201,8 +202,8 @@ def _points(value: Any, where: str) -> np.ndarray:
         raise MapError(f"{where}: field 'verts' has {len(value)} point(s); a contour needs at least 3")
     verts = np.asarray(value, dtype=np.float64)
     extent = verts.max(axis=0) - verts.min(axis=0)
-    limit_m = MAX_MAP_SIDE / DEFAULT_RESOLUTION
-    if extent.max() > 4 * limit_m:
+    limit_m = MAX_MAP_SIDE / RESOLUTION_RANGE[0]  # no accepted resolution fits a larger map
+    if extent.max() > limit_m:
         raise MapError(
             f"{where}: field 'verts' spans {extent.max():g} m; beyond any raster within the size "
             f"limit of {MAX_MAP_SIDE} pixels per side"
