@@ -1,9 +1,273 @@
-"""Commands of the deep concern (filled in by its module owner)."""
+"""Commands of the deep concern: ``oi train exploration``, ``oi eval``, ``oi reproduce
+exploration`` and ``oi bench train``. Torch is imported inside the commands only."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
+from typing import Any
+
+from oi.cli.common import add_run_arguments, non_negative_int, positive_int
+
+
+def _quiet_openmp() -> None:
+    """Let idle OpenMP threads sleep rather than spin (set before torch is first imported).
+
+    On a loaded machine spinning threads steal the cores the busy ones need; ``PASSIVE`` keeps
+    a two-thread learner from collapsing (60 instead of 900 frames/s measured here).
+    """
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {value}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {value}")
+    return value
+
+
+def _add_env_arguments(parser: argparse.ArgumentParser, *, workers: int = 16) -> None:
+    parser.add_argument(
+        "--map", dest="map_name", default="default", help="built-in map name or map file (default)"
+    )
+    parser.add_argument(
+        "--max-episode-steps", type=positive_int, default=1000, help="episode step cap (1000)"
+    )
+    parser.add_argument("--workers", type=positive_int, default=workers, help=f"parallel workers ({workers})")
+    parser.add_argument(
+        "--mode",
+        choices=("async", "sync"),
+        default="sync",
+        help="async: A3C worker processes (the paper); sync: batched A2C (faster on CPUs)",
+    )
+    parser.add_argument("--device", default="cpu", help="cpu or cuda (sync mode) (cpu)")
+    parser.add_argument(
+        "--threads", type=non_negative_int, default=0, help="torch threads in sync mode (all)"
+    )
+
+
+def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
+    p = groups["train"].add_parser(
+        "exploration",
+        help="train Option-Interruption or AC on indoor exploration (Sec. IV-B)",
+        description="Train the paper's CNN with A3C/A2C on the exploration environment.",
+    )
+    p.add_argument("--agent", choices=("oi", "ac"), default="oi", help="oi or ac (oi)")
+    _add_env_arguments(p)
+    p.add_argument("--frames", type=non_negative_int, default=200_000, help="total frames (200000)")
+    p.add_argument(
+        "--episodes-per-worker",
+        type=non_negative_int,
+        default=0,
+        help="stop once every worker finished this many episodes (0: off)",
+    )
+    p.add_argument("--seed", type=non_negative_int, default=0, help="master seed (0)")
+    p.add_argument("--out", default="runs", help="parent folder of run folders (runs)")
+    p.add_argument("--checkpoint-every", type=positive_int, default=500, help="updates between checkpoints")
+    p.add_argument("--log-every", type=positive_int, default=10, help="updates between scalars")
+    p.add_argument("--rollout-steps", type=positive_int, default=None, help="t_max (5)")
+    p.add_argument("--lr", type=_positive_float, default=None, help="Adam step size (2.5e-4)")
+    p.add_argument("--gamma", type=_non_negative_float, default=None, help="discount (0.99)")
+    p.add_argument("--entropy-coef", type=_non_negative_float, default=None, help="(0.01)")
+    p.add_argument("--value-coef", type=_non_negative_float, default=None, help="(0.5)")
+    p.add_argument("--max-grad-norm", type=_non_negative_float, default=None, help="clip, 0 = off (0.5)")
+    p.add_argument("--option-mode", choices=("straight", "one_step"), default=None, help="oi only (straight)")
+    p.add_argument("--termination-coef", type=_non_negative_float, default=None, help="oi only (1.0)")
+    p.add_argument("--resume", metavar="RUN_DIR", default=None, help="continue a run folder")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_train)
+
+
+_AGENT_FLAGS = {
+    "rollout_steps": "rollout_steps",
+    "lr": "learning_rate",
+    "gamma": "gamma",
+    "entropy_coef": "entropy_coef",
+    "value_coef": "value_coef",
+    "max_grad_norm": "max_grad_norm",
+    "option_mode": "option_mode",
+    "termination_coef": "termination_coef",
+}
+
+
+def _train(args: argparse.Namespace) -> int:
+    _quiet_openmp()
+    from oi.deep.config import RunConfig, agent_config
+    from oi.deep.train import resume, train
+    from oi.errors import ConfigError
+
+    if args.resume is not None:
+        folder, counters = resume(args.resume, show_progress=not args.no_progress)
+    else:
+        fields = {_AGENT_FLAGS[k]: getattr(args, k) for k in _AGENT_FLAGS if getattr(args, k) is not None}
+        if args.agent == "ac":
+            for flag in ("option_mode", "termination_coef"):
+                if flag in fields:
+                    raise ConfigError(f"--{flag.replace('_', '-')} is a setting of --agent oi, not of 'ac'")
+        agent = agent_config(args.agent, **fields)
+        run = RunConfig(
+            map_name=args.map_name,
+            max_episode_steps=args.max_episode_steps,
+            workers=args.workers,
+            mode=args.mode,
+            total_frames=args.frames,
+            episodes_per_worker=args.episodes_per_worker,
+            seed=args.seed,
+            device=args.device,
+            checkpoint_every=args.checkpoint_every,
+            log_every=args.log_every,
+            threads=args.threads,
+        )
+        folder, counters = train(agent, run, args.out, show_progress=not args.no_progress)
+    print(
+        f"run {folder.path}: {counters['frames']} frames, {counters['updates']} updates, "
+        f"{counters['fps']:.0f} frames/s"
+    )
+    return 0
+
+
+def _eval_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
+    p = groups["top"].add_parser(
+        "eval",
+        help="evaluate a trained exploration run greedily, against the frontier explorer",
+        description="Load RUN_DIR's checkpoint (weights only) and run the greedy policy.",
+    )
+    p.add_argument("run_dir", metavar="RUN_DIR", help="a run folder of `oi train exploration`")
+    p.add_argument("--episodes", type=positive_int, default=5, help="evaluation episodes (5)")
+    p.add_argument("--seed", type=non_negative_int, default=10_000, help="first start seed")
+    p.add_argument("--max-episode-steps", type=positive_int, default=None, help="(the run's)")
+    p.add_argument("--no-frontier", action="store_true", help="skip the frontier explorer")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.set_defaults(func=_eval)
+
+
+def _format_summary(name: str, s: dict[str, Any]) -> str:
+    steps = s["mean_steps_to_threshold"]
+    steps_text = f"{steps:.0f}" if steps is not None else "-"
+    return (
+        f"{name:<10} success {s['success_rate']:.0%}  steps to threshold {steps_text}  "
+        f"path {s['mean_path_length']:.1f}  collisions {s['mean_collisions']:.1f}  "
+        f"coverage {s['mean_coverage']:.2f}"
+    )
+
+
+def _eval(args: argparse.Namespace) -> int:
+    _quiet_openmp()
+    from oi.deep.evaluate import evaluate_run
+
+    result = evaluate_run(
+        args.run_dir,
+        episodes=args.episodes,
+        seed=args.seed,
+        frontier=not args.no_frontier,
+        max_episode_steps=args.max_episode_steps,
+    )
+    if args.json:
+        print(json.dumps(result, indent=2, sort_keys=True))
+        return 0
+    print(_format_summary(result["agent"], result["summary"]))
+    if result["frontier"] is not None:
+        print(_format_summary("frontier", result["frontier"]["summary"]))
+    return 0
+
+
+def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
+    p = groups["reproduce"].add_parser(
+        "exploration",
+        help="Fig. 6: average episode length of Option-Interruption and AC",
+        description="Train OI and AC on one map; write fig6.png, curves.csv and fig6.json.",
+    )
+    add_run_arguments(p, runs=1, episodes=30, out="results/fig6")
+    _add_env_arguments(p)
+    p.add_argument(
+        "--paper",
+        action="store_true",
+        help="the paper's setting: A3C (--mode async), 16 workers, 100 episodes per worker",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_reproduce)
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    _quiet_openmp()
+    from oi.deep.fig6 import Fig6Config, reproduce_fig6
+
+    mode, workers, episodes = args.mode, args.workers, args.episodes
+    if args.paper:
+        mode, workers = "async", 16
+        episodes = 100 if episodes == 30 else episodes
+    threads = args.threads or (args.jobs or 0)
+    config = Fig6Config(
+        episodes=episodes,
+        workers=workers,
+        mode=mode,
+        runs=args.runs,
+        seed=args.seed,
+        map_name=args.map_name,
+        max_episode_steps=args.max_episode_steps,
+        threads=threads,
+        device=args.device,
+    )
+    summary = reproduce_fig6(config, args.out, show_progress=not args.no_progress)
+    gap = summary["largest_gap"]
+    print(
+        f"largest gap AC - OI: {gap['steps']:.1f} steps at episode {gap['episode']} "
+        f"(paper: 143 at episode 14); results in {args.out}"
+    )
+    return 0
+
+
+def _bench_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
+    p = groups["bench"].add_parser(
+        "train",
+        help="frames per second of A3C (async) and A2C (sync) training",
+        description="Train briefly in each mode with the real environment; print frames/s.",
+    )
+    p.add_argument("--workers", type=positive_int, default=16, help="workers (16)")
+    p.add_argument("--agent", choices=("oi", "ac"), default="oi", help="(oi)")
+    p.add_argument("--map", dest="map_name", default="default", help="(default)")
+    p.add_argument("--sync-frames", type=positive_int, default=24_000, help="(24000)")
+    p.add_argument("--async-frames", type=positive_int, default=6_000, help="(6000)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_bench)
+
+
+def _bench(args: argparse.Namespace) -> int:
+    _quiet_openmp()
+    from oi.deep.bench import bench_train
+
+    result = bench_train(
+        workers=args.workers,
+        sync_frames=args.sync_frames,
+        async_frames=args.async_frames,
+        map_name=args.map_name,
+        agent=args.agent,
+    )
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+    else:
+        for key, value in result.items():
+            print(f"{key}: {value}")
+    return 0
 
 
 def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     """Add this concern's commands to the shared verbs."""
+    _train_parser(groups)
+    _eval_parser(groups)
+    _reproduce_parser(groups)
+    _bench_parser(groups)

@@ -64,9 +64,7 @@ def save_checkpoint(
         torch.save(state, handle)
 
 
-def load_checkpoint(
-    path: str | os.PathLike[str], *, expected_agent: str | None = None
-) -> dict[str, Any]:
+def load_checkpoint(path: str | os.PathLike[str], *, expected_agent: str | None = None) -> dict[str, Any]:
     """Read a checkpoint written by :func:`save_checkpoint` (weights only).
 
     Raises:
@@ -77,24 +75,19 @@ def load_checkpoint(
     if target.is_dir():
         target = target / CHECKPOINT_NAME
     if not target.is_file():
-        raise CheckpointError(
-            f"no checkpoint at {str(target)!r}; expected a file {CHECKPOINT_NAME}"
-        )
+        raise CheckpointError(f"no checkpoint at {str(target)!r}; expected a file {CHECKPOINT_NAME}")
     try:
         state = torch.load(target, map_location="cpu", weights_only=True)
     except Exception as err:
         raise CheckpointError(f"cannot read checkpoint {str(target)!r}: {err}") from err
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(
-            f"{str(target)!r} is not an oi checkpoint of format {CHECKPOINT_FORMAT}"
-        )
+        raise CheckpointError(f"{str(target)!r} is not an oi checkpoint of format {CHECKPOINT_FORMAT}")
     for key in ("agent", "config_json", "model", "optimizer", "counters"):
         if key not in state:
             raise CheckpointError(f"checkpoint {str(target)!r} lacks its {key!r} entry")
     if expected_agent is not None and state["agent"] != expected_agent:
         raise CheckpointError(
-            f"checkpoint {str(target)!r} holds agent {state['agent']!r}; "
-            f"expected {expected_agent!r}"
+            f"checkpoint {str(target)!r} holds agent {state['agent']!r}; expected {expected_agent!r}"
         )
     return dict(state)
 

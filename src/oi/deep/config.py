@@ -85,9 +85,7 @@ class OptionInterruptionConfig(ActorCriticConfig):
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.option_mode not in OPTION_MODES:
-            raise ConfigError(
-                f"option_mode must be one of {OPTION_MODES}, got {self.option_mode!r}"
-            )
+            raise ConfigError(f"option_mode must be one of {OPTION_MODES}, got {self.option_mode!r}")
         _check_non_negative("termination_coef", self.termination_coef)
         _check_range("termination_greedy_threshold", self.termination_greedy_threshold, 0.0, 1.0)
 
@@ -165,9 +163,7 @@ def agent_config(agent: str, **fields: Any) -> ActorCriticConfig:
     known = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(fields) - known)
     if unknown:
-        raise ConfigError(
-            f"agent {agent!r} has no setting(s) {unknown}; expected some of {sorted(known)}"
-        )
+        raise ConfigError(f"agent {agent!r} has no setting(s) {unknown}; expected some of {sorted(known)}")
     return cls(**fields)
 
 

@@ -50,8 +50,7 @@ def make_env(map_name: str, max_episode_steps: int) -> Any:
         raise
     except FileNotFoundError as err:
         raise MapError(
-            f"map {map_name!r} not found; expected a built-in name ({sorted(BUILTIN_MAPS)}) "
-            "or a map file"
+            f"map {map_name!r} not found; expected a built-in name ({sorted(BUILTIN_MAPS)}) or a map file"
         ) from err
 
 

@@ -58,9 +58,7 @@ class RunLogger:
         tensorboard: Also write TensorBoard event files.
     """
 
-    def __init__(
-        self, folder: Path, *, resume_frames: int | None = None, tensorboard: bool = True
-    ) -> None:
+    def __init__(self, folder: Path, *, resume_frames: int | None = None, tensorboard: bool = True) -> None:
         self.folder = folder
         episodes, scalars = folder / "episodes.csv", folder / "scalars.csv"
         if resume_frames is not None:
@@ -88,7 +86,7 @@ class RunLogger:
     def episode(self, frames: int, record: EpisodeRecord) -> None:
         """Log one finished episode."""
         handle, writer = self._episodes
-        writer.writerow([frames, *record])
+        writer.writerow([frames, *(int(v) if isinstance(v, bool) else v for v in record)])
         handle.flush()
         if self._writer is not None:
             self._writer.add_scalar("charts/episode_length", record.length, frames)

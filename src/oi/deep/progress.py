@@ -69,9 +69,7 @@ class Progress:
             n = len(self.recent)
             length = sum(r.length for r in self.recent) / n
             coverage = sum(r.coverage for r in self.recent) / n
-            self._bar.set_postfix(
-                fps=f"{self.fps:.0f}", ep_len=f"{length:.0f}", cov=f"{coverage:.2f}"
-            )
+            self._bar.set_postfix(fps=f"{self.fps:.0f}", ep_len=f"{length:.0f}", cov=f"{coverage:.2f}")
         else:
             self._bar.set_postfix(fps=f"{self.fps:.0f}")
 

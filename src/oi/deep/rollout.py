@@ -94,9 +94,7 @@ class Rollout:
                 v_tp1[t] = torch.where(truncated[t], final_t, v_tp1[t])
         start = torch.stack([r.option_start for r in self.records])
         if self.options:
-            following_start = torch.cat(
-                [start[1:], torch.ones(1, B, dtype=torch.bool, device=device)]
-            )
+            following_start = torch.cat([start[1:], torch.ones(1, B, dtype=torch.bool, device=device)])
             option_end = following_start | truncated
         else:
             option_end = truncated

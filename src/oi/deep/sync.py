@@ -25,10 +25,26 @@ from oi.deep.run import RunFolder, config_document
 
 
 def configure_threads(threads: int) -> int:
-    """Set torch's intra-op threads (0: every core this process may use); returns the count."""
+    """Set torch's intra-op threads; returns the count.
+
+    ``0`` picks the cores left free by other processes: ``cores - round(1-minute load)``, at
+    least 1. On a shared machine a second OpenMP thread that has to wait for a busy core makes
+    every operation wait for it (measured here: 60 instead of 1,400 frames/s), so by default
+    torch only takes the cores nobody else uses.
+    """
+    import os
+
     from oi.cli.common import default_jobs
 
-    n = threads or default_jobs()
+    cores = default_jobs()
+    if threads:
+        n = threads
+    else:
+        try:
+            busy = int(os.getloadavg()[0] + 0.5)
+        except OSError:  # pragma: no cover - no load average on this system
+            busy = 0
+        n = max(1, min(cores, cores - busy))
     torch.set_num_threads(n)
     return n
 

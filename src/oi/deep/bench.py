@@ -1,0 +1,46 @@
+"""Training speed, end to end with the real environment: frames per second of A3C and A2C."""
+
+from __future__ import annotations
+
+import tempfile
+from typing import Any
+
+import torch
+
+from oi.deep.config import RunConfig, agent_config
+
+
+def bench_train(
+    *,
+    workers: int = 16,
+    sync_frames: int = 24_000,
+    async_frames: int = 6_000,
+    map_name: str = "default",
+    agent: str = "oi",
+) -> dict[str, Any]:
+    """Train briefly in each mode (and on the GPU where one exists); frames per second of each.
+
+    Each figure counts every environment step from the first reset to the stop, network,
+    environment, logging and updates included (startup of the processes excluded).
+    """
+    from oi.deep.train import train
+
+    results: dict[str, Any] = {"workers": workers, "agent": agent, "map": map_name}
+    settings = [("async", "cpu", async_frames), ("sync", "cpu", sync_frames)]
+    if torch.cuda.is_available():
+        settings.append(("sync", "cuda", sync_frames))
+    for mode, device, frames in settings:
+        run = RunConfig(
+            map_name=map_name,
+            workers=workers,
+            mode=mode,
+            total_frames=frames,
+            device=device,
+            checkpoint_every=10**9,
+        )
+        with tempfile.TemporaryDirectory(prefix="oi-bench-") as tmp:
+            _, counters = train(agent_config(agent), run, tmp, show_progress=False)
+        key = f"{mode}_fps" if device == "cpu" else f"{mode}_{device}_fps"
+        results[key] = round(float(counters["fps"]), 1)
+    results["threads"] = torch.get_num_threads()
+    return results
