@@ -33,7 +33,7 @@ def test_load_errors_name_the_file(tmp_path):
         load_agent(tmp_path / "missing.npz")
     junk = tmp_path / "junk.npz"
     junk.write_bytes(b"not a zip file")
-    with pytest.raises(CheckpointError, match="junk.npz"):
+    with pytest.raises(CheckpointError, match=r"junk\.npz"):
         load_agent(junk)
     other = tmp_path / "other.npz"
     np.savez(other, meta=np.array(json.dumps({"format": "something-else"})))

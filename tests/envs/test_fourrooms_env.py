@@ -148,7 +148,7 @@ def test_render_text_and_rgb():
 def test_bad_settings_name_the_value():
     with pytest.raises(ConfigError, match="wobble"):
         FourRoomsEnv(slip="wobble")
-    with pytest.raises(ConfigError, match="1.5"):
+    with pytest.raises(ConfigError, match=r"1\.5"):
         FourRoomsEnv(slip_prob=1.5)
     with pytest.raises(ConfigError, match="max_block"):
         FourRoomsBlockedEnv(max_block=0)

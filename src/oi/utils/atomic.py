@@ -60,7 +60,7 @@ def write_json(path: str | os.PathLike[str], obj: Any) -> None:
 def write_npz(path: str | os.PathLike[str], **arrays: np.ndarray) -> None:
     """Write plain arrays to an ``.npz`` file atomically (loadable with ``allow_pickle=False``)."""
     with atomic_open(path, "wb") as handle:
-        np.savez(handle, **arrays)
+        np.savez(handle, **arrays)  # type: ignore[arg-type]
 
 
 def save_figure(fig: Any, path: str | os.PathLike[str], **kwargs: Any) -> None:
