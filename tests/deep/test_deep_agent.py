@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import torch
 
-from oi.deep.agent import Actor
+from oi.deep.agent import Actor, evaluate_choices
 from oi.deep.config import ActorCriticConfig, OptionInterruptionConfig
 from oi.deep.network import HeadsOutput
 
@@ -28,7 +29,13 @@ def test_masked_option_is_never_chosen() -> None:
         actions, record = actor.act(heads(B, logits, beta=1.0), mask)
         assert mask[np.arange(B), actions].all()
         assert bool(record.option_start.all())  # β = 1: every option interrupted, new choice
-        assert torch.isfinite(record.log_prob).all()
+        ev = evaluate_choices(
+            heads(B, logits, beta=1.0),
+            torch.from_numpy(mask),
+            torch.from_numpy(record.choice),
+            options=True,
+        )
+        assert torch.isfinite(ev.log_prob).all()
 
 
 def test_running_option_continues_without_termination() -> None:
@@ -48,13 +55,16 @@ def test_running_option_continues_without_termination() -> None:
     assert (actions != first).all()
 
 
-def test_termination_record_is_beta_of_the_acting_option() -> None:
-    actor = Actor(OptionInterruptionConfig(), 1, torch.Generator().manual_seed(2))
+def test_evaluation_gathers_beta_and_log_prob_of_the_acting_option() -> None:
     beta = torch.tensor([[0.1, 0.2, 0.3, 0.4]])
-    out = HeadsOutput(torch.tensor([[0.0, 0.0, 9.0, 0.0]]), torch.zeros(1), beta)
-    actions, record = actor.act(out, np.ones((1, 4), dtype=bool))
-    assert record.termination_prob is not None
-    assert float(record.termination_prob[0]) == float(beta[0, actions[0]])
+    out = HeadsOutput(torch.tensor([[0.0, 0.0, 1.0, 0.0]], requires_grad=True), torch.zeros(1), beta)
+    mask = torch.tensor([[True, False, True, True]])
+    ev = evaluate_choices(out, mask, torch.tensor([2]), options=True)
+    assert ev.termination_prob is not None and float(ev.termination_prob[0]) == pytest.approx(0.3)
+    # π_Ω over the available options 0, 2, 3 with logits 0, 1, 0: e / (2 + e)
+    assert float(ev.log_prob[0].detach().exp()) == pytest.approx(np.e / (2 + np.e))
+    ev.log_prob.sum().backward()
+    assert out.logits.grad is not None and float(out.logits.grad[0, 1]) == 0.0
 
 
 def test_greedy_interrupts_above_threshold() -> None:
@@ -78,7 +88,10 @@ def test_ac_ignores_masks_and_chooses_every_step() -> None:
     out = HeadsOutput(torch.zeros(64, 4), torch.zeros(64), None)
     actions, record = actor.act(out, mask)
     assert set(actions.tolist()) > {0}  # primitive moves may collide: AC learns that
-    assert bool(record.option_start.all()) and record.termination_prob is None
+    assert bool(record.option_start.all())
+    ev = evaluate_choices(out, torch.from_numpy(mask), torch.from_numpy(actions), options=False)
+    assert ev.termination_prob is None
+    assert torch.allclose(ev.log_prob, torch.full((64,), float(np.log(0.25))))
 
 
 def test_same_generator_seed_same_choices() -> None:

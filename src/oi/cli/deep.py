@@ -82,7 +82,7 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--rollout-steps", type=positive_int, default=None, help="t_max (5)")
     p.add_argument("--lr", type=_positive_float, default=None, help="Adam step size (2.5e-4)")
     p.add_argument("--gamma", type=_non_negative_float, default=None, help="discount (0.99)")
-    p.add_argument("--entropy-coef", type=_non_negative_float, default=None, help="(0.01)")
+    p.add_argument("--entropy-coef", type=_non_negative_float, default=None, help="(0.05)")
     p.add_argument("--value-coef", type=_non_negative_float, default=None, help="(0.5)")
     p.add_argument("--max-grad-norm", type=_non_negative_float, default=None, help="clip, 0 = off (0.5)")
     p.add_argument("--option-mode", choices=("straight", "one_step"), default=None, help="oi only (straight)")

@@ -101,21 +101,30 @@ def _worker(
             rollout = Rollout(agent.gamma, options=is_options)
             finished: list[EpisodeRecord] = []
             for _ in range(agent.rollout_steps):
-                out = local(torch.from_numpy(observation))
-                actions, record = actor.act(out, action_mask)
+                with torch.no_grad():
+                    out = local(torch.from_numpy(observation))
+                actions, choice = actor.act(out, action_mask)
                 step = env.step(actions)
                 final_value = None
                 if step.truncated.any():
                     with torch.no_grad():
                         final_value = local(torch.from_numpy(step.final_observation)).value.numpy()
-                rollout.add(record, step.reward, step.terminal, step.truncated, final_value)
+                rollout.add(
+                    observation,
+                    action_mask,
+                    choice,
+                    step.reward,
+                    step.terminal,
+                    step.truncated,
+                    final_value,
+                )
                 for episode in step.finished:
                     actor.episode_reset(0)
                     finished.append(episode)
                 observation, action_mask = step.observation, step.action_mask
             with torch.no_grad():
-                bootstrap = local(torch.from_numpy(observation)).value
-            loss, parts = segment_loss(agent, rollout.finish(bootstrap))
+                bootstrap = local(torch.from_numpy(observation)).value.numpy()
+            loss, parts = segment_loss(agent, local, rollout.finish(bootstrap))
             local.zero_grad(set_to_none=True)
             loss.backward()
             parts["losses/grad_norm"] = clip_gradients(local, agent.max_grad_norm)

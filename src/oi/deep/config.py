@@ -40,7 +40,7 @@ class ActorCriticConfig:
     learning_rate: float = 2.5e-4
     adam_eps: float = 1e-5
     value_coef: float = 0.5
-    entropy_coef: float = 0.01
+    entropy_coef: float = 0.05
     max_grad_norm: float = 0.5
     rollout_steps: int = 5
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from oi.deep.agent import evaluate_choices
 from oi.deep.config import ActorCriticConfig, OptionInterruptionConfig
 from oi.deep.losses import entropy_bonus, meta_policy_loss, termination_loss, value_loss
 from oi.deep.returns import advantages, option_returns
@@ -20,26 +21,35 @@ LOSS_NAMES = (
 )
 
 
-def segment_loss(config: ActorCriticConfig, batch: Batch) -> tuple[torch.Tensor, dict[str, float]]:
-    """The total loss of a segment and its parts.
+def segment_loss(
+    config: ActorCriticConfig, model: nn.Module, batch: Batch
+) -> tuple[torch.Tensor, dict[str, float]]:
+    """The total loss of a segment and its parts, from one batched forward pass over it.
 
     ``policy + value_coef·value − entropy_coef·entropy + termination_coef·termination``, where the
     termination part (Eq. 7) exists for Option-Interruption with ``"straight"`` options only: with
     one-step options β_ω is never sampled, so its gradient would only disturb the shared torso.
     """
+    T, B = batch.choice.shape
+    is_options = isinstance(config, OptionInterruptionConfig)
+    out = model(batch.observation.reshape(T * B, *batch.observation.shape[2:]))
+    ev = evaluate_choices(
+        out, batch.action_mask.reshape(T * B, -1), batch.choice.reshape(-1), options=is_options
+    )
+    log_prob, entropy_t, value = (x.reshape(T, B) for x in (ev.log_prob, ev.entropy, ev.value))
     R = option_returns(batch.reward, batch.discount, batch.option_end, batch.v_tp1)
-    A = advantages(R, batch.value)
-    policy = meta_policy_loss(batch.log_prob, A, batch.option_start)
-    critic = value_loss(R, batch.value)
-    entropy = entropy_bonus(batch.entropy, batch.option_start)
+    A = advantages(R, value)
+    policy = meta_policy_loss(log_prob, A, batch.option_start)
+    critic = value_loss(R, value)
+    entropy = entropy_bonus(entropy_t, batch.option_start)
     total = policy + config.value_coef * critic - config.entropy_coef * entropy
     termination = torch.zeros((), device=total.device)
     if (
         isinstance(config, OptionInterruptionConfig)
         and config.option_mode == "straight"
-        and batch.termination_prob is not None
+        and ev.termination_prob is not None
     ):
-        termination = termination_loss(batch.termination_prob, A)
+        termination = termination_loss(ev.termination_prob.reshape(T, B), A)
         total = total + config.termination_coef * termination
     parts = torch.stack([policy, critic, termination, entropy, total]).detach().cpu().tolist()
     return total, dict(zip(LOSS_NAMES, parts, strict=True))

@@ -7,28 +7,26 @@ from typing import NamedTuple
 import numpy as np
 import torch
 
-from oi.deep.agent import StepRecord
+from oi.deep.agent import Choice
 
 
 class Batch(NamedTuple):
-    """A finished segment, time-major ``[T, B]`` tensors.
+    """A finished segment; time-major ``[T, B, ...]`` tensors on the learner's device.
 
     Attributes:
-        log_prob: ``ln π_Ω(ω_t|s_t)`` (with gradient).
-        entropy: Policy entropy at ``s_t`` (with gradient).
-        value: ``V(s_t)`` (with gradient).
-        termination_prob: ``β_{ω_t}(s_t)`` (with gradient), or None for AC.
-        option_start: bool, ω_t chosen at ``s_t``.
+        observation: ``uint8[T, B, 80, 80]``: ``s_t``.
+        action_mask: ``bool[T, B, 4]``: collision-free moves at ``s_t`` (the initiation sets).
+        choice: ``int64[T, B]``: ω_t (AC: ``a_t``).
+        option_start: ``bool[T, B]``: ω_t chosen at ``s_t``.
         reward: ``r_t``.
-        discount: ``γ`` or 0 where ``s_{t+1}`` is terminal.
+        discount: ``γ``, or 0 where ``s_{t+1}`` is terminal.
         option_end: bool, the option ended at ``s_{t+1}`` (or the episode was truncated there).
-        v_tp1: ``V(s_{t+1})`` without gradient (the final observation's for truncated episodes).
+        v_tp1: ``V(s_{t+1})`` from acting (the final observation's for truncated episodes).
     """
 
-    log_prob: torch.Tensor
-    entropy: torch.Tensor
-    value: torch.Tensor
-    termination_prob: torch.Tensor | None
+    observation: torch.Tensor
+    action_mask: torch.Tensor
+    choice: torch.Tensor
     option_start: torch.Tensor
     reward: torch.Tensor
     discount: torch.Tensor
@@ -47,18 +45,22 @@ class Rollout:
     def __init__(self, gamma: float, *, options: bool) -> None:
         self.gamma = gamma
         self.options = options
-        self.records: list[StepRecord] = []
+        self.observations: list[np.ndarray] = []
+        self.masks: list[np.ndarray] = []
+        self.choices: list[Choice] = []
         self.rewards: list[np.ndarray] = []
         self.terminals: list[np.ndarray] = []
         self.truncations: list[np.ndarray] = []
         self.final_values: list[np.ndarray | None] = []
 
     def __len__(self) -> int:
-        return len(self.records)
+        return len(self.choices)
 
     def add(
         self,
-        record: StepRecord,
+        observation: np.ndarray,
+        action_mask: np.ndarray,
+        choice: Choice,
         reward: np.ndarray,
         terminal: np.ndarray,
         truncated: np.ndarray,
@@ -67,52 +69,51 @@ class Rollout:
         """Store one step of B environments.
 
         Args:
-            record: The actor's record of the step.
+            observation: ``uint8[B, 80, 80]``, ``s_t``.
+            action_mask: ``bool[B, 4]`` at ``s_t``.
+            choice: The actor's choice at ``s_t``.
             reward: ``float[B]`` rewards ``r_t``.
             terminal: ``bool[B]``: ``s_{t+1}`` is terminal (success).
             truncated: ``bool[B]``: the episode hit its step cap at ``s_{t+1}``.
             final_value: ``float[B]``: ``V`` of the final observation where truncated (else any).
         """
-        self.records.append(record)
+        terminal = np.asarray(terminal, dtype=bool)
+        self.observations.append(observation)
+        self.masks.append(np.asarray(action_mask, dtype=bool))
+        self.choices.append(choice)
         self.rewards.append(np.asarray(reward, dtype=np.float32))
-        self.terminals.append(np.asarray(terminal, dtype=bool))
-        self.truncations.append(np.asarray(truncated, dtype=bool) & ~np.asarray(terminal, bool))
+        self.terminals.append(terminal)
+        self.truncations.append(np.asarray(truncated, dtype=bool) & ~terminal)
         self.final_values.append(None if final_value is None else np.asarray(final_value))
 
-    def finish(self, bootstrap_value: torch.Tensor) -> Batch:
+    def finish(self, bootstrap_value: np.ndarray, device: torch.device | str = "cpu") -> Batch:
         """Stack the segment, bootstrapping with ``V(s_T)`` (``bootstrap_value``, ``[B]``)."""
-        if not self.records:
+        if not self.choices:
             raise ValueError("cannot finish an empty rollout")
-        device = self.records[0].value.device
-        value = torch.stack([r.value for r in self.records])
-        B = value.shape[1]
-        v_tp1 = torch.cat([value[1:].detach(), bootstrap_value.detach().reshape(1, B)])
-        truncated = torch.as_tensor(np.stack(self.truncations), device=device)
+        value = np.stack([c.value for c in self.choices]).astype(np.float32)
+        v_tp1 = np.concatenate([value[1:], np.asarray(bootstrap_value, np.float32)[None]])
+        truncated = np.stack(self.truncations)
         for t, final in enumerate(self.final_values):
-            if final is not None and self.truncations[t].any():
-                final_t = torch.as_tensor(final, dtype=v_tp1.dtype, device=device)
-                v_tp1[t] = torch.where(truncated[t], final_t, v_tp1[t])
-        start = torch.stack([r.option_start for r in self.records])
+            if final is not None and truncated[t].any():
+                v_tp1[t] = np.where(truncated[t], final, v_tp1[t])
+        start = np.stack([c.option_start for c in self.choices])
         if self.options:
-            following_start = torch.cat([start[1:], torch.ones(1, B, dtype=torch.bool, device=device)])
-            option_end = following_start | truncated
+            following = np.concatenate([start[1:], np.ones((1, start.shape[1]), dtype=bool)])
+            option_end = following | truncated
         else:
             option_end = truncated
-        terminal = torch.as_tensor(np.stack(self.terminals), device=device)
-        discount = self.gamma * (~terminal).to(value.dtype)
-        termination = (
-            torch.stack([r.termination_prob for r in self.records])  # type: ignore[misc]
-            if self.records[0].termination_prob is not None
-            else None
-        )
+        discount = self.gamma * (~np.stack(self.terminals)).astype(np.float32)
+
+        def tensor(array: np.ndarray) -> torch.Tensor:
+            return torch.from_numpy(np.ascontiguousarray(array)).to(device)
+
         return Batch(
-            log_prob=torch.stack([r.log_prob for r in self.records]),
-            entropy=torch.stack([r.entropy for r in self.records]),
-            value=value,
-            termination_prob=termination,
-            option_start=start,
-            reward=torch.as_tensor(np.stack(self.rewards), device=device),
-            discount=discount,
-            option_end=option_end,
-            v_tp1=v_tp1,
+            observation=tensor(np.stack(self.observations)),
+            action_mask=tensor(np.stack(self.masks)),
+            choice=tensor(np.stack([c.choice for c in self.choices]).astype(np.int64)),
+            option_start=tensor(start),
+            reward=tensor(np.stack(self.rewards)),
+            discount=tensor(discount),
+            option_end=tensor(option_end),
+            v_tp1=tensor(v_tp1),
         )

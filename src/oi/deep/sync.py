@@ -1,7 +1,8 @@
 """Synchronous A2C: the B environments stepped together, one batched forward pass per step.
 
-Each update collects ``rollout_steps`` steps of all environments with the network's graph kept
-(no second forward pass), then applies Algorithm 1's losses to the ``T x B`` batch. With a fixed
+Each update collects ``rollout_steps`` steps of all environments (forward passes without
+gradient), then re-evaluates the ``T x B`` segment in one batched pass and applies Algorithm 1's
+losses to it. With a fixed
 seed and thread count the run is deterministic.
 """
 
@@ -115,15 +116,24 @@ def train_sync(
         while not progress.done():
             rollout = Rollout(agent.gamma, options=is_options)
             for _ in range(agent.rollout_steps):
-                out = model(torch.as_tensor(observation, device=device))
-                actions, record = actor.act(out, action_mask)
+                with torch.no_grad():
+                    out = model(torch.from_numpy(observation).to(device))
+                actions, choice = actor.act(out, action_mask)
                 step = envs.step(actions)
                 final_value = None
                 if step.truncated.any():
                     with torch.no_grad():
-                        final = torch.as_tensor(step.final_observation, device=device)
+                        final = torch.from_numpy(step.final_observation).to(device)
                         final_value = model(final).value.cpu().numpy()
-                rollout.add(record, step.reward, step.terminal, step.truncated, final_value)
+                rollout.add(
+                    observation,
+                    action_mask,
+                    choice,
+                    step.reward,
+                    step.terminal,
+                    step.truncated,
+                    final_value,
+                )
                 progress.add_frames(len(envs))
                 for episode in step.finished:
                     actor.episode_reset(episode.worker)
@@ -131,8 +141,8 @@ def train_sync(
                     progress.add_episode(episode)
                 observation, action_mask = step.observation, step.action_mask
             with torch.no_grad():
-                bootstrap = model(torch.as_tensor(observation, device=device)).value
-            loss, parts = segment_loss(agent, rollout.finish(bootstrap))
+                bootstrap = model(torch.from_numpy(observation).to(device)).value.cpu().numpy()
+            loss, parts = segment_loss(agent, model, rollout.finish(bootstrap, device))
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             grad_norm = clip_gradients(model, agent.max_grad_norm)

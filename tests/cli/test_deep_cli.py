@@ -1,0 +1,104 @@
+"""The deep commands: train, resume, eval, reproduce, bench, and their errors (exit code 2)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from oi.cli.main import main
+
+SMALL = ["--map", "small", "--max-episode-steps", "60", "--no-progress", "--threads", "1"]
+
+
+@pytest.fixture(autouse=True)
+def _one_thread() -> object:
+    before = torch.get_num_threads()
+    yield
+    torch.set_num_threads(before)
+
+
+def only_run(out: Path) -> Path:
+    (run,) = list(out.iterdir())
+    return run
+
+
+def test_train_resume_eval(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "runs"
+    args = ["train", "exploration", "--agent", "ac", "--workers", "2", "--frames", "200"]
+    assert main([*args, *SMALL, "--out", str(out), "--seed", "4"]) == 0
+    run = only_run(out)
+    assert run.name.startswith("exploration__ac__4__")
+    config = json.loads((run / "config.json").read_text())
+    assert config["seed"] == 4 and config["agent"]["agent"] == "ac"
+    assert config["run"]["workers"] == 2
+    assert "200 frames" in capsys.readouterr().out
+    assert main(["train", "exploration", "--resume", str(run), "--no-progress"]) == 0
+    assert main(["eval", str(run), "--episodes", "1", "--max-episode-steps", "40", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out.split("\n", 1)[1])
+    assert result["agent"] == "ac" and result["frontier"]["summary"]["episodes"] == 1
+
+
+def test_reproduce_writes_the_figure(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["reproduce", "exploration", "--episodes", "1", "--workers", "2", "--seed", "1"]
+    assert main([*args, *SMALL, "--out", str(tmp_path)]) == 0
+    assert "largest gap AC - OI" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "fig6.json").read_text())
+    assert summary["workers"] == 2 and summary["seed"] == 1
+    assert (tmp_path / "fig6.png").is_file()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["train", "exploration", "--agent", "dqn"], "invalid choice: 'dqn'"),
+        (["train", "exploration", "--workers", "0"], "expected a positive integer, got 0"),
+        (["train", "exploration", "--mode", "hogwild"], "invalid choice: 'hogwild'"),
+    ],
+)
+def test_bad_flags_exit_2(argv: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_library_errors_are_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cases = [
+        (["train", "exploration", "--map", "no-such-map", "--out", str(tmp_path)], "no-such-map"),
+        (["eval", str(tmp_path / "missing")], "does not exist"),
+        (["train", "exploration", "--resume", str(tmp_path / "missing")], "does not exist"),
+        (["train", "exploration", "--agent", "ac", "--option-mode", "one_step"], "--option-mode"),
+        (["train", "exploration", "--device", "tpu"], "device must be"),
+    ]
+    for argv, message in cases:
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("oi: error:") and message in err and err.count("\n") == 1
+    assert not list(tmp_path.iterdir())  # nothing was created for a bad map
+
+
+def test_eval_of_another_agents_checkpoint(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    for agent in ("oi", "ac"):
+        out = tmp_path / agent
+        argv = ["train", "exploration", "--agent", agent, "--workers", "1", "--frames", "10"]
+        assert main([*argv, *SMALL, "--out", str(out)]) == 0
+    oi_run, ac_run = only_run(tmp_path / "oi"), only_run(tmp_path / "ac")
+    (oi_run / "checkpoint.pt").write_bytes((ac_run / "checkpoint.pt").read_bytes())
+    capsys.readouterr()
+    assert main(["eval", str(oi_run), "--no-frontier"]) == 2
+    assert "holds agent 'ac'; expected 'oi'" in capsys.readouterr().err
+
+
+def test_help_does_not_import_torch() -> None:
+    code = "import sys; from oi.cli.main import build_parser; build_parser(); print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
