@@ -106,3 +106,37 @@ def test_option_critic_step():
     assert Q_U[0, 0, 1] == pytest.approx(0.2 + 0.5 * (target - 0.2))
     assert theta_intra[0, 0] == pytest.approx([-0.0125, 0.0125])
     assert vartheta[1, 0] == pytest.approx(-0.25 * (1.0 - v_next) * 0.25)
+
+
+def test_truncation_bootstraps_and_termination_does_not():
+    for terminated, expected in ((False, 0.0 + 0.9 * 0.2 - 0.5), (True, -0.5)):
+        hp, flags, a, available, finished = _oi_arrays()
+        run, acc = np.zeros(3, dtype=np.int64), np.zeros(2)
+        K.option_choose(0, 0.1, a["theta"], available, 1.0, run, acc, np.zeros(2))
+        buf = np.zeros(8, dtype=np.int64), np.zeros(8), np.zeros(8)
+        end = K.oi_observe(0, 0.0, 1, terminated, not terminated, 0.99, a["theta"], a["vartheta"],
+                           a["V"], a["Q"], available, finished, hp, flags, run, acc, *buf,
+                           np.zeros(2))
+        assert end == K.EPISODE_END
+        assert a["V"][0] == pytest.approx(0.5 + 0.1 * expected)
+
+
+def test_option_critic_termination_rule_worked_number():
+    config = OptionInterruptionConfig(lr_meta=0.5, lr_termination=0.5, lr_critic=0.1, gamma=0.9,
+                                      termination_rule="option_critic", deliberation_cost=0.1,
+                                      lr_option_value=0.5)
+    hp, flags = oi_parameters(config)
+    theta, vartheta = np.zeros((3, 2)), np.zeros((3, 2))
+    V, Q = np.array([0.5, 0.2, 0.4]), np.zeros((3, 2))
+    Q[1, 0] = 1.0
+    available, finished = np.ones((2, 3), dtype=bool), np.zeros((2, 3), dtype=bool)
+    run, acc = np.zeros(3, dtype=np.int64), np.zeros(2)
+    K.option_choose(0, 0.1, theta, available, 1.0, run, acc, np.zeros(2))
+    buf = np.zeros(8, dtype=np.int64), np.zeros(8), np.zeros(8)
+    K.oi_observe(0, 1.0, 1, False, False, 0.99, theta, vartheta, V, Q, available, finished, hp,
+                 flags, run, acc, *buf, np.zeros(2))
+    # Q_Ω(0, 0) towards r + γ U(1, 0), U = 0.5 Q(1, 0) + 0.5 V(1) = 0.6: 0.5 * (1.54 − 0) = 0.77.
+    assert Q[0, 0] == pytest.approx(0.77)
+    # ϑ(1, 0) −= 0.5 (Q(1, 0) − V(1) + ξ) β(1 − β) = 0.5 * 0.9 * 0.25; ϑ(0, ·) untouched.
+    assert vartheta[1, 0] == pytest.approx(-0.1125)
+    assert vartheta[0, 0] == 0.0

@@ -35,6 +35,25 @@ def test_load_errors_name_the_file(tmp_path):
     junk.write_bytes(b"not a zip file")
     with pytest.raises(CheckpointError, match=r"junk\.npz"):
         load_agent(junk)
+    (tmp_path / "empty.npz").write_bytes(b"")
+    with pytest.raises(CheckpointError, match="empty"):
+        load_agent(tmp_path / "empty.npz")
+    good = tmp_path / "good.npz"
+    problem = make_problem("oi/FourRooms-v0", 100)
+    make_agent(preset("oi"), problem.n_states, 4, problem.tables).save(good)
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    with pytest.raises(CheckpointError, match="truncated"):
+        load_agent(truncated)
+    listed = tmp_path / "listed.npz"
+    np.savez(listed, meta=np.array(json.dumps([1, 2])))
+    with pytest.raises(CheckpointError, match="header"):
+        load_agent(listed)
+    with np.load(good, allow_pickle=False) as data:
+        arrays = {k: data[k] for k in data.files if k != "table_names"}
+    np.savez(tmp_path / "no_tables.npz", **arrays)
+    with pytest.raises(CheckpointError, match="table_names"):
+        load_agent(tmp_path / "no_tables.npz")
     other = tmp_path / "other.npz"
     np.savez(other, meta=np.array(json.dumps({"format": "something-else"})))
     with pytest.raises(CheckpointError, match="header"):

@@ -42,9 +42,27 @@ def test_bench_json(capsys):
 
 def test_train_then_play(tmp_path, capsys):
     path = tmp_path / "agent.npz"
-    assert main(["train", "fourrooms", "--episodes", "50", "--save", str(path)]) == 0
-    assert main(["play", "fourrooms", "--agent", str(path), "--episodes", "5"]) == 0
-    assert "greedy oi" in capsys.readouterr().out
+    assert main(["train", "fourrooms", "--episodes", "200", "--save", str(path)]) == 0
+    assert main(["play", "fourrooms", "--agent", str(path), "--episodes", "20"]) == 0
+    out = capsys.readouterr().out
+    assert "reached the goal in 20" in out  # the greedy policy solves every episode
+
+
+def test_output_paths_are_checked_before_any_work(tmp_path):
+    a_file = tmp_path / "afile.txt"
+    a_file.write_text("x")
+    cases = [
+        (("reproduce", "fourrooms", "--out", str(a_file)), "is an existing file"),
+        (("reproduce", "blocked", "--out", ""), "empty string"),
+        (("train", "fourrooms", "--save", str(tmp_path)), "is a folder"),
+        (("train", "fourrooms", "--save", str(a_file / "x.npz")), "which is a file"),
+        (("sweep", "fourrooms", "--grid", "lr_meta=1", "--out", str(tmp_path)), "is a folder"),
+        (("play", "fourrooms", "--agent", str(a_file)), "is not a saved oi agent"),
+    ]
+    for args, needle in cases:
+        result = _oi(*args)
+        assert result.returncode == 2 and needle in result.stderr, (args, result.stderr)
+        assert len(result.stderr.strip().splitlines()) == 1
 
 
 def test_sweep(tmp_path, capsys):
@@ -62,13 +80,19 @@ def test_sweep(tmp_path, capsys):
     (["reproduce", "fourrooms", "--set", "oi.nonsense=1", "--runs", "1"], "'nonsense'"),
     (["train", "fourrooms", "--env", "oi/Mars-v0"], "'oi/Mars-v0'"),
     (["reproduce", "nowhere"], "invalid choice: 'nowhere'"),
+    (["reproduce", "fourrooms", "--methods", ",", "--runs", "1"], "got none"),
+    (["reproduce", "fourrooms", "--set", "noint.interruption=true", "--runs", "1"],
+     "fixed by the method"),
+    (["reproduce", "fourrooms", "--seed", "abc"], "got 'abc'"),
+    (["train", "fourrooms", "--seed", "-5"], "got -5"),
+    (["sweep", "fourrooms", "--grid", "lr_meta=x"], "lr_meta must be a number, got 'x'"),
 ])
 def test_bad_values_get_one_line_and_exit_2(args, needle, tmp_path):
     result = _oi(*args, "--out", str(tmp_path)) if args[0] == "reproduce" and len(args) > 2 \
         else _oi(*args)
     assert result.returncode == 2, result.stderr
     assert needle in result.stderr
-    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
 
 
 def test_missing_agent_file(tmp_path):

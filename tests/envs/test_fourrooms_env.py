@@ -13,9 +13,10 @@ from oi.errors import ConfigError
 
 @pytest.mark.parametrize("env_id", ["oi/FourRooms-v0", "oi/FourRoomsBlocked-v0"])
 def test_registered_envs_pass_check_env(env_id):
-    env = gym.make(env_id)
-    check_env(env.unwrapped, skip_render_check=True)
+    env = gym.make(env_id, render_mode="rgb_array")
+    check_env(env.unwrapped)
     assert env.spec.max_episode_steps == 1000
+    assert gym.make(env_id, max_episode_steps=50).spec.max_episode_steps == 50
 
 
 def test_layout_matches_the_paper():

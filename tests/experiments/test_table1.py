@@ -67,3 +67,13 @@ def test_unknown_environment_is_named():
 
     with pytest.raises(ConfigError, match="oi/Nowhere-v0"):
         make_problem("oi/Nowhere-v0")
+
+
+def test_a_methods_intervals_do_not_depend_on_the_others(tmp_path):
+    problem = make_problem("oi/FourRooms-v0", 1000)
+    settings = Table1Settings(5, 30, 2, 1)
+    alone = reproduce_table1(problem, {"oi": preset("oi")}, settings, tmp_path / "a",
+                             progress=False)
+    together = reproduce_table1(problem, {m: preset(m) for m in METHODS}, settings,
+                                tmp_path / "b", progress=False)
+    assert alone["methods"]["oi"] == together["methods"]["oi"]

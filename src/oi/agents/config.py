@@ -22,9 +22,18 @@ def _check_rate(name: str, value: float) -> None:
         raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
 
 
-def _check_positive(name: str, value: float) -> None:
-    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ConfigError(f"{name} must be a finite number > 0, got {value!r}")
+def _check_positive(name: str, value: float, minimum: float = 0.0) -> None:
+    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= minimum:
+        raise ConfigError(f"{name} must be a finite number > {minimum:g}, got {value!r}")
+
+
+#: Boltzmann temperatures below this make ``preference / T`` overflow.
+MIN_TEMPERATURE = 1e-6
+
+
+def _check_finite(name: str, value: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{name} must be a finite number, got {value!r}")
 
 
 def _check_gamma(value: float) -> None:
@@ -81,13 +90,12 @@ class OptionInterruptionConfig:
         for name in ("lr_meta", "lr_termination", "lr_critic", "lr_option_value"):
             _check_rate(name, getattr(self, name))
         _check_gamma(self.gamma)
-        _check_positive("temperature", self.temperature)
+        _check_positive("temperature", self.temperature, MIN_TEMPERATURE)
         _check_choice("meta_update", self.meta_update, MetaUpdate)
         _check_choice("termination_rule", self.termination_rule, TerminationRule)
         if not isinstance(self.interruption, bool):
             raise ConfigError(f"interruption must be true or false, got {self.interruption!r}")
-        if not math.isfinite(self.deliberation_cost):
-            raise ConfigError(f"deliberation_cost must be finite, got {self.deliberation_cost!r}")
+        _check_finite("deliberation_cost", self.deliberation_cost)
 
 
 @dataclass(frozen=True)
@@ -116,13 +124,14 @@ class OptionCriticConfig:
     deliberation_cost: float = 0.0
 
     def __post_init__(self) -> None:
+        _check_finite("deliberation_cost", self.deliberation_cost)
         if not isinstance(self.n_options, int) or self.n_options < 1:
             raise ConfigError(f"n_options must be an integer >= 1, got {self.n_options!r}")
         for name in ("lr_critic", "lr_intra", "lr_termination"):
             _check_rate(name, getattr(self, name))
         _check_gamma(self.gamma)
-        _check_positive("temperature", self.temperature)
-        _check_positive("intra_temperature", self.intra_temperature)
+        _check_positive("temperature", self.temperature, MIN_TEMPERATURE)
+        _check_positive("intra_temperature", self.intra_temperature, MIN_TEMPERATURE)
 
 
 @dataclass(frozen=True)
@@ -146,7 +155,7 @@ class ActorCriticConfig:
         _check_rate("lr_policy", self.lr_policy)
         _check_rate("lr_critic", self.lr_critic)
         _check_gamma(self.gamma)
-        _check_positive("temperature", self.temperature)
+        _check_positive("temperature", self.temperature, MIN_TEMPERATURE)
 
 
 AgentConfig = OptionInterruptionConfig | OptionCriticConfig | ActorCriticConfig

@@ -25,6 +25,7 @@ from oi.learn.tabular import (
     softmax_policy_gradient,
     td_error,
     termination_gradient,
+    termination_step,
     upon_arrival_value,
 )
 
@@ -123,14 +124,16 @@ def oi_observe(
     n = tau + 1
     bootstrap = 0.0 if terminated else V[s_next]
     discounted_returns(buf_r, n, bootstrap, gamma, buf_ret)
-    # Algorithm 1 accumulates dϑ, dθ_v, dθ with the values before the option's updates.
+    # Algorithm 1 accumulates dϑ, dθ_v, dθ with the values before the option's updates: the
+    # advantages, and the termination probabilities (kept in buf_r, whose rewards are used up).
     for i in range(n):
         buf_ret[i] -= V[buf_s[i]]
+        buf_r[i] = sigmoid(vartheta[buf_s[i], omega])
     s0 = run[RUN_START]
     start_advantage = buf_ret[0]
     for i in range(n):
         if interruption and flags[OI_RULE_OC] == 0:
-            termination_gradient(vartheta[buf_s[i]], omega, buf_ret[i], hp[OI_LR_TERM])
+            termination_step(vartheta[buf_s[i]], omega, buf_ret[i], hp[OI_LR_TERM], buf_r[i])
         critic_step(V, buf_s[i], buf_ret[i], hp[OI_LR_CRITIC])
     softmax_policy_gradient(theta[s0], available[:, s0], omega, hp[OI_TEMP], start_advantage,
                             hp[OI_LR_META], probs)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from abc import ABC, abstractmethod
 from typing import Any
 
@@ -376,29 +377,34 @@ def make_agent(config: AgentConfig, n_states: int, n_actions: int,
 
 def load_agent(path: str | os.PathLike[str], seed: int | None = None) -> TabularAgent:
     """Load an agent written by :meth:`TabularAgent.save` (no pickle is ever read)."""
+    name = os.fspath(path)
     try:
         with np.load(path, allow_pickle=False) as data:
             arrays: dict[str, Any] = {k: data[k] for k in data.files}
     except FileNotFoundError:
-        raise CheckpointError(f"no saved agent at {os.fspath(path)!r}") from None
-    except (OSError, ValueError) as err:
-        raise CheckpointError(f"{os.fspath(path)!r} is not a saved oi agent: {err}") from None
+        raise CheckpointError(f"no saved agent at {name!r}") from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        raise CheckpointError(f"{name!r} is not a saved oi agent (.npz): {err}") from None
     try:
         meta = json.loads(str(arrays.pop("meta")))
-        if meta.get("format") != _FORMAT:
+        if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
             raise KeyError("format")
         config_dict = dict(meta["config"])
         method = config_dict.pop("method")
         config = config_from_dict(METHODS[method], config_dict)
-    except (KeyError, ValueError) as err:
-        raise CheckpointError(f"{os.fspath(path)!r} has no valid oi agent header ({err})") from None
-    n_states, n_actions = int(meta["n_states"]), int(meta["n_actions"])
-    tables = None
-    if isinstance(config, OptionInterruptionConfig):
-        tables = OptionTables(
-            tuple(str(n) for n in arrays["table_names"]), arrays["table_available"],
-            arrays["table_action"], arrays["table_finished"],
-        )
-    agent = make_agent(config, n_states, n_actions, tables, seed)
+        n_states, n_actions = int(meta["n_states"]), int(meta["n_actions"])
+        tables = None
+        if isinstance(config, OptionInterruptionConfig):
+            tables = OptionTables(
+                tuple(str(n) for n in arrays["table_names"]),
+                np.asarray(arrays["table_available"], dtype=bool),
+                np.asarray(arrays["table_action"], dtype=np.int64),
+                np.asarray(arrays["table_finished"], dtype=bool),
+            )
+        agent = make_agent(config, n_states, n_actions, tables, seed)
+    except CheckpointError:
+        raise
+    except (KeyError, ValueError, TypeError, AttributeError) as err:
+        raise CheckpointError(f"{name!r} has no valid oi agent header (bad {err})") from None
     agent._load_arrays(arrays)
     return agent

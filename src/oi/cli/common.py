@@ -47,3 +47,28 @@ def add_run_arguments(parser: argparse.ArgumentParser, *, runs: int, episodes: i
     parser.add_argument(
         "--jobs", type=positive_int, default=None, help="worker processes (all cores)"
     )
+
+
+def check_output_dir(path: str) -> None:
+    """Refuse, before any work is done, an output folder that is a file or cannot be made."""
+    from oi.errors import ConfigError
+
+    if not path:
+        raise ConfigError("--out must name a folder, got an empty string")
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise ConfigError(f"--out {path!r} is an existing file; expected a folder")
+
+
+def check_output_file(path: str, flag: str) -> None:
+    """Refuse, before any work is done, an output file that is a folder or lies under a file."""
+    from oi.errors import ConfigError
+
+    if not path:
+        raise ConfigError(f"{flag} must name a file, got an empty string")
+    if os.path.isdir(path):
+        raise ConfigError(f"{flag} {path!r} is a folder; expected a file name")
+    parent = os.path.dirname(os.path.abspath(path))
+    while parent and not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if parent and not os.path.isdir(parent):
+        raise ConfigError(f"{flag} {path!r} lies under {parent!r}, which is a file")

@@ -9,7 +9,14 @@ import os
 import sys
 from typing import Any
 
-from oi.cli.common import add_run_arguments, default_jobs, positive_int
+from oi.cli.common import (
+    add_run_arguments,
+    check_output_dir,
+    check_output_file,
+    default_jobs,
+    non_negative_int,
+    positive_int,
+)
 
 TABLE1_METHODS = ("ac", "oc", "oi", "noint")
 
@@ -30,6 +37,8 @@ def _configs(methods: list[str], preset_name: str, settings: list[str]) -> dict[
     from oi.agents.config import METHODS, parse_setting, preset
     from oi.errors import ConfigError
 
+    if not methods:
+        raise ConfigError(f"--methods needs at least one of {list(METHODS)}, got none")
     for method in methods:
         if method not in METHODS:
             raise ConfigError(f"unknown method {method!r}; expected some of {list(METHODS)}")
@@ -41,6 +50,9 @@ def _configs(methods: list[str], preset_name: str, settings: list[str]) -> dict[
             raise ConfigError(f"--set takes METHOD.FIELD=VALUE, got {item!r}")
         if method not in overrides:
             raise ConfigError(f"--set names method {method!r}; expected one of {methods}")
+        if field == "interruption" and method in ("oi", "noint"):
+            raise ConfigError(f"--set {item!r}: interruption is fixed by the method; use oi "
+                              "(with interruption) or noint (without)")
         overrides[method][field] = parse_setting(METHODS[method], field, value)
     return {m: preset(m, preset_name, **overrides[m]) for m in methods}
 
@@ -53,6 +65,7 @@ def _reproduce_fourrooms(args: argparse.Namespace) -> int:
     from oi.experiments.problems import make_problem
     from oi.experiments.table1 import Table1Settings, format_table, reproduce_table1
 
+    check_output_dir(args.out)
     configs = _configs(_methods(args.methods), args.preset, args.settings)
     problem = make_problem("oi/FourRooms-v0", args.max_steps, slip=args.slip)
     settings = Table1Settings(args.runs, args.episodes, args.seed, args.jobs or default_jobs())
@@ -64,8 +77,9 @@ def _reproduce_fourrooms(args: argparse.Namespace) -> int:
     print(format_table(document["methods"]))
     for method, diag in document["diagnostics"].items():
         share = diag["option_endings"]
-        print(f"{method}: {100 * share['interrupted']:.1f}% of options interrupted, "
-              f"{100 * share['natural']:.1f}% ended naturally")
+        print(f"{method}: of all options, {100 * share['interrupted']:.1f}% were interrupted, "
+              f"{100 * share['natural']:.1f}% ended naturally, "
+              f"{100 * share['with_episode']:.1f}% ended with the episode")
     print(f"\nwrote table1.json, table1.txt, curves.csv, fig3.png, *_diagnostics.png to {args.out}")
     return 0
 
@@ -74,6 +88,7 @@ def _reproduce_blocked(args: argparse.Namespace) -> int:
     from oi.experiments.fig4 import reproduce_fig4
     from oi.experiments.problems import make_problem
 
+    check_output_dir(args.out)
     configs = _configs(["oi", "noint"], args.preset, args.settings)
     problem = make_problem("oi/FourRoomsBlocked-v0", args.max_steps, slip=args.slip)
     jobs = args.jobs or default_jobs()
@@ -111,6 +126,8 @@ def _bench(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     from oi.experiments.sweep import format_sweep, parse_grid, sweep
 
+    if args.out:
+        check_output_file(args.out, "--out")
     grid = parse_grid(args.method, args.grid)
     rows = sweep(args.method, grid, args.runs, args.episodes, args.seed, args.jobs or
                  default_jobs(), slip=args.slip, max_steps=args.max_steps, preset_name=args.preset)
@@ -128,6 +145,7 @@ def _train(args: argparse.Namespace) -> int:
     from oi.agents.tabular import make_agent
     from oi.experiments.problems import make_problem
 
+    check_output_file(args.save, "--save")
     configs = _configs([args.method], args.preset, args.settings)
     problem = make_problem(args.env, args.max_steps, slip=args.slip)
     env = problem.make_env()
@@ -193,7 +211,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                    help="values of one field (repeatable); all combinations are run")
     p.add_argument("--runs", type=positive_int, default=20)
     p.add_argument("--episodes", type=positive_int, default=1000)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=non_negative_int, default=0)
     p.add_argument("--jobs", type=positive_int, default=None)
     p.add_argument("--top", type=positive_int, default=10, help="rows to print")
     p.add_argument("--out", default=None, help="write all rows to this JSON file")
@@ -207,7 +225,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--env", default="oi/FourRooms-v0",
                    help="oi/FourRooms-v0 or oi/FourRoomsBlocked-v0")
     p.add_argument("--episodes", type=positive_int, default=500)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=non_negative_int, default=0)
     p.add_argument("--save", default="agent.npz", help="where to save the agent (agent.npz)")
     _add_problem_arguments(p)
     p.set_defaults(func=_train)
@@ -219,7 +237,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--agent", required=True, help="file written by `oi train fourrooms`")
     p.add_argument("--env", default="oi/FourRooms-v0")
     p.add_argument("--episodes", type=positive_int, default=100)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=non_negative_int, default=0)
     p.add_argument("--slip", default="paper")
     p.add_argument("--max-steps", type=positive_int, default=1000)
     p.set_defaults(func=_play)

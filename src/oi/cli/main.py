@@ -12,6 +12,7 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from oi import __version__
 from oi.errors import OIError
@@ -28,9 +29,18 @@ GROUPS = {
 }
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr (with a pointer to ``--help``) and
+    exit code 2; sub-command parsers inherit it."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``oi: error: PROG: MESSAGE`` and exit with code 2."""
+        self.exit(2, f"oi: error: {self.prog}: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser, with every registered command."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="oi", description="Option-Interruption: learn when to interrupt hand-designed options."
     )
     parser.add_argument("--version", action="version", version=f"oi {__version__}")
@@ -55,6 +65,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except OIError as err:
         print(f"oi: error: {err}", file=sys.stderr)
+        return 2
+    except OSError as err:
+        where = f" {err.filename!r}" if err.filename else ""
+        print(f"oi: error: cannot use{where}: {err.strerror or err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("oi: interrupted; results written so far are kept", file=sys.stderr)

@@ -216,9 +216,10 @@ class FourRoomsBlockedEnv(FourRoomsEnv):
         self._draw_block()
 
     def _advance_world(self) -> None:
-        self.block_left -= 1
-        if self.block_left == 0:
-            self._draw_block()
+        u = self.np_random.random(3)
+        self.block, self.block_left = dyn.tick_block(
+            self.block, self.block_left, len(self.blockable), self.max_block, self.p_open,
+            float(u[0]), float(u[1]), float(u[2]))
 
     def _info(self) -> dict[str, Any]:
         return {"cell": self.cell, "blocked_cell": self.blocked_cell}

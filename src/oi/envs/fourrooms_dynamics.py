@@ -88,6 +88,17 @@ def draw_block(n_blockable: int, max_duration: int, p_open: float, u_which: floa
 
 
 @njit(cache=True)
+def tick_block(block: int, block_left: int, n_blockable: int, max_block: int, p_open: float,
+               u_which: float, u_len: float, u_open: float) -> tuple[int, int]:
+    """Advance the block clock by one step: ``(block, steps left)``; when a block ends the next one
+    is drawn with :func:`draw_block` from the three uniform numbers."""
+    block_left -= 1
+    if block_left > 0:
+        return block, block_left
+    return draw_block(n_blockable, max_block, p_open, u_which, u_len, u_open)
+
+
+@njit(cache=True)
 def draw_start(n_cells: int, goal: int, blocked_cell: int, u: float) -> int:
     """A start cell drawn uniformly from the free cells other than the goal and the blocked one."""
     excluded_blocked = blocked_cell >= 0 and blocked_cell != goal

@@ -29,11 +29,14 @@ def greedy_meta_actions(theta: np.ndarray, tables: OptionTables) -> np.ndarray:
 
 
 def ending_shares(result: MethodResult) -> dict[str, float]:
-    """Share of options that ended by interruption and naturally (or with the episode)."""
+    """Share of options that ended by interruption, naturally, and with the episode (the last
+    option of every episode, cut by the goal or the step cap)."""
     started = float(result.stats[:, :, 1].sum())
     interrupted = float(result.stats[:, :, 2].sum())
+    with_episode = float(result.stats.shape[0] * result.stats.shape[1])
     return {"interrupted": round(interrupted / started, 4),
-            "natural": round(1.0 - interrupted / started, 4)}
+            "natural": round((started - interrupted - with_episode) / started, 4),
+            "with_episode": round(with_episode / started, 4)}
 
 
 def write_diagnostics(out: str | os.PathLike[str], name: str, layout: GridLayout,

@@ -61,8 +61,9 @@ def reproduce_fig4(problem: Problem, configs: dict[str, OptionInterruptionConfig
     grid = four_rooms_layout()
     diagnostics = {}
     if "oi" in results:
-        for block in range(1, 4):
-            blocked = grid.cells[grid.hallways[[0, 1, 3][block - 1]]]
+        blockable = [h for h in grid.hallways if h != grid.goal]
+        for block in range(1, len(blockable) + 1):
+            blocked = grid.cells[blockable[block - 1]]
             diagnostics[f"block_{block}"] = write_diagnostics(
                 out, f"oi_block{block}", grid, problem.tables, results["oi"], block=block,
                 label=f"Option-Interruption, hallway {tuple(int(v) for v in blocked)} blocked")

@@ -21,12 +21,12 @@ from oi.experiments.problems import Problem, make_problem
 from oi.fast.fourrooms import train_fast
 
 #: Stable method numbers for seeding.
-_METHOD_NUMBER = {name: i for i, name in enumerate(sorted(METHODS))}
+METHOD_NUMBER = {name: i for i, name in enumerate(sorted(METHODS))}
 
 
 def run_seed(seed: int, method: str, run: int) -> int:
     """The seed of one run: a pure function of the master seed, the method and the run index."""
-    state = np.random.SeedSequence([seed, _METHOD_NUMBER[method], run]).generate_state(1)
+    state = np.random.SeedSequence([seed, METHOD_NUMBER[method], run]).generate_state(1)
     return int(state[0] & 0x7FFFFFFF)
 
 

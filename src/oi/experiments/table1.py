@@ -15,7 +15,7 @@ from oi.envs.fourrooms_layout import four_rooms_layout
 from oi.experiments.diagnostics import write_diagnostics
 from oi.experiments.plots import save_curves_figure
 from oi.experiments.problems import Problem
-from oi.experiments.runs import MethodResult, run_methods
+from oi.experiments.runs import METHOD_NUMBER, MethodResult, run_methods
 from oi.experiments.stats import (
     bootstrap_indices,
     first_below_estimate,
@@ -65,9 +65,11 @@ def summarise(results: dict[str, MethodResult], seed: int) -> dict[str, dict[str
     never gets there.
     """
     table: dict[str, dict[str, Any]] = {}
-    for i, (method, result) in enumerate(results.items()):
+    for method, result in results.items():
         lengths = result.lengths.astype(float)
-        rng = np.random.default_rng([seed, 7919, i])
+        # Seeded by the method, not its position, so a method's intervals do not depend on which
+        # other methods were run beside it.
+        rng = np.random.default_rng([seed, 7919, METHOD_NUMBER[method]])
         idx = bootstrap_indices(lengths.shape[0], N_BOOTSTRAP, rng)
         table[method] = {
             "label": METHOD_LABELS[method],

@@ -75,12 +75,9 @@ def _step(action: int, move: np.ndarray, neighbours: np.ndarray, n_neighbours: n
     world[0] = dyn.transition(world[0], action, slip_model, slip_prob, blocked, move, neighbours,
                               n_neighbours, np.random.random(), np.random.random())
     if blockable.shape[0] > 0:
-        world[2] -= 1
-        if world[2] == 0:
-            block, left = dyn.draw_block(blockable.shape[0], max_block, p_open,
-                                         np.random.random(), np.random.random(),
-                                         np.random.random())
-            world[1], world[2] = block, left
+        world[1], world[2] = dyn.tick_block(world[1], world[2], blockable.shape[0], max_block,
+                                            p_open, np.random.random(), np.random.random(),
+                                            np.random.random())
     return world[0] + w_cells * world[1]
 
 

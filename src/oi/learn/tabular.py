@@ -107,7 +107,14 @@ def termination_gradient(termination_logit: np.ndarray, index: int, advantage: f
     the option-critic rule (Bacon et al. 2017) uses ``A = Q_Ω(s', ω) − V_Ω(s') + ξ`` at ``s'``.
     ``termination_logit[index]`` is ``ϑ_ω(s)``.
     """
-    beta = sigmoid(termination_logit[index])
+    termination_step(termination_logit, index, advantage, lr, sigmoid(termination_logit[index]))
+
+
+@njit(cache=True)
+def termination_step(termination_logit: np.ndarray, index: int, advantage: float, lr: float,
+                     beta: float) -> None:
+    """Eq. (7) with ``∇β = β(1 − β)`` evaluated at a given ``β`` (Algorithm 1 accumulates its
+    gradients at the values from before the option's updates)."""
     termination_logit[index] -= lr * advantage * beta * (1.0 - beta)
 
 

@@ -147,6 +147,9 @@ class OptionSet(Sequence[Option]):
                     )
                 action[w, s] = a
         terminal = np.zeros(n_states, dtype=bool)
+        outside = [int(t) for t in terminal_states if not 0 <= int(t) < n_states]
+        if outside:
+            raise ConfigError(f"terminal_states {outside} lie outside [0, {n_states})")
         terminal[list(terminal_states)] = True
         stuck = np.flatnonzero(~available.any(axis=0) & ~terminal)
         if stuck.size:
