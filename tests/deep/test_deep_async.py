@@ -32,7 +32,7 @@ def test_two_workers_train_the_shared_network(tmp_path) -> None:  # type: ignore
     run = small_run(mode="async", workers=2, total_frames=600, checkpoint_every=40)
     folder, counters = train(agent_config("oi"), run, tmp_path, show_progress=False)
     assert counters["frames"] >= 600
-    assert counters["updates"] >= 600 // 5
+    assert counters["updates"] >= 600 // agent_config("oi").rollout_steps
     rows = episode_lengths(folder.path)
     assert {w for w, _, _ in rows} == {0, 1}  # both workers finished episodes
     state = load_checkpoint(folder.checkpoint, expected_agent="oi")

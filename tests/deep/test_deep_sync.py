@@ -45,7 +45,8 @@ def test_same_seed_same_training_curve(tmp_path: Path) -> None:
 def test_run_folder_holds_config_logs_events_and_checkpoint(tmp_path: Path) -> None:
     folder, counters = train(agent_config("ac"), small_run(), tmp_path, show_progress=False)
     assert folder.path.name.startswith("exploration__ac__0__")
-    assert counters["frames"] == 960 and counters["updates"] == 960 // (4 * 5)
+    steps = agent_config("ac").rollout_steps
+    assert counters["frames"] == 960 and counters["updates"] == 960 // (4 * steps)
     names = {r["name"] for r in scalar_rows(folder.path)}
     assert {"losses/policy_loss", "losses/value_loss", "losses/entropy", "charts/fps"} <= names
     assert list(folder.path.glob("events.out.tfevents.*"))
@@ -56,14 +57,14 @@ def test_run_folder_holds_config_logs_events_and_checkpoint(tmp_path: Path) -> N
 def test_killed_run_resumes_from_its_checkpoint_and_finishes(tmp_path: Path) -> None:
     run = small_run(total_frames=1600, checkpoint_every=10)
     folder, _ = train(agent_config("oi"), run, tmp_path, show_progress=False)
-    # Simulate a kill after the checkpoint at update 40 (800 frames): put that checkpoint back
+    # Simulate a kill after the checkpoint at 800 frames: put that checkpoint back
     # and leave logs written after it, as a killed process would.
     mid_run = small_run(total_frames=800, checkpoint_every=10)
     mid, _ = train(agent_config("oi"), mid_run, tmp_path / "mid", show_progress=False)
     folder.checkpoint.write_bytes(mid.checkpoint.read_bytes())
     resumed, counters = resume(folder.path, show_progress=False)
     assert counters["frames"] == 1600
-    assert counters["updates"] == 1600 // (4 * 5)
+    assert counters["updates"] == 1600 // (4 * agent_config("oi").rollout_steps)
     rows = episode_lengths(resumed.path)
     frames = [int(r["frames"]) for r in _episode_frames(resumed.path)]
     assert frames == sorted(frames)  # rows after the checkpoint were dropped, then redone

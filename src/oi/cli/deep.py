@@ -242,6 +242,7 @@ def _bench_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--map", dest="map_name", default="default", help="(default)")
     p.add_argument("--sync-frames", type=positive_int, default=24_000, help="(24000)")
     p.add_argument("--async-frames", type=positive_int, default=6_000, help="(6000)")
+    p.add_argument("--rollout-steps", type=positive_int, default=None, help="t_max (the agent's)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_bench)
 
@@ -256,6 +257,7 @@ def _bench(args: argparse.Namespace) -> int:
         async_frames=args.async_frames,
         map_name=args.map_name,
         agent=args.agent,
+        rollout_steps=args.rollout_steps,
     )
     if args.json:
         print(json.dumps(result, sort_keys=True))

@@ -17,6 +17,7 @@ def bench_train(
     async_frames: int = 6_000,
     map_name: str = "default",
     agent: str = "oi",
+    rollout_steps: int | None = None,
 ) -> dict[str, Any]:
     """Train briefly in each mode (and on the GPU where one exists); frames per second of each.
 
@@ -25,7 +26,14 @@ def bench_train(
     """
     from oi.deep.train import train
 
-    results: dict[str, Any] = {"workers": workers, "agent": agent, "map": map_name}
+    fields = {} if rollout_steps is None else {"rollout_steps": rollout_steps}
+    config = agent_config(agent, **fields)
+    results: dict[str, Any] = {
+        "workers": workers,
+        "agent": agent,
+        "map": map_name,
+        "rollout_steps": config.rollout_steps,
+    }
     settings = [("async", "cpu", async_frames), ("sync", "cpu", sync_frames)]
     if torch.cuda.is_available():
         settings.append(("sync", "cuda", sync_frames))
@@ -39,7 +47,7 @@ def bench_train(
             checkpoint_every=10**9,
         )
         with tempfile.TemporaryDirectory(prefix="oi-bench-") as tmp:
-            _, counters = train(agent_config(agent), run, tmp, show_progress=False)
+            _, counters = train(config, run, tmp, show_progress=False)
         key = f"{mode}_fps" if device == "cpu" else f"{mode}_{device}_fps"
         results[key] = round(float(counters["fps"]), 1)
     results["threads"] = torch.get_num_threads()
