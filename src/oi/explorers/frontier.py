@@ -226,7 +226,10 @@ def run_episode(
         on_step: Called after the reset and after every step (e.g. to grab a rendered frame).
 
     The episode ends when the environment terminates or truncates, or when a frontier explorer
-    has no frontier left to reach.
+    has no frontier left to reach. ``success`` is whether the final coverage reaches the
+    environment's ``coverage_threshold``: the environment grants it (and ``r_success``) on a
+    collision-free step, but an episode whose reset alone saw enough and whose explorer then has
+    nothing left to do (a map the first scan covers) succeeded too, with no step taken.
     """
     explorer = policy if policy is not None else FrontierExplorer(env)
     obs, info = env.reset(seed=seed, options=options)
@@ -245,13 +248,16 @@ def run_episode(
             on_step()
         if terminated or truncated:
             break
+    base = env.unwrapped if isinstance(env, gym.Env) else env
+    threshold = base.config.coverage_threshold if isinstance(base, ExplorationEnv) else float("inf")
+    coverage = float(info["coverage"])
     return EpisodeResult(
         seed=seed,
         steps=steps,
         path_length=float(info["path_length"]),
         collisions=int(info["collisions"]),
-        coverage=float(info["coverage"]),
-        success=bool(info["success"]),
+        coverage=coverage,
+        success=bool(info["success"]) or coverage >= threshold,
         total_reward=total,
     )
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -75,12 +78,21 @@ def test_same_seed_same_episode() -> None:
 def test_rewards_add_up_to_area_seen_plus_penalties() -> None:
     cfg = dict(area_reward=0.01, time_penalty=-0.1, collision_penalty=-2.0, success_reward=7.0)
     env = ExplorationEnv(map_name=SMALL_MAP, **cfg)
-    _, rewards, infos = _rollout(env, seed=3, n=3000)
-    first, last = infos[0], infos[-1]
-    reachable = env.reachable_free
-    seen_after_reset = round(first["coverage"] * reachable)
-    seen_total = round(last["coverage"] * reachable)
+    rng = np.random.default_rng(3)
+    _, info = env.reset(seed=3)
+    seen_after_reset = int((env.known_map == FREE).sum())  # the known map itself, not a counter
+    assert info["new_area"] == seen_after_reset
+    rewards, infos = [], [info]
+    for _ in range(3000):
+        _, reward, terminated, truncated, info = env.step(int(rng.integers(4)))
+        rewards.append(float(reward))
+        infos.append(info)
+        if terminated or truncated:
+            break
+    last = infos[-1]
+    seen_total = int((env.known_map == FREE).sum())
     assert seen_total - seen_after_reset == sum(i["new_area"] for i in infos[1:])
+    assert last["coverage"] == pytest.approx(seen_total / env.reachable_free)
     collisions = last["collisions"]
     moves = len(rewards) - collisions
     expected = (
@@ -92,23 +104,41 @@ def test_rewards_add_up_to_area_seen_plus_penalties() -> None:
     assert last["path_length"] == pytest.approx(moves * env.step_pixels / 16.0)
 
 
+def _swept_disk_hits(
+    occupied: np.ndarray, disk: np.ndarray, cell: tuple[int, int], action: int, step: int
+) -> bool:
+    """Whether the disk, swept pixel by pixel over the move, overlaps an obstacle of the true map."""
+    pad = step + int(np.abs(disk).max()) + 1
+    padded = np.pad(occupied, pad, constant_values=True)
+    dr, dc = ((-1, 0), (1, 0), (0, -1), (0, 1))[action]
+    row, col = cell[0] + pad, cell[1] + pad
+    return any(padded[row + k * dr + disk[:, 0], col + k * dc + disk[:, 1]].any() for k in range(1, step + 1))
+
+
 def test_action_mask_matches_collisions() -> None:
     env = ExplorationEnv(map_name=SMALL_MAP)
+    occupied = env.world.plan.occupied
+    disk = env.world.footprint
     rng = np.random.default_rng(1)
     _, info = env.reset(seed=1)
     checked_blocked = 0
     for _ in range(400):
         action = int(rng.integers(4))
         before = env.robot_cell
-        free = bool(info["action_mask"][action])
+        hits = _swept_disk_hits(occupied, disk, before, action, env.step_pixels)
+        assert bool(info["action_mask"][action]) is (not hits)
         _, reward, terminated, _, info = env.step(action)
-        assert info["collided"] is (not free)
-        if free:
+        # Where the robot is now, checked against the true map rather than against the mask.
+        row, col = env.robot_cell
+        assert not occupied[row + disk[:, 0], col + disk[:, 1]].any()
+        if not hits:
             dr, dc = ((-1, 0), (1, 0), (0, -1), (0, 1))[action]
             assert env.robot_cell == (before[0] + dr * env.step_pixels, before[1] + dc * env.step_pixels)
+            assert not info["collided"]
         else:
             checked_blocked += 1
-            assert env.robot_cell == before and reward == env.config.collision_penalty
+            assert env.robot_cell == before and info["collided"]
+            assert reward == env.config.collision_penalty
         if terminated:
             _, info = env.reset()
     assert checked_blocked > 10
@@ -120,14 +150,11 @@ def test_mask_agrees_with_the_swept_disk_on_the_true_map() -> None:
     occupied = env.world.plan.occupied
     disk = env.world.footprint
     for _ in range(60):
-        row, col = env.robot_cell
         mask = env.action_mask()
-        for action, (dr, dc) in enumerate(((-1, 0), (1, 0), (0, -1), (0, 1))):
-            swept = [
-                occupied[row + k * dr + disk[:, 0], col + k * dc + disk[:, 1]].any()
-                for k in range(1, env.step_pixels + 1)
-            ]
-            assert mask[action] == (not any(swept))
+        for action in range(4):
+            assert mask[action] == (
+                not _swept_disk_hits(occupied, disk, env.robot_cell, action, env.step_pixels)
+            )
         env.step(int(np.flatnonzero(mask)[0]) if mask.any() else 0)
         env.step(int(env.np_random.integers(4)))
 
@@ -155,6 +182,84 @@ def test_reset_from_a_given_start() -> None:
     assert env.robot_cell == start and env.heading == 2
     with pytest.raises(ConfigError, match="start"):
         env.reset(options={"start": (0, 0)})
+    with pytest.raises(ConfigError, match="start"):
+        env.reset(options={"start": (start[0] + 0.5, start[1])})
+
+
+@pytest.mark.parametrize("heading", ["x", 1.7, 1.0, True, 4, -1, None])
+def test_bad_heading_option_is_a_config_error_naming_it(heading: object) -> None:
+    env = ExplorationEnv(map_name=SMALL_MAP)
+    with pytest.raises(ConfigError, match="heading") as err:
+        env.reset(seed=0, options={"heading": heading})
+    assert repr(heading) in str(err.value)
+    env.reset(seed=0, options={"heading": np.int64(3)})
+    assert env.heading == 3
+
+
+def test_step_before_reset_is_an_error() -> None:
+    env = ExplorationEnv(map_name=SMALL_MAP)
+    with pytest.raises(gym.error.ResetNeeded, match="reset"):
+        env.step(0)
+    env.reset(seed=0)
+    env.step(0)
+
+
+def _tiny_room(tmp_path: Path) -> Path:
+    path = tmp_path / "tiny.json"  # 1.2 m square: the first scan sees all of it
+    path.write_text(json.dumps({"verts": [[0, 0], [1.2, 0], [1.2, 1.2], [0, 1.2]]}))
+    return path
+
+
+def test_success_is_never_granted_on_a_collision(tmp_path: Path) -> None:
+    env = ExplorationEnv(map_name=str(_tiny_room(tmp_path)))
+    _, info = env.reset(seed=0)
+    assert info["coverage"] >= env.config.coverage_threshold and not info["success"]
+    blocked = int(np.flatnonzero(~info["action_mask"])[0])
+    free = int(np.flatnonzero(info["action_mask"])[0])
+    _, reward, terminated, _, info = env.step(blocked)
+    assert info["collided"] and not terminated and not info["success"]
+    assert reward == env.config.collision_penalty
+    _, reward, terminated, _, info = env.step(free)
+    assert terminated and info["success"] and not info["collided"]
+    assert reward == pytest.approx(env.config.time_penalty + env.config.success_reward)
+    # The same on a built-in map with a threshold the reset alone reaches.
+    easy = ExplorationEnv(map_name=SMALL_MAP, coverage_threshold=0.01)
+    _, info = easy.reset(seed=0)
+    blocked_moves = np.flatnonzero(~info["action_mask"])
+    if blocked_moves.size:
+        _, reward, terminated, _, info = easy.step(int(blocked_moves[0]))
+        assert not terminated and reward == easy.config.collision_penalty
+
+
+def test_frontier_episode_on_a_map_the_first_scan_covers_succeeds(tmp_path: Path) -> None:
+    from oi.explorers.frontier import run_episode
+
+    env = ExplorationEnv(map_name=str(_tiny_room(tmp_path)))
+    result = run_episode(env, seed=0)
+    assert result.coverage >= env.config.coverage_threshold
+    assert result.success and result.collisions == 0
+
+
+def test_starts_reach_most_of_a_house_with_narrow_doors(tmp_path: Path) -> None:
+    from oi.envs.exploration.formats import write_houseexpo
+    from oi.envs.exploration.generator import HouseSpec, generate_house
+    from oi.envs.exploration.world import START_SHARE
+
+    # Doors of 0.7 m: many of the 64 start lattices cannot pass some door (before the fix, a
+    # start could reach only 16 % of the house).
+    layout = generate_house(HouseSpec(width=12, height=9, n_rooms=5, door_width=0.7), 7, name="narrow")
+    path = tmp_path / "narrow.json"
+    write_houseexpo(layout, path)
+    env = ExplorationEnv(map_name=str(path))
+    fractions = []
+    for seed in range(40):
+        _, info = env.reset(seed=seed)
+        assert info["reachable_fraction"] == pytest.approx(env.reachable_free / env.world.free_region)
+        fractions.append(info["reachable_fraction"])
+    assert min(fractions) >= 0.75
+    assert min(fractions) >= START_SHARE * 0.9 * max(fractions)
+    _, info = ExplorationEnv(map_name=SMALL_MAP).reset(seed=0)
+    assert info["reachable_fraction"] == 1.0  # the built-in houses: everything is reachable
 
 
 def test_bad_configuration_and_map_names_are_rejected() -> None:

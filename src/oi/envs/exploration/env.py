@@ -8,6 +8,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import ResetNeeded
 
 from oi.envs.exploration.builtin import DEFAULT_MAP
 from oi.envs.exploration.config import ExplorationConfig
@@ -39,12 +40,14 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
     ``OBSTACLE``.
 
     **Reward.** Eq. 8 of the paper: ``c_s * s_t + p_time`` on a step without collision (``s_t``:
-    free pixels newly seen), ``p_collision`` on a collision, plus ``r_success`` on the step that
-    reaches the coverage threshold. Defaults: ``c_s = 1/256`` (1 per square metre at 16 px/m),
-    ``p_time = -0.05``, ``p_collision = -0.5``, ``r_success = 10``.
+    free pixels newly seen), ``p_collision`` on a collision, plus ``r_success`` on the first
+    collision-free step after which the coverage threshold is reached. Defaults: ``c_s = 1/256``
+    (1 per square metre at 16 px/m), ``p_time = -0.05``, ``p_collision = -0.5``, ``r_success = 10``.
 
-    **Termination.** Terminated when the seen free area reaches ``coverage_threshold`` (0.95) of the
-    reachable free area; truncated after ``max_steps`` (2000) steps.
+    **Termination.** Terminated (success) on the first collision-free step after which the seen
+    free area is at least ``coverage_threshold`` (0.95) of the reachable free area (if the reset's
+    scan alone reaches it, on the first collision-free step); truncated after ``max_steps`` (2000)
+    steps. ``step`` before ``reset`` raises :class:`gymnasium.error.ResetNeeded`.
 
     **Registered ids.** ``oi/Exploration-v0``.
 
@@ -87,6 +90,7 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
         self._mask = np.zeros(4, dtype=np.bool_)
         self._seen_free = 0
         self._reachable = 1
+        self._region = 1
         self._steps = 0
         self._collisions = 0
         self._moves = 0
@@ -123,10 +127,13 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
         _, new = self._advance(-1, obs)
         self._seen_free = int(new)
         self._reachable = self.world.seeable_free(row, col, self._tree, self._laser)
+        self._region = max(self.world.region_free(row, col), 1)
         return obs, self._info(int(new), False)
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         """Move one step (see the class docstring for reward and termination)."""
+        if self._episode < 0:
+            raise ResetNeeded("call reset() before step(): the environment has no episode yet")
         a = int(action)
         if not 0 <= a < 4:
             raise ConfigError(f"action must be 0 (up), 1 (down), 2 (left) or 3 (right), got {action!r}")
@@ -143,7 +150,9 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
             self._path.append((int(self._state[0]), int(self._state[1])))
             reward = cfg.area_reward * new + cfg.time_penalty
         terminated = False
-        if not self._success and self.coverage >= cfg.coverage_threshold:
+        # Success needs a collision-free step: a collision never earns r_success, even when the
+        # reset alone already saw enough (the next collision-free step then completes it).
+        if not collided and not self._success and self.coverage >= cfg.coverage_threshold:
             self._success = terminated = True
             reward += cfg.success_reward
         truncated = not terminated and self._steps >= cfg.max_steps
@@ -181,6 +190,15 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
         when the field of view is narrow), the area coverage is measured against.
         """
         return self._reachable
+
+    @property
+    def reachable_fraction(self) -> float:
+        """Reachable free area over all free pixels of the start's 4-connected free region.
+
+        Below 1 where doors or gaps let the laser see only part of the region from the poses the
+        robot can reach on its lattice (see ``docs/exploration.md``, "Reachable free area").
+        """
+        return self._reachable / self._region
 
     @property
     def known_map(self) -> np.ndarray:
@@ -256,6 +274,7 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
             "new_area": new,
             "collided": collided,
             "steps": self._steps,
+            "reachable_fraction": self.reachable_fraction,
         }
 
     def _start_from_options(
@@ -266,12 +285,14 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
             raise ConfigError(f"unknown reset option(s) {unknown}; expected 'start' and/or 'heading'")
         m = self.world.margin
         if "start" in options:
+            start = options["start"]
             try:
-                r, c = (int(v) for v in options["start"])
+                r, c = start
             except (TypeError, ValueError):
-                raise ConfigError(
-                    f"reset option 'start' must be (row, col), got {options['start']!r}"
-                ) from None
+                r = c = None
+            if not (_is_integer(r) and _is_integer(c)):
+                raise ConfigError(f"reset option 'start' must be (row, col) of integers, got {start!r}")
+            r, c = int(r), int(c)
             h, w = self.world.plan.shape
             if not (0 <= r < h and 0 <= c < w and self.world.pose_free[r + m, c + m]):
                 raise ConfigError(
@@ -280,7 +301,15 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
                 )
             row, col = r + m, c + m
         if "heading" in options:
-            heading = int(options["heading"])
-            if not 0 <= heading < 4:
-                raise ConfigError(f"reset option 'heading' must be in 0..3, got {heading}")
+            value = options["heading"]
+            if not (_is_integer(value) and 0 <= int(value) < 4):
+                raise ConfigError(
+                    f"reset option 'heading' must be an integer in 0..3 (an action index), got {value!r}"
+                )
+            heading = int(value)
         return row, col, heading
+
+
+def _is_integer(value: Any) -> bool:
+    """A Python or NumPy integer, not a bool (``1.7`` or ``"x"`` are not silently truncated)."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))

@@ -199,3 +199,49 @@ def lattice_view(  # type: ignore[no-untyped-def]
                 queue[tail] = ni * lw + nj
                 tail += 1
     return total
+
+
+@njit(cache=True)
+def lattice_components(pose_free, step):  # type: ignore[no-untyped-def]
+    """Components of the pose lattices: poses joined by collision-free moves of ``step`` pixels.
+
+    A pose ``(r, c)`` lies on the lattice of offset ``(r % step, c % step)``; two poses one step
+    apart are joined when the swept path between them is collision-free (the test of
+    :func:`advance`). Every pose belongs to exactly one component (run once per map).
+
+    Returns:
+        ``labels`` ``int64[H, W]`` (``-1`` where the robot does not fit) and ``sizes``
+        ``int64[n]``, the number of poses of each component.
+    """
+    h, w = pose_free.shape
+    labels = np.full((h, w), -1, dtype=np.int64)
+    sizes = []
+    queue = np.empty(h * w, dtype=np.int64)
+    n = 0
+    for start in range(h * w):
+        r0, c0 = start // w, start % w
+        if not pose_free[r0, c0] or labels[r0, c0] >= 0:
+            continue
+        labels[r0, c0] = n
+        queue[0] = start
+        head, tail = 0, 1
+        while head < tail:
+            cell = queue[head]
+            head += 1
+            r, c = cell // w, cell % w
+            for m in range(4):
+                nr, nc = r + _MOVE_ROW[m] * step, c + _MOVE_COL[m] * step
+                if nr < 0 or nc < 0 or nr >= h or nc >= w or labels[nr, nc] >= 0:
+                    continue
+                ok = True
+                for k in range(1, step + 1):
+                    if not pose_free[r + k * _MOVE_ROW[m], c + k * _MOVE_COL[m]]:
+                        ok = False
+                        break
+                if ok:
+                    labels[nr, nc] = n
+                    queue[tail] = nr * w + nc
+                    tail += 1
+        sizes.append(tail)
+        n += 1
+    return labels, np.array(sizes, dtype=np.int64)

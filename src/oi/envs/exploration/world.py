@@ -20,9 +20,13 @@ from oi.envs.exploration.builtin import BUILTIN_SPECS, builtin_layout
 from oi.envs.exploration.constants import OBSTACLE, PATCH_SIZE, UNKNOWN
 from oi.envs.exploration.floorplan import FloorPlan, rasterise
 from oi.envs.exploration.formats import read_map_file
-from oi.envs.exploration.kernels import label_components, lattice_view
+from oi.envs.exploration.kernels import label_components, lattice_components, lattice_view
 from oi.envs.exploration.raycast import RayTree
 from oi.errors import MapError
+
+#: A start pose must lie on a lattice component with at least this share of the poses of the
+#: largest lattice component (see :func:`_start_cells`).
+START_SHARE: float = 0.9
 
 
 @dataclass(frozen=True)
@@ -36,11 +40,14 @@ class World:
         pose_free: ``bool[H + 2m, W + 2m]``: the robot's disk fits when centred here.
         known_template: ``uint8[...]``: the known map at the start of an episode: ``UNKNOWN`` on the
             map, ``OBSTACLE`` in the margin.
-        start_cells: ``int64[K]``: flat indices (padded) of the start poses: every pixel of the
-            largest 4-connected region where the robot fits.
+        start_cells: ``int64[K]``: flat indices (padded) of the start poses: the poses of the
+            lattice components with at least :data:`START_SHARE` of the poses of the largest
+            (in the 4-connected region where the robot fits that holds the largest).
         free_region: Free pixels in the 4-connected free region that holds the start poses.
         footprint: ``int64[n, 2]``: pixel offsets covered by the robot's disk.
         step_pixels: Move length the world was prepared for.
+        free_labels: ``int64[H + 2m, W + 2m]``: 4-connected free region of every pixel (-1 off).
+        free_sizes: ``int64[n]``: free pixels of every region.
     """
 
     plan: FloorPlan
@@ -52,9 +59,18 @@ class World:
     free_region: int
     footprint: np.ndarray
     step_pixels: int
+    free_labels: np.ndarray = field(
+        repr=False, compare=False, default_factory=lambda: np.zeros((0, 0), np.int64)
+    )
+    free_sizes: np.ndarray = field(repr=False, compare=False, default_factory=lambda: np.zeros(0, np.int64))
     _views: dict[tuple[object, ...], tuple[np.ndarray, list[int]]] = field(
         default_factory=dict, repr=False, compare=False
     )
+
+    def region_free(self, row: int, col: int) -> int:
+        """Free pixels of the 4-connected free region holding padded pixel ``(row, col)``."""
+        label = int(self.free_labels[row, col])
+        return int(self.free_sizes[label]) if label >= 0 else 0
 
     def seeable_free(self, row: int, col: int, tree: RayTree, laser: tuple[float, float, float]) -> int:
         """Free pixels the laser can see from the poses reachable from padded pixel ``(row, col)``.
@@ -102,10 +118,19 @@ class World:
 
 
 def disk_offsets(radius_pixels: float) -> np.ndarray:
-    """``int64[n, 2]`` offsets of the pixels whose centre lies within ``radius_pixels`` of ours."""
-    k = int(np.floor(radius_pixels))
+    """``int64[n, 2]`` offsets of the pixels the robot's disk overlaps when centred on ours.
+
+    The test is strict: a pixel counts when any part of its square lies within ``radius_pixels``
+    of the disk's centre (the nearest point of the square, not its centre, is measured), so the
+    true disk never overlaps an obstacle pixel of a collision-free pose. A pixel the disk only
+    touches at a single point (distance exactly ``radius_pixels``) does not count.
+    """
+    k = int(np.ceil(radius_pixels + 0.5))
     dr, dc = np.mgrid[-k : k + 1, -k : k + 1]
-    inside = dr**2 + dc**2 <= radius_pixels**2 + 1e-9
+    near_r = np.maximum(np.abs(dr) - 0.5, 0.0)
+    near_c = np.maximum(np.abs(dc) - 0.5, 0.0)
+    inside = near_r**2 + near_c**2 < radius_pixels**2 - 1e-9
+    inside[k, k] = True  # the robot's own pixel, whatever its radius
     return np.stack([dr[inside], dc[inside]], axis=1).astype(np.int64)
 
 
@@ -140,29 +165,67 @@ def load_world(
 def _load_world(name: str, stamp: float, resolution: float, radius_pixels: float, step_pixels: int) -> World:
     plan = load_floor_plan(name, resolution)
     footprint = disk_offsets(radius_pixels)
-    margin = max(PATCH_SIZE // 2 + 1, step_pixels + 1, int(np.ceil(radius_pixels)) + 1)
+    k = int(np.abs(footprint).max())
+    margin = max(PATCH_SIZE // 2 + 1, step_pixels + 1, k + 1)
     occupied = np.pad(plan.occupied, margin, constant_values=True)
     blocked = np.zeros_like(occupied)
     h, w = occupied.shape
-    k = int(np.abs(footprint).max())
     for dr, dc in footprint.tolist():
         blocked[k : h - k, k : w - k] |= occupied[k + dr : h - k + dr, k + dc : w - k + dc]
-    blocked[:k, :] = blocked[-k:, :] = True
-    blocked[:, :k] = blocked[:, -k:] = True
+    if k:  # the outer k rows and columns were not computed (with k = 0, ``-k:`` is everything)
+        blocked[:k, :] = blocked[-k:, :] = True
+        blocked[:, :k] = blocked[:, -k:] = True
     pose_free = ~blocked
-    labels, sizes = label_components(pose_free)
-    where = plan.source or plan.name
-    if sizes.size == 0:
+    if not pose_free.any():
         raise MapError(
-            f"{where}: field 'verts': no place where a robot of radius "
-            f"{radius_pixels / resolution:g} m fits; expected wider free space"
+            f"{_where(plan)}: no place where a robot of radius {radius_pixels / resolution:g} m fits; "
+            "expected wider free space"
         )
-    largest = int(np.argmax(sizes))
-    start_cells = np.flatnonzero(labels.ravel() == largest).astype(np.int64)
+    start_cells = _start_cells(pose_free, step_pixels)
     free_labels, free_sizes = label_components(~occupied)
     region = int(free_sizes[free_labels.ravel()[start_cells[0]]])
     known = np.full(occupied.shape, OBSTACLE, dtype=np.uint8)
     known[margin:-margin, margin:-margin] = UNKNOWN
-    for array in (occupied, pose_free, known, start_cells, footprint):
+    for array in (occupied, pose_free, known, start_cells, footprint, free_labels, free_sizes):
         array.setflags(write=False)
-    return World(plan, margin, occupied, pose_free, known, start_cells, region, footprint, step_pixels)
+    return World(
+        plan,
+        margin,
+        occupied,
+        pose_free,
+        known,
+        start_cells,
+        region,
+        footprint,
+        step_pixels,
+        free_labels,
+        free_sizes,
+    )
+
+
+def _start_cells(pose_free: np.ndarray, step_pixels: int) -> np.ndarray:
+    """Flat indices of the start poses: the well-connected lattice components (see START_SHARE).
+
+    A robot moving in whole steps only ever stands on the lattice component of its start; on a
+    house whose doors are narrower than about two steps, many lattices cannot pass some door and a
+    start on them could see only part of the house. So the starts are the poses of the lattice
+    components with at least :data:`START_SHARE` times as many poses as the largest one, in the
+    4-connected pose region that holds the largest.
+    """
+    lattice, sizes = lattice_components(pose_free, step_pixels)
+    best = int(np.argmax(sizes))
+    regions, _ = label_components(pose_free)
+    flat_lattice = lattice.ravel()
+    best_region = regions.ravel()[np.flatnonzero(flat_lattice == best)[0]]
+    good = np.flatnonzero(sizes >= START_SHARE * sizes[best])
+    chosen = np.isin(flat_lattice, good) & (regions.ravel() == best_region)
+    return np.flatnonzero(chosen).astype(np.int64)
+
+
+def _where(plan: FloorPlan) -> str:
+    """The file and field (or the built-in map) a map error is about."""
+    if plan.source is None:
+        return f"map {plan.name!r}"
+    suffix = Path(plan.source).suffix.lower()
+    field_name = {".json": "verts", ".png": "pixels", ".txt": "rows"}.get(suffix, "map")
+    return f"{plan.source}: field {field_name!r}"
