@@ -3,6 +3,10 @@
 from __future__ import annotations
 
 import json
+import struct
+import tracemalloc
+import warnings
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +16,7 @@ from PIL import Image
 from oi.envs.exploration import BUILTIN_MAPS, DEFAULT_MAP, LARGE_MAP
 from oi.envs.exploration.builtin import builtin_layout
 from oi.envs.exploration.env import ExplorationEnv
-from oi.envs.exploration.floorplan import MAX_MAP_SIDE, HouseLayout, rasterise
+from oi.envs.exploration.floorplan import MAX_MAP_SIDE, MAX_VERTS, HouseLayout, rasterise
 from oi.envs.exploration.formats import (
     read_houseexpo,
     read_map_file,
@@ -167,3 +171,87 @@ def test_generator_rejects_bad_specs() -> None:
         generate_house(HouseSpec(n_rooms=0), 0)
     with pytest.raises(ConfigError, match="smaller than"):
         generate_house(HouseSpec(width=2, height=2), 0)
+
+
+def _png_header(width: int, height: int) -> bytes:
+    """A PNG of a huge declared size: signature, IHDR, an empty IDAT, IEND (a few dozen bytes)."""
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 1, 0, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", b"") + chunk(b"IEND", b"")
+
+
+@pytest.mark.parametrize("side", [20_000, 10_000, 5_000])
+def test_huge_png_is_a_map_error_not_a_decompression_bomb(tmp_path: Path, side: int) -> None:
+    # 20000^2 is beyond Pillow's own limit (DecompressionBombError), 10000^2 draws its warning.
+    path = tmp_path / "bomb.png"
+    path.write_bytes(_png_header(side, side))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MapError, match=rf"bomb\.png: field 'image size'.*{MAX_MAP_SIDE}"):
+            read_map_file(path)
+
+
+def test_huge_coordinates_give_one_error_and_no_warning(tmp_path: Path) -> None:
+    path = _write(tmp_path, "far.json", {"verts": [[-1e308, 0], [1e308, 0], [1e308, 1e308]]})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MapError, match=r"far\.json: field 'verts'.*size limit"):
+            read_map_file(path)
+
+
+def test_many_contour_points_need_memory_of_the_crossings_only(tmp_path: Path) -> None:
+    # A zigzag top edge of 20,000 points on a 30 m square: rows x points would be ~500 MB.
+    n = 20_000
+    xs = np.linspace(0.0, 30.0, n)
+    ys = np.where(np.arange(n) % 2 == 0, 0.0, 0.5)
+    verts = [[float(x), float(y)] for x, y in zip(xs, ys, strict=True)] + [[30.0, 30.0], [0.0, 30.0]]
+    path = _write(tmp_path, "zigzag.json", {"verts": verts})
+    tracemalloc.start()
+    try:
+        plan = read_map_file(path)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert plan.shape == (484, 484)
+    assert peak < 60e6, f"peak {peak / 1e6:.0f} MB"
+    assert 29.5 * 30 < plan.free_area_m2 < 30 * 30
+    too_many = _write(tmp_path, "many.json", {"verts": [[0, 0], [1, 0], [1, 1]] * 40_000})
+    with pytest.raises(MapError, match=rf"many\.json: field 'verts'.*{MAX_VERTS}"):
+        read_map_file(too_many)
+
+
+def test_scanline_fill_matches_pixel_centre_test() -> None:
+    """The even-odd fill against a direct point-in-polygon test of every pixel centre."""
+    from oi.envs.exploration.floorplan import _even_odd_fill
+
+    rng = np.random.default_rng(0)
+    rr, cc = np.mgrid[0:30, 0:30] + 0.5
+    for trial in range(40):
+        pts = rng.uniform(0, 30, (int(rng.integers(3, 12)), 2)).round(1 if trial % 2 else 3)
+        inside = np.zeros((30, 30), dtype=bool)
+        for (x0, y0), (x1, y1) in zip(pts, np.roll(pts, -1, axis=0), strict=True):
+            crosses = (np.minimum(y0, y1) <= rr) & (rr < np.maximum(y0, y1))
+            with np.errstate(divide="ignore", invalid="ignore"):
+                x = x0 + (rr - y0) / (y1 - y0) * (x1 - x0)
+            inside ^= crosses & (x <= cc)  # a centre on the edge counts as right of it
+        np.testing.assert_array_equal(_even_odd_fill(pts, 30, 30), inside)
+
+
+@pytest.mark.parametrize(
+    ("name", "field"), [("closet.txt", "'rows'"), ("closet.png", "'pixels'"), ("closet.json", "'verts'")]
+)
+def test_robot_fits_nowhere_names_the_field_of_the_format(tmp_path: Path, name: str, field: str) -> None:
+    free = np.zeros((9, 9), dtype=bool)
+    free[3:6, 3:6] = True  # 3 x 3 pixels: too small for a 0.2 m robot at 16 px/m
+    if name.endswith(".txt"):
+        (tmp_path / name).write_text("\n".join("".join("." if v else "#" for v in r) for r in free) + "\n")
+    elif name.endswith(".png"):
+        Image.fromarray(np.where(free, 255, 0).astype(np.uint8)).save(tmp_path / name)
+    else:
+        _write(tmp_path, name, {"verts": [[0, 0], [0.2, 0], [0.2, 0.2], [0, 0.2]]})
+    with pytest.raises(MapError, match=rf"{name}: field {field}: no place where a robot") as err:
+        ExplorationEnv(map_name=str(tmp_path / name))
+    assert "verts" not in str(err.value) or field == "'verts'"

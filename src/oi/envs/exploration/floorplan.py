@@ -27,6 +27,11 @@ DEFAULT_RESOLUTION: float = 16.0
 DEFAULT_BORDER: int = 2
 #: Largest raster side accepted, in pixels (border included): 4096 px is 256 m at 16 px/m.
 MAX_MAP_SIDE: int = 4096
+#: Most points a contour may have (HouseExpo's contours have tens to hundreds).
+MAX_VERTS: int = 100_000
+#: Most scanline crossings of a contour's edges the rasteriser accepts (memory and time are
+#: proportional to it: about 16 bytes each).
+MAX_CROSSINGS: int = 1 << 24
 #: Coarsest and finest raster resolutions accepted, pixels per metre.
 RESOLUTION_RANGE: tuple[float, float] = (2.0, 64.0)
 
@@ -136,7 +141,7 @@ def rasterise(
     width = max(1, math.ceil((hi[0] - lo[0]) * resolution))
     height = max(1, math.ceil((hi[1] - lo[1]) * resolution))
     check_raster_size((height + 2 * border, width + 2 * border), where, "verts")
-    inside = _even_odd_fill((verts - lo) * resolution, height, width)
+    inside = _even_odd_fill((verts - lo) * resolution, height, width, where)
     if not inside.any():
         raise MapError(
             f"{where}: field 'verts': the contour encloses no free pixel at {resolution:g} px/m; "
@@ -147,20 +152,38 @@ def rasterise(
     return FloorPlan(occupied=occupied, resolution=resolution, name=layout.id, source=source)
 
 
-def _even_odd_fill(pts: np.ndarray, height: int, width: int) -> np.ndarray:
-    """Pixels whose centre is inside the polygon ``pts`` (pixel units), by scanline crossings."""
+def _even_odd_fill(pts: np.ndarray, height: int, width: int, where: str = "contour") -> np.ndarray:
+    """Pixels whose centre is inside the polygon ``pts`` (pixel units), by scanline crossings.
+
+    Each edge only meets the scanlines (pixel-centre rows ``y = r + 0.5``) of its own ``y`` range,
+    so the crossings are generated edge by edge: memory and time grow with the number of
+    crossings (at most :data:`MAX_CROSSINGS`), not with rows times points.
+
+    Raises:
+        MapError: the contour crosses the scanlines more than :data:`MAX_CROSSINGS` times.
+    """
     x0, y0 = pts[:, 0], pts[:, 1]
     x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
-    ys = np.arange(height, dtype=np.float64) + 0.5
     # Half-open rule (y0 <= y < y1 or y1 <= y < y0): a vertex on a scanline is counted once.
+    # Scanline r (y = r + 0.5) is crossed when lower <= r + 0.5 < upper.
     lower, upper = np.minimum(y0, y1), np.maximum(y0, y1)
-    crosses = (lower[None, :] <= ys[:, None]) & (ys[:, None] < upper[None, :])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (ys[:, None] - y0[None, :]) / (y1 - y0)[None, :]
-    xs = np.where(crosses, x0[None, :] + t * (x1 - x0)[None, :], 0.0)
+    first = np.clip(np.ceil(lower - 0.5), 0, height).astype(np.int64)
+    stop = np.clip(np.ceil(upper - 0.5), 0, height).astype(np.int64)
+    spans = np.maximum(stop - first, 0)
+    total = int(spans.sum())
+    if total > MAX_CROSSINGS:
+        raise MapError(
+            f"{where}: field 'verts': the contour crosses the pixel rows {total} times; the limit "
+            f"is {MAX_CROSSINGS}"
+        )
+    edge = np.repeat(np.arange(spans.size), spans)
+    offset = np.arange(total) - np.repeat(np.cumsum(spans) - spans, spans)
+    rows = first[edge] + offset
+    ys = rows + 0.5
+    t = (ys - y0[edge]) / (y1 - y0)[edge]  # spans > 0 only where y0 != y1
+    xs = x0[edge] + t * (x1 - x0)[edge]
     # A crossing at x toggles every pixel whose centre (c + 0.5) lies right of x.
     first_col = np.clip(np.ceil(xs - 0.5), 0, width).astype(np.int64)
     toggles = np.zeros((height, width + 1), dtype=np.int64)
-    rows = np.broadcast_to(np.arange(height)[:, None], crosses.shape)
-    np.add.at(toggles, (rows[crosses], first_col[crosses]), 1)
+    np.add.at(toggles, (rows, first_col), 1)
     return (np.cumsum(toggles, axis=1)[:, :width] % 2).astype(bool)

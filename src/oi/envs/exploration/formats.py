@@ -28,6 +28,7 @@ from oi.envs.exploration.floorplan import (
     DEFAULT_BORDER,
     DEFAULT_RESOLUTION,
     MAX_MAP_SIDE,
+    MAX_VERTS,
     RESOLUTION_RANGE,
     FloorPlan,
     HouseLayout,
@@ -93,14 +94,26 @@ def read_occupancy_image(
     Raises:
         MapError: the file is not a readable image, is too large, or has no free pixel.
     """
+    import warnings
+
     from PIL import Image, UnidentifiedImageError
 
     where = str(path)
     try:
-        with Image.open(path) as image:
+        # Pillow refuses (or warns about) huge images while opening, before we could read the
+        # size: our own, smaller limit is checked as soon as the header is read.
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            image = Image.open(path)
+        with image:
             width, height = image.size
             check_raster_size((height + 2 * border, width + 2 * border), where, "image size")
             gray = np.asarray(image.convert("L"))
+    except Image.DecompressionBombError as err:
+        raise MapError(
+            f"{where}: field 'image size': the image exceeds the size limit of {MAX_MAP_SIDE} pixels "
+            f"per side ({err})"
+        ) from None
     except (OSError, UnidentifiedImageError) as err:
         raise MapError(f"{where}: cannot read the occupancy image ({err})") from None
     return _from_free_mask(
@@ -193,6 +206,10 @@ def _number(value: Any) -> bool:
 def _points(value: Any, where: str) -> np.ndarray:
     if not isinstance(value, list):
         raise MapError(f"{where}: field 'verts' must be a list of [x, y] points, got {_kind(value)}")
+    if len(value) > MAX_VERTS:
+        raise MapError(
+            f"{where}: field 'verts' has {len(value)} points; the limit is {MAX_VERTS} points per contour"
+        )
     for i, point in enumerate(value):
         if not (isinstance(point, (list, tuple)) and len(point) == 2 and all(map(_number, point))):
             raise MapError(
@@ -201,7 +218,8 @@ def _points(value: Any, where: str) -> np.ndarray:
     if len(value) < 3:
         raise MapError(f"{where}: field 'verts' has {len(value)} point(s); a contour needs at least 3")
     verts = np.asarray(value, dtype=np.float64)
-    extent = verts.max(axis=0) - verts.min(axis=0)
+    with np.errstate(over="ignore", invalid="ignore"):  # 1e308 - (-1e308) is inf: rejected below
+        extent = verts.max(axis=0) - verts.min(axis=0)
     limit_m = MAX_MAP_SIDE / RESOLUTION_RANGE[0]  # no accepted resolution fits a larger map
     if extent.max() > limit_m:
         raise MapError(
