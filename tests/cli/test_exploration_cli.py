@@ -55,7 +55,8 @@ def test_bad_input_is_one_line_and_exit_code_2(capsys: pytest.CaptureFixture[str
     err = capsys.readouterr().err.strip()
     assert err.startswith("oi: error:") and "nowhere" in err and "\n" not in err
     assert main(["render", "exploration", "--map", "studio", "--out", str(tmp_path / "x.avi")]) == 2
-    assert "x.avi" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip()
+    assert "x.avi" in err and "\n" not in err
     with pytest.raises(SystemExit) as exit_info:
         main(["explore", "--episodes", "0"])
     assert exit_info.value.code == 2
@@ -83,3 +84,91 @@ def test_map_names_in_help_match_the_builtin_maps() -> None:
     source = Path(__file__).parents[2] / "src" / "oi" / "cli" / "exploration.py"
     text = source.read_text()
     assert f"({', '.join(BUILTIN_MAPS)})" in text and f'default="{DEFAULT_MAP}"' in text
+
+
+def test_render_checks_the_output_suffix_before_running_the_episode(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import oi.explorers.frontier
+
+    def no_episode(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the episode ran before the output path was checked")
+
+    monkeypatch.setattr(oi.explorers.frontier, "run_episode", no_episode)
+    assert main(["render", "exploration", "--map", "villa", "--out", str(tmp_path / "x.avi")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("oi: error:") and "x.avi" in err and "\n" not in err
+
+
+def _png(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    return path
+
+
+_BAD_FILES = {
+    "bad.json": "{not json",
+    "noverts.json": json.dumps({"id": "x"}),
+    "nonnumeric.json": json.dumps({"verts": [[0, 0], [1, "a"], [1, 1]]}),
+    "two.json": json.dumps({"verts": [[0, 0], [1, 0]]}),
+    "zero.json": json.dumps({"verts": [[0, 0], [1, 1], [2, 2]]}),
+    "huge.json": json.dumps({"verts": [[0, 0], [300, 0], [300, 300], [0, 300]]}),
+    "far.json": json.dumps({"verts": [[-1e308, 0], [1e308, 0], [1e308, 1e308]]}),
+    "ragged.txt": "....\n...\n",
+    "closet.txt": "...\n...\n...\n",
+    "fake.png": "not a png",
+}
+
+
+@pytest.mark.filterwarnings("error")  # a warning before the error line would be a second line
+@pytest.mark.parametrize("name", [*_BAD_FILES, "bomb.png"])
+def test_explore_on_a_malformed_map_file_is_one_line_and_exit_code_2(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, name: str
+) -> None:
+    path = tmp_path / name
+    if name == "bomb.png":  # a header declaring 20000 x 20000 pixels
+        import struct
+        import zlib
+
+        def chunk(kind: bytes, data: bytes) -> bytes:
+            return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+        ihdr = struct.pack(">IIBBBBB", 20000, 20000, 1, 0, 0, 0, 0)
+        path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IEND", b""))
+    else:
+        path.write_text(_BAD_FILES[name])
+    assert main(["explore", "--map", str(path)]) == 2
+    captured = capsys.readouterr()
+    err = captured.err
+    assert err.startswith("oi: error:") and err.count("\n") == 1, err
+    assert str(path) in err and "Traceback" not in err and "Warning" not in err
+    assert captured.out == ""
+
+
+def test_explore_on_a_map_the_first_scan_covers_reports_success(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    path = tmp_path / "small.json"
+    path.write_text(json.dumps({"verts": [[0, 0], [1.2, 0], [1.2, 1.2], [0, 1.2]]}))
+    assert main(["explore", "--map", str(path), "--json"]) == 0
+    (episode,) = json.loads(capsys.readouterr().out)["episodes"]
+    assert episode["coverage"] >= 0.95 and episode["success"]
+
+
+def test_generate_map_warns_when_it_makes_fewer_rooms(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    out = tmp_path / "h.json"
+    assert main(["generate-map", "--rooms", "100", "--width", "5", "--height", "5", "--out", str(out)]) == 0
+    made = json.loads(out.read_text())["room_num"]
+    captured = capsys.readouterr()
+    assert made < 100
+    assert f"only {made} rooms" in captured.err and "100" in captured.err
+    assert main(["generate-map", "--rooms", "4", "--out", str(out)]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_bench_reports_the_laser_it_ran_with() -> None:
+    from oi.envs.exploration.bench import bench_exploration
+
+    report = bench_exploration(steps=50, laser_range=1.0, laser_fov=180.0)
+    assert report["laser"] == {"range_m": 1.0, "fov_degrees": 180.0, "resolution_degrees": 1.0}

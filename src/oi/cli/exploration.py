@@ -103,6 +103,12 @@ def _generate(args: argparse.Namespace) -> int:
     spec = HouseSpec(width=args.width, height=args.height, n_rooms=args.rooms, corridor=not args.no_corridor)
     layout = generate_house(spec, args.seed, name=f"house-{args.seed}")
     write_houseexpo(layout, args.out)
+    if layout.room_num < args.rooms:
+        print(
+            f"oi: warning: a {args.width:g} m x {args.height:g} m house holds only {layout.room_num} "
+            f"rooms (asked for {args.rooms}); made {layout.room_num}",
+            file=sys.stderr,
+        )
     plan = rasterise(layout)
     if args.png:
         with atomic_open(args.png, "wb") as handle:
@@ -180,10 +186,15 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from oi.envs.exploration.rendering import render_frame
-    from oi.envs.exploration.video import write_animation
+    from oi.envs.exploration.video import ANIMATION_SUFFIXES, write_animation
+    from oi.errors import ConfigError
     from oi.explorers.frontier import run_episode
 
+    if Path(args.out).suffix.lower() not in ANIMATION_SUFFIXES:  # before the episode, not after
+        raise ConfigError(f"--out {args.out}: expected a file ending in {' or '.join(ANIMATION_SUFFIXES)}")
     env = _make_env(args, render_mode="rgb_array")
     frames = []
     result = run_episode(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
@@ -322,3 +323,28 @@ def test_rendered_frame_shows_map_path_and_robot() -> None:
         assert COLOURS[name] in colours, name
     row, col = env.robot_cell
     assert tuple(frame[2 * row, 2 * col]) == COLOURS["heading"]
+
+
+def test_rendered_path_is_drawn_incrementally_and_cleared_on_reset() -> None:
+    from oi.envs.exploration.rendering import COLOURS, render_frame
+
+    env = ExplorationEnv(map_name=SMALL_MAP, render_mode="rgb_array")
+    blue = np.array(COLOURS["path"], dtype=np.uint8)
+    for seed in (1, 2):
+        _, info = env.reset(seed=seed)
+        rng = np.random.default_rng(seed)
+        for _ in range(25):
+            _, _, terminated, _, info = env.step(int(rng.choice(np.flatnonzero(info["action_mask"]))))
+            frame = render_frame(env, scale=1)
+            expected = np.zeros(env.world.plan.shape, dtype=bool)  # the whole path, from scratch
+            path = env.path
+            for (r0, c0), (r1, c1) in itertools.pairwise(path):
+                expected[min(r0, r1) : max(r0, r1) + 1, min(c0, c1) : max(c0, c1) + 1] = True
+            drawn = (frame == blue).all(axis=2)
+            covered = np.zeros_like(expected)  # the robot and its heading line are drawn on top
+            row, col = env.robot_cell
+            disk = env.world.footprint
+            covered[row + disk[:, 0], col + disk[:, 1]] = True
+            np.testing.assert_array_equal(drawn, expected & ~covered)
+            if terminated:
+                break

@@ -99,21 +99,6 @@ def test_no_leak_through_a_one_pixel_diagonal_wall(res: float, sign: int, offset
     assert (known[(along == offset) & (np.abs(rr - r0) < 5)] == OBSTACLE).all()
 
 
-def test_a_diagonal_stepping_traversal_would_leak() -> None:
-    """The diagonal-wall test can fail: cutting corners at ties passes between touching pixels."""
-    occupied = _walled(61)
-    rr, cc = np.mgrid[0:61, 0:61]
-    occupied[(cc - 30) - (rr - 30) == 3] = True
-    row, col = 30, 30
-    leaked = False
-    for t in range(1, 20):  # the 45-degree beam up-right, moving diagonally at every corner tie
-        r, c = row - t, col + t
-        if occupied[r, c]:
-            break
-        leaked = (c - col) - (r - row) > 3
-    assert leaked
-
-
 def test_ray_tree_matches_casting_every_beam_alone() -> None:
     rng = np.random.default_rng(0)
     occupied = rng.random((81, 81)) < 0.08

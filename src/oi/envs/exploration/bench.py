@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from oi.envs.exploration.builtin import DEFAULT_MAP, LARGE_MAP, SMALL_MAP
+from oi.envs.exploration.config import ExplorationConfig
 from oi.envs.exploration.env import ExplorationEnv
 
 
@@ -57,15 +58,27 @@ def steps_per_second(map_name: str, steps: int, seed: int = 0, **config: Any) ->
     }
 
 
-def bench_exploration(steps: int = 20000, seed: int = 0) -> dict[str, Any]:
-    """Steps per second on the small, default and large built-in maps, default configuration."""
+def bench_exploration(steps: int = 20000, seed: int = 0, **config: Any) -> dict[str, Any]:
+    """Steps per second on the small, default and large built-in maps.
+
+    Args:
+        steps: Steps per map.
+        seed: Seed of the resets and of the random moves.
+        **config: Fields of :class:`ExplorationConfig` (default: the default configuration); the
+            report's ``laser`` entry is read from the configuration that ran.
+    """
+    cfg = ExplorationConfig.from_kwargs(**config)
     maps = {"small": SMALL_MAP, "default": DEFAULT_MAP, "large": LARGE_MAP}
-    rows = {key: steps_per_second(name, steps, seed) for key, name in maps.items()}
+    rows = {key: steps_per_second(name, steps, seed, **config) for key, name in maps.items()}
     ratio = rows["large"]["microseconds_per_step"] / rows["default"]["microseconds_per_step"]
     area = rows["large"]["free_area_m2"] / rows["default"]["free_area_m2"]
     return {
         "maps": rows,
         "large_over_default_area": round(area, 3),
         "large_over_default_time_per_step": round(ratio, 3),
-        "laser": {"range_m": 2.0, "fov_degrees": 360.0, "resolution_degrees": 1.0},
+        "laser": {
+            "range_m": cfg.laser_range,
+            "fov_degrees": cfg.laser_fov,
+            "resolution_degrees": cfg.laser_resolution,
+        },
     }

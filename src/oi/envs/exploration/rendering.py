@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import itertools
+import weakref
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -25,6 +25,37 @@ COLOURS: dict[str, tuple[int, int, int]] = {
 }
 
 
+class _PathLayer:
+    """The pixels of an episode's path drawn so far, extended by the new segments only."""
+
+    def __init__(self, shape: tuple[int, int]) -> None:
+        self.episode = -2
+        self.segments = 0
+        self.mask = np.zeros(shape, dtype=bool)
+
+
+# One layer per environment: a frame draws only the path segments added since the last frame, so
+# writing an episode of T steps costs O(T) path drawing, not O(T^2).
+_LAYERS: weakref.WeakKeyDictionary[ExplorationEnv, _PathLayer] = weakref.WeakKeyDictionary()
+
+
+def _path_mask(env: ExplorationEnv) -> np.ndarray:
+    layer = _LAYERS.get(env)
+    if layer is None or layer.mask.shape != env.world.plan.shape:
+        layer = _LAYERS[env] = _PathLayer(env.world.plan.shape)
+    path = env._path  # padded pixels, appended to within an episode
+    if layer.episode != env.episode_index or layer.segments > max(len(path) - 1, 0):
+        layer.episode = env.episode_index
+        layer.segments = 0
+        layer.mask[:] = False
+    m = env.world.margin
+    for k in range(layer.segments, len(path) - 1):
+        (r0, c0), (r1, c1) = path[k], path[k + 1]
+        layer.mask[min(r0, r1) - m : max(r0, r1) + 1 - m, min(c0, c1) - m : max(c0, c1) + 1 - m] = True
+    layer.segments = max(len(path) - 1, 0)
+    return layer.mask
+
+
 def render_frame(env: ExplorationEnv, scale: int = 2) -> np.ndarray:
     """``uint8[H * scale, W * scale, 3]``: the map of ``env`` as seen now.
 
@@ -39,9 +70,7 @@ def render_frame(env: ExplorationEnv, scale: int = 2) -> np.ndarray:
     frame[occupied] = COLOURS["unseen_obstacle"]
     frame[known == FREE] = COLOURS["known_free"]
     frame[known == OBSTACLE] = COLOURS["known_obstacle"]
-    path = env.path
-    for (r0, c0), (r1, c1) in itertools.pairwise(path):
-        frame[min(r0, r1) : max(r0, r1) + 1, min(c0, c1) : max(c0, c1) + 1] = COLOURS["path"]
+    frame[_path_mask(env)] = COLOURS["path"]
     row, col = env.robot_cell
     footprint = env.world.footprint
     frame[row + footprint[:, 0], col + footprint[:, 1]] = COLOURS["robot"]
