@@ -67,9 +67,7 @@ def test_bad_flags_exit_2(argv: list[str], message: str, capsys: pytest.CaptureF
     assert message in capsys.readouterr().err
 
 
-def test_library_errors_are_one_line_and_exit_2(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_library_errors_are_one_line_and_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     cases = [
         (["train", "exploration", "--map", "no-such-map", "--out", str(tmp_path)], "no-such-map"),
         (["eval", str(tmp_path / "missing")], "does not exist"),
@@ -84,9 +82,7 @@ def test_library_errors_are_one_line_and_exit_2(
     assert not list(tmp_path.iterdir())  # nothing was created for a bad map
 
 
-def test_eval_of_another_agents_checkpoint(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_eval_of_another_agents_checkpoint(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     for agent in ("oi", "ac"):
         out = tmp_path / agent
         argv = ["train", "exploration", "--agent", agent, "--workers", "1", "--frames", "10"]
@@ -102,3 +98,27 @@ def test_help_does_not_import_torch() -> None:
     code = "import sys; from oi.cli.main import build_parser; build_parser(); print('torch' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def test_killed_training_process_resumes_and_finishes(tmp_path: Path) -> None:
+    import time
+
+    out = tmp_path / "runs"
+    argv = [sys.executable, "-m", "oi.cli.main", "train", "exploration", "--agent", "oi"]
+    argv += ["--workers", "2", "--frames", "1500", "--checkpoint-every", "3", "--out", str(out)]
+    process = subprocess.Popen([*argv, *SMALL], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while not list(out.glob("*/checkpoint.pt")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        process.kill()  # SIGKILL: no cleanup, like a crash
+        process.wait(timeout=10)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    run = only_run(out)
+    state = torch.load(run / "checkpoint.pt", weights_only=True)
+    assert 0 < state["counters"]["frames"] < 1500
+    assert main(["train", "exploration", "--resume", str(run), "--no-progress"]) == 0
+    final = torch.load(run / "checkpoint.pt", weights_only=True)
+    assert final["counters"]["frames"] == 1500

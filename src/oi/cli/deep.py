@@ -40,9 +40,14 @@ def _non_negative_float(text: str) -> float:
     return value
 
 
-def _add_env_arguments(parser: argparse.ArgumentParser, *, workers: int = 16) -> None:
+def _add_env_arguments(
+    parser: argparse.ArgumentParser, *, workers: int = 16, map_name: str = "default"
+) -> None:
     parser.add_argument(
-        "--map", dest="map_name", default="default", help="built-in map name or map file (default)"
+        "--map",
+        dest="map_name",
+        default=map_name,
+        help=f"built-in map name or map file ({map_name})",
     )
     parser.add_argument(
         "--max-episode-steps", type=positive_int, default=1000, help="episode step cap (1000)"
@@ -191,12 +196,13 @@ def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
         help="Fig. 6: average episode length of Option-Interruption and AC",
         description="Train OI and AC on one map; write fig6.png, curves.csv and fig6.json.",
     )
-    add_run_arguments(p, runs=1, episodes=30, out="results/fig6")
-    _add_env_arguments(p)
+    add_run_arguments(p, runs=1, episodes=50, out="results/fig6")
+    _add_env_arguments(p, map_name="small")
     p.add_argument(
         "--paper",
         action="store_true",
-        help="the paper's setting: A3C (--mode async), 16 workers, 100 episodes per worker",
+        help="the paper's setting: A3C (--mode async), 16 workers, 100 episodes per worker "
+        "(unless --episodes is given)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_reproduce)
@@ -209,7 +215,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     mode, workers, episodes = args.mode, args.workers, args.episodes
     if args.paper:
         mode, workers = "async", 16
-        episodes = 100 if episodes == 30 else episodes
+        episodes = 100 if episodes == 50 else episodes
     threads = args.threads or (args.jobs or 0)
     config = Fig6Config(
         episodes=episodes,

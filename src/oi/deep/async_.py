@@ -14,6 +14,7 @@ global updates. Runs are not bitwise reproducible (the workers race, by design).
 from __future__ import annotations
 
 import queue as queue_module
+import time
 import traceback
 from typing import Any
 
@@ -259,13 +260,15 @@ def train_async(
                 checkpoint()
                 next_checkpoint += run.checkpoint_every
         stop.set()
-        for w in workers:
-            w.join(timeout=JOIN_TIMEOUT_S)
-        while True:
+        # Keep reading while the workers finish: a process exits only once its queue is flushed.
+        deadline = time.monotonic() + JOIN_TIMEOUT_S
+        while time.monotonic() < deadline:
             try:
                 message = reports.get(timeout=0.05)
             except queue_module.Empty:
-                break
+                if not any(w.is_alive() for w in workers):
+                    break
+                continue
             if message[0] != "error":
                 handle(message)
         progress.add_frames(int(frames.value) - progress.frames)

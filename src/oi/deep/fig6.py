@@ -34,18 +34,20 @@ class Fig6Config:
         mode: ``"sync"`` (A2C, the default for speed on CPUs) or ``"async"`` (A3C, the paper's).
         runs: Independent seeds per agent, averaged.
         seed: Master seed of run 0 (run ``r`` uses ``seed + r``).
-        map_name: The one map both agents train on.
+        map_name: The one map both agents train on ("small", the built-in studio: on the larger
+            default apartment neither untrained agent covers the map within the step cap, so
+            both curves would sit at the cap for the first episodes).
         max_episode_steps: Step cap of an episode.
         threads: Torch threads of the sync learner (0: all cores).
         device: ``"cpu"`` or ``"cuda"``.
     """
 
-    episodes: int = 30
+    episodes: int = 50
     workers: int = 16
     mode: str = "sync"
     runs: int = 1
     seed: int = 0
-    map_name: str = "default"
+    map_name: str = "small"
     max_episode_steps: int = 1000
     threads: int = 0
     device: str = "cpu"
