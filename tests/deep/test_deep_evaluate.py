@@ -56,3 +56,9 @@ def test_checkpoint_of_another_agent_is_refused(trained: Path, tmp_path: Path) -
 def test_missing_run_folder(tmp_path: Path) -> None:
     with pytest.raises(CheckpointError, match="does not exist"):
         evaluate_run(tmp_path / "nope", episodes=1)
+
+
+def test_sampled_policy_is_seeded(trained: Path) -> None:
+    a = evaluate_run(trained, episodes=2, seed=7, frontier=False, max_episode_steps=60, greedy=False)
+    b = evaluate_run(trained, episodes=2, seed=7, frontier=False, max_episode_steps=60, greedy=False)
+    assert a["policy"] == "sampled" and a["episodes"] == b["episodes"]

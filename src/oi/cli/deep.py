@@ -156,6 +156,7 @@ def _eval_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--seed", type=non_negative_int, default=10_000, help="first start seed")
     p.add_argument("--max-episode-steps", type=positive_int, default=None, help="(the run's)")
     p.add_argument("--no-frontier", action="store_true", help="skip the frontier explorer")
+    p.add_argument("--sample", action="store_true", help="sample the policy instead of acting greedily")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=_eval)
 
@@ -164,7 +165,7 @@ def _format_summary(name: str, s: dict[str, Any]) -> str:
     steps = s["mean_steps_to_threshold"]
     steps_text = f"{steps:.0f}" if steps is not None else "-"
     return (
-        f"{name:<10} success {s['success_rate']:.0%}  steps to threshold {steps_text}  "
+        f"{name:<14} success {s['success_rate']:.0%}  steps to threshold {steps_text}  "
         f"path {s['mean_path_length']:.1f}  collisions {s['mean_collisions']:.1f}  "
         f"coverage {s['mean_coverage']:.2f}"
     )
@@ -180,11 +181,12 @@ def _eval(args: argparse.Namespace) -> int:
         seed=args.seed,
         frontier=not args.no_frontier,
         max_episode_steps=args.max_episode_steps,
+        greedy=not args.sample,
     )
     if args.json:
         print(json.dumps(result, indent=2, sort_keys=True))
         return 0
-    print(_format_summary(result["agent"], result["summary"]))
+    print(_format_summary(f"{result['agent']} ({result['policy']})", result["summary"]))
     if result["frontier"] is not None:
         print(_format_summary("frontier", result["frontier"]["summary"]))
     return 0

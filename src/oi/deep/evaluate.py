@@ -42,9 +42,14 @@ def load_policy(path: str | Path) -> tuple[Any, Any, Any]:
     return model, agent, run
 
 
-def greedy_episode(model: torch.nn.Module, agent: Any, env: Any, seed: int) -> dict[str, float | int | bool]:
-    """Run one greedy episode from ``env.reset(seed=seed)``; its figures."""
-    actor = Actor(agent, 1, torch.Generator().manual_seed(seed), greedy=True)
+def policy_episode(
+    model: torch.nn.Module, agent: Any, env: Any, seed: int, *, greedy: bool = True
+) -> dict[str, float | int | bool]:
+    """Run one episode of the trained policy from ``env.reset(seed=seed)``; its figures.
+
+    ``greedy=False`` samples the policy instead (its draws seeded by ``seed``).
+    """
+    actor = Actor(agent, 1, torch.Generator().manual_seed(seed), greedy=greedy)
     obs, info = env.reset(seed=seed)
     steps, term, trunc = 0, False, False
     with torch.no_grad():
@@ -101,8 +106,9 @@ def evaluate_run(
     seed: int = 10_000,
     frontier: bool = True,
     max_episode_steps: int | None = None,
+    greedy: bool = True,
 ) -> dict[str, Any]:
-    """Evaluate a run folder greedily and write ``eval.json`` into it.
+    """Evaluate a run folder and write ``eval.json`` into it.
 
     Args:
         path: The run folder.
@@ -110,6 +116,7 @@ def evaluate_run(
         seed: Reset seed of the first episode (``seed + k`` for episode ``k``).
         frontier: Also run the frontier explorer from the same starts.
         max_episode_steps: Step cap (default: the run's).
+        greedy: The greedy policy (default) or the sampled one.
 
     Returns:
         ``{"agent": ..., "episodes": [...], "summary": {...}, "frontier": {...} | None}``.
@@ -118,9 +125,10 @@ def evaluate_run(
     model, agent, run = load_policy(path)
     cap = max_episode_steps or run.max_episode_steps
     env = make_env(run.map_name, cap)
-    rows = [greedy_episode(model, agent, env, seed + k) for k in range(episodes)]
+    rows = [policy_episode(model, agent, env, seed + k, greedy=greedy) for k in range(episodes)]
     result: dict[str, Any] = {
         "agent": agent.agent,
+        "policy": "greedy" if greedy else "sampled",
         "map": run.map_name,
         "seed": seed,
         "max_episode_steps": cap,
