@@ -75,3 +75,20 @@ def test_killed_run_resumes_from_its_checkpoint_and_finishes(tmp_path: Path) -> 
 def _episode_frames(folder: Path) -> list[dict[str, str]]:
     with (folder / "episodes.csv").open() as handle:
         return list(csv.DictReader(handle))
+
+
+def test_thread_calibration_leaves_weights_and_global_rng_alone() -> None:
+    from oi.deep.network import ActorCriticNet
+    from oi.deep.sync import calibrate_threads, configure_threads
+
+    torch.manual_seed(0)
+    net = ActorCriticNet()
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    rng_before = torch.get_rng_state()
+    speeds = calibrate_threads(net, 8, 2)
+    assert set(speeds) == {1, 2} and all(v > 0 for v in speeds.values())
+    assert all(torch.equal(before[k], v) for k, v in net.state_dict().items())
+    assert torch.equal(rng_before, torch.get_rng_state())
+    assert all(p.grad is None for p in net.parameters())
+    assert configure_threads(1, net, 8) == (1, {})
+    assert torch.get_num_threads() == 1

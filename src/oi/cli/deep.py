@@ -12,12 +12,13 @@ from oi.cli.common import add_run_arguments, non_negative_int, positive_int
 
 
 def _quiet_openmp() -> None:
-    """Let idle OpenMP threads sleep rather than spin (set before torch is first imported).
+    """Let idle OpenMP threads spin only briefly before sleeping (set before torch is imported).
 
-    On a loaded machine spinning threads steal the cores the busy ones need; ``PASSIVE`` keeps
-    a two-thread learner from collapsing (60 instead of 900 frames/s measured here).
+    With libgomp's default long spin, a two-thread learner that loses a core to another process
+    collapses (60 instead of 1,400 frames/s measured here); a short spin keeps it at 712 while
+    costing nothing measurable on an idle machine (1,826 against 1,853).
     """
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    os.environ.setdefault("GOMP_SPINCOUNT", "10000")
 
 
 def _positive_float(text: str) -> float:
@@ -251,6 +252,8 @@ def _bench_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--sync-frames", type=positive_int, default=24_000, help="(24000)")
     p.add_argument("--async-frames", type=positive_int, default=6_000, help="(6000)")
     p.add_argument("--rollout-steps", type=positive_int, default=None, help="t_max (the agent's)")
+    p.add_argument("--threads", type=non_negative_int, default=0, help="sync learner threads (auto)")
+    p.add_argument("--modes", nargs="+", choices=("sync", "async"), default=["sync", "async"], help="(both)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_bench)
 
@@ -266,6 +269,8 @@ def _bench(args: argparse.Namespace) -> int:
         map_name=args.map_name,
         agent=args.agent,
         rollout_steps=args.rollout_steps,
+        threads=args.threads,
+        modes=tuple(args.modes),
     )
     if args.json:
         print(json.dumps(result, sort_keys=True))

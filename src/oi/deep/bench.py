@@ -18,6 +18,8 @@ def bench_train(
     map_name: str = "default",
     agent: str = "oi",
     rollout_steps: int | None = None,
+    threads: int = 0,
+    modes: tuple[str, ...] = ("sync", "async"),
 ) -> dict[str, Any]:
     """Train briefly in each mode (and on the GPU where one exists); frames per second of each.
 
@@ -34,8 +36,10 @@ def bench_train(
         "map": map_name,
         "rollout_steps": config.rollout_steps,
     }
-    settings = [("async", "cpu", async_frames), ("sync", "cpu", sync_frames)]
-    if torch.cuda.is_available():
+    # Sync first: the 1-minute load average the automatic thread count reads would otherwise
+    # still count the 16 async workers that just finished.
+    settings = [(m, "cpu", sync_frames if m == "sync" else async_frames) for m in modes]
+    if torch.cuda.is_available() and "sync" in modes:
         settings.append(("sync", "cuda", sync_frames))
     for mode, device, frames in settings:
         run = RunConfig(
@@ -45,10 +49,12 @@ def bench_train(
             total_frames=frames,
             device=device,
             checkpoint_every=10**9,
+            threads=threads,
         )
         with tempfile.TemporaryDirectory(prefix="oi-bench-") as tmp:
             _, counters = train(config, run, tmp, show_progress=False)
         key = f"{mode}_fps" if device == "cpu" else f"{mode}_{device}_fps"
         results[key] = round(float(counters["fps"]), 1)
-    results["threads"] = torch.get_num_threads()
+        if mode == "sync" and device == "cpu":
+            results["sync_threads"] = torch.get_num_threads()
     return results

@@ -8,6 +8,7 @@ seed and thread count the run is deterministic.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -23,31 +24,48 @@ from oi.deep.network import build_network
 from oi.deep.progress import Progress
 from oi.deep.rollout import Rollout
 from oi.deep.run import RunFolder, config_document
+from oi.utils.atomic import write_json
 
 
-def configure_threads(threads: int) -> int:
-    """Set torch's intra-op threads; returns the count.
+def calibrate_threads(model: torch.nn.Module, batch: int, cores: int) -> dict[int, float]:
+    """Frames per second of the update's forward-backward pass with 1 and with ``cores`` threads.
 
-    ``0`` picks the cores left free by other processes: ``cores - round(1-minute load)``, at
-    least 1. On a shared machine a second OpenMP thread that has to wait for a busy core makes
-    every operation wait for it (measured here: 60 instead of 1,400 frames/s), so by default
-    torch only takes the cores nobody else uses.
+    Uses its own random input (the global torch RNG is untouched) and leaves the weights as they
+    were (gradients are cleared, no optimiser step).
     """
-    import os
+    generator = torch.Generator().manual_seed(0)
+    device = next(model.parameters()).device
+    x = torch.randint(0, 256, (batch, 80, 80), dtype=torch.uint8, generator=generator).to(device)
+    speeds: dict[int, float] = {}
+    for n in sorted({1, cores}):
+        torch.set_num_threads(n)
+        for rep in range(4):
+            if rep == 1:
+                start = time.perf_counter()
+            out = model(x)
+            out.value.sum().add(out.logits.sum()).backward()
+        speeds[n] = 3 * batch / (time.perf_counter() - start)
+    model.zero_grad(set_to_none=True)
+    return speeds
 
+
+def configure_threads(threads: int, model: torch.nn.Module, batch: int) -> tuple[int, dict[int, float]]:
+    """Set torch's intra-op threads; returns the count and the calibration (if any).
+
+    ``0`` times the update's forward-backward pass with one thread and with every core and keeps
+    the faster. On a shared machine a second OpenMP thread that has to wait for a busy core makes
+    every operation wait for it (measured here with one other busy process: 712 frames/s with 2
+    threads against 1,430 with 1; on an idle machine 1,850 against 1,430).
+    """
     from oi.cli.common import default_jobs
 
-    cores = default_jobs()
     if threads:
-        n = threads
-    else:
-        try:
-            busy = int(os.getloadavg()[0] + 0.5)
-        except OSError:  # pragma: no cover - no load average on this system
-            busy = 0
-        n = max(1, min(cores, cores - busy))
-    torch.set_num_threads(n)
-    return n
+        torch.set_num_threads(threads)
+        return threads, {}
+    speeds = calibrate_threads(model, batch, default_jobs())
+    best = max(speeds, key=lambda n: speeds[n])
+    torch.set_num_threads(best)
+    return best, speeds
 
 
 def train_sync(
@@ -72,10 +90,14 @@ def train_sync(
     Returns:
         Final counters: ``frames``, ``updates``, ``episodes`` (per worker), ``fps``.
     """
-    configure_threads(run.threads)
     device = torch.device(run.device)
     torch.manual_seed(run.seed)
     model = build_network(agent.agent).to(device)
+    threads, calibration = configure_threads(run.threads, model, run.workers * agent.rollout_steps)
+    write_json(
+        folder.path / "runtime.json",
+        {"threads": threads, "calibration_fps": {str(k): round(v) for k, v in calibration.items()}},
+    )
     optimizer = make_optimizer(list(model.parameters()), agent)
     generator = torch.Generator().manual_seed(run.seed + 1)
     frames, updates, episodes = 0, 0, [0] * run.workers
