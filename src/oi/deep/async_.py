@@ -13,6 +13,7 @@ global updates. Runs are not bitwise reproducible (the workers race, by design).
 
 from __future__ import annotations
 
+import os
 import queue as queue_module
 import time
 import traceback
@@ -79,6 +80,7 @@ def _worker(
     """One A3C worker: act on its environment, push gradients to the shared parameters."""
     try:
         torch.set_num_threads(1)
+        parent = os.getppid()
         seed = env_seeds(run.seed, run.workers, generation)[index]
         torch.manual_seed(seed)
         local = build_network(agent.agent)
@@ -95,7 +97,8 @@ def _worker(
         shared_params = list(shared_model.parameters())
         local_params = list(local.parameters())
         observation, action_mask = env.reset()
-        while not stop.is_set():
+        # A worker also stops when the main process is gone (killed without cleaning up).
+        while not stop.is_set() and os.getppid() == parent:
             with torch.no_grad():
                 for lp, sp in zip(local_params, shared_params, strict=True):
                     lp.copy_(sp)
