@@ -205,8 +205,9 @@ def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
         "--paper",
         action="store_true",
         help="the paper's setting: A3C (--mode async), 16 workers, 100 episodes per worker "
-        "(unless --episodes is given)",
+        "(unless --episodes is given), learning rate 2e-5 (unless --lr is given)",
     )
+    p.add_argument("--lr", type=_positive_float, default=None, help="Adam step size of both agents (2.5e-4)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_reproduce)
 
@@ -215,10 +216,11 @@ def _reproduce(args: argparse.Namespace) -> int:
     _quiet_openmp()
     from oi.deep.fig6 import Fig6Config, reproduce_fig6
 
-    mode, workers, episodes = args.mode, args.workers, args.episodes
+    mode, workers, episodes, lr = args.mode, args.workers, args.episodes, args.lr
     if args.paper:
         mode, workers = "async", 16
         episodes = 100 if episodes == 50 else episodes
+        lr = 2e-5 if lr is None else lr
     threads = args.threads or (args.jobs or 0)
     config = Fig6Config(
         episodes=episodes,
@@ -230,6 +232,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         max_episode_steps=args.max_episode_steps,
         threads=threads,
         device=args.device,
+        learning_rate=lr,
     )
     summary = reproduce_fig6(config, args.out, show_progress=not args.no_progress)
     gap = summary["largest_gap"]

@@ -40,6 +40,9 @@ class Fig6Config:
         max_episode_steps: Step cap of an episode.
         threads: Torch threads of the sync learner (0: all cores).
         device: ``"cpu"`` or ``"cuda"``.
+        learning_rate: Adam step size of both agents (None: the agents' default, 2.5e-4, tuned
+            for A2C; A3C's 16 Hogwild workers make 16 times more updates per frame, and AC
+            collapsed into wall-bumping there at 2.5e-4 and 1e-4 but learned at 2e-5).
     """
 
     episodes: int = 50
@@ -51,6 +54,7 @@ class Fig6Config:
     max_episode_steps: int = 1000
     threads: int = 0
     device: str = "cpu"
+    learning_rate: float | None = None
 
 
 def episode_curve(rows: list[dict[str, float]], workers: int, episodes: int) -> np.ndarray:
@@ -134,7 +138,9 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
                 device=config.device,
                 threads=config.threads,
             )
-            folder, _ = train(agent_config(name), run, out / "runs", show_progress=show_progress)
+            fields = {} if config.learning_rate is None else {"learning_rate": config.learning_rate}
+            agent = agent_config(name, **fields)
+            folder, _ = train(agent, run, out / "runs", show_progress=show_progress)
             rows = read_episodes(folder.episodes_csv)
             curves[name].append(episode_curve(rows, config.workers, config.episodes))
             runs[name].append(str(folder.path))
@@ -147,5 +153,6 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
         "seed": config.seed,
         "map": config.map_name,
         "max_episode_steps": config.max_episode_steps,
+        "learning_rate": config.learning_rate,
     }
     return write_results(out, mean, meta)
