@@ -90,8 +90,6 @@ class OptionInterruptionConfig(ActorCriticConfig):
         _check_range("termination_greedy_threshold", self.termination_greedy_threshold, 0.0, 1.0)
 
 
-AgentConfig = ActorCriticConfig
-
 
 @dataclass(frozen=True)
 class RunConfig:
