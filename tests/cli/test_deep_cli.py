@@ -122,3 +122,39 @@ def test_killed_training_process_resumes_and_finishes(tmp_path: Path) -> None:
     assert main(["train", "exploration", "--resume", str(run), "--no-progress"]) == 0
     final = torch.load(run / "checkpoint.pt", weights_only=True)
     assert final["counters"]["frames"] == 1500
+
+
+def test_ctrl_c_stops_a3c_workers_quietly(tmp_path: Path) -> None:
+    """Ctrl-C (SIGINT to the process group) ends the run with one line and no worker left."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "runs"
+    argv = [sys.executable, "-m", "oi.cli.main", "train", "exploration", "--mode", "async"]
+    argv += ["--workers", "2", "--frames", "10000000", "--checkpoint-every", "2", "--out", str(out)]
+    process = subprocess.Popen(
+        [*argv, *SMALL],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,  # its own process group, as a terminal's foreground job
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not list(out.glob("*/checkpoint.pt")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        group = subprocess.run(["pgrep", "-g", str(process.pid)], capture_output=True, text=True)
+        members = [int(pid) for pid in group.stdout.split()]
+        assert len(members) == 3  # the main process and its two workers
+        os.killpg(process.pid, signal.SIGINT)
+        _, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130, err[-2000:]
+    assert err.splitlines() == ["oi: interrupted; results written so far are kept"], err[-2000:]
+    time.sleep(0.5)
+    left = subprocess.run(["pgrep", "-g", str(process.pid)], capture_output=True, text=True)
+    assert left.stdout.split() == []

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 import queue as queue_module
+import signal
 import time
 import traceback
 from typing import Any
@@ -78,6 +79,9 @@ def _worker(
     generation: int,
 ) -> None:
     """One A3C worker: act on its environment, push gradients to the shared parameters."""
+    # Ctrl-C reaches the whole process group: only the main process handles it (it sets
+    # ``stop`` and joins the workers); a worker interrupted mid-step would print its traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         torch.set_num_threads(1)
         parent = os.getppid()

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -60,8 +61,15 @@ def save_checkpoint(
     }
     if generator is not None:
         state["generator"] = generator
-    with atomic_open(path, "wb") as handle:
-        torch.save(state, handle)
+    try:
+        with atomic_open(path, "wb") as handle:
+            torch.save(state, handle)
+    except RuntimeError as err:
+        # Ctrl-C inside torch.save surfaces as the zip writer's RuntimeError on closing; report
+        # the interrupt itself (the previous checkpoint is intact either way).
+        if isinstance(err.__context__, KeyboardInterrupt):
+            raise err.__context__ from None
+        raise
 
 
 def load_checkpoint(path: str | os.PathLike[str], *, expected_agent: str | None = None) -> dict[str, Any]:
@@ -79,7 +87,7 @@ def load_checkpoint(path: str | os.PathLike[str], *, expected_agent: str | None 
     try:
         state = torch.load(target, map_location="cpu", weights_only=True)
     except Exception as err:
-        raise CheckpointError(f"cannot read checkpoint {str(target)!r}: {err}") from err
+        raise CheckpointError(f"cannot read checkpoint {str(target)!r}: {_load_failure(err)}") from err
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{str(target)!r} is not an oi checkpoint of format {CHECKPOINT_FORMAT}")
     for key in ("agent", "config_json", "model", "optimizer", "counters"):
@@ -90,6 +98,21 @@ def load_checkpoint(path: str | os.PathLike[str], *, expected_agent: str | None 
             f"checkpoint {str(target)!r} holds agent {state['agent']!r}; expected {expected_agent!r}"
         )
     return dict(state)
+
+
+def _load_failure(err: Exception) -> str:
+    """One line saying why ``torch.load`` failed (its own messages span many lines, in colour)."""
+    lines = [re.sub(r"\x1b\[[0-9;]*m", "", line).strip() for line in str(err).splitlines()]
+    for i, line in enumerate(lines):
+        if "WeightsUnpickler error:" in line:
+            rest = [line.split("WeightsUnpickler error:", 1)[1].strip(), *lines[i + 1 :]]
+            reason = next((x for x in rest if x), "").split(" Please use", 1)[0]
+            if reason.startswith("Unsupported global"):
+                return f"it holds objects other than tensors and plain containers ({reason})"
+            return f"not a readable torch checkpoint ({reason})"
+    first = next((line for line in lines if line), "")
+    first = first.split(". ", 1)[0][:200]
+    return f"not a readable torch checkpoint ({type(err).__name__}: {first})"
 
 
 def checkpoint_config(state: dict[str, Any]) -> dict[str, Any]:
