@@ -158,3 +158,21 @@ def test_ctrl_c_stops_a3c_workers_quietly(tmp_path: Path) -> None:
     time.sleep(0.5)
     left = subprocess.run(["pgrep", "-g", str(process.pid)], capture_output=True, text=True)
     assert left.stdout.split() == []
+
+
+def test_output_and_run_paths_that_are_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A file where a folder is expected is named as such, before any work (one line, exit 2)."""
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    cases = [
+        (["train", "exploration", "--out", str(a_file)], "is an existing file; expected a folder"),
+        (["reproduce", "exploration", "--out", str(a_file)], "is an existing file; expected a folder"),
+        # a checkpoint file given instead of its run folder used to be reported "does not exist"
+        (["eval", str(a_file)], "is a file; expected a run folder"),
+        (["train", "exploration", "--resume", str(a_file)], "is a file; expected a run folder"),
+    ]
+    for argv, message in cases:
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("oi: error:") and message in err and err.count("\n") == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]

@@ -48,3 +48,18 @@ def test_one_step_options_apply_no_termination_loss() -> None:
     assert parts["losses/termination_loss"] == 0.0
     total.backward()
     assert net.termination.weight.grad is None
+
+
+def test_actor_and_termination_losses_leave_the_critic_alone() -> None:
+    """The advantage enters Eq. 6 and Eq. 7 detached: without the value loss V gets no gradient."""
+    torch.manual_seed(0)
+    net = OptionInterruptionNet()
+    config = agent_config("oi", value_coef=0.0, entropy_coef=0.0, termination_coef=1.0)
+    total, parts = segment_loss(config, net, batch_of(True).finish(np.zeros(2)))
+    assert parts["losses/policy_loss"] != 0.0 and parts["losses/termination_loss"] != 0.0
+    total.backward()
+    assert net.value.weight.grad is not None  # reached through the graph, but zero
+    assert float(net.value.weight.grad.abs().sum()) == 0.0
+    assert float(net.value.bias.grad.abs().sum()) == 0.0  # type: ignore[union-attr]
+    assert float(net.meta_policy.weight.grad.abs().sum()) > 0  # type: ignore[union-attr]
+    assert float(net.termination.weight.grad.abs().sum()) > 0  # type: ignore[union-attr]

@@ -8,7 +8,7 @@ import json
 import os
 from typing import Any
 
-from oi.cli.common import add_run_arguments, non_negative_int, positive_int
+from oi.cli.common import add_run_arguments, check_output_dir, non_negative_int, positive_int
 
 
 def _quiet_openmp() -> None:
@@ -119,6 +119,7 @@ def _train(args: argparse.Namespace) -> int:
     if args.resume is not None:
         folder, counters = resume(args.resume, show_progress=not args.no_progress)
     else:
+        check_output_dir(args.out)
         fields = {_AGENT_FLAGS[k]: getattr(args, k) for k in _AGENT_FLAGS if getattr(args, k) is not None}
         if args.agent == "ac":
             for flag in ("option_mode", "termination_coef"):
@@ -216,6 +217,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     _quiet_openmp()
     from oi.deep.fig6 import Fig6Config, reproduce_fig6
 
+    check_output_dir(args.out)
     mode, workers, episodes, lr = args.mode, args.workers, args.episodes, args.lr
     if args.paper:
         mode, workers = "async", 16

@@ -81,9 +81,13 @@ def open_run_folder(path: str | Path) -> tuple[RunFolder, ActorCriticConfig, Run
     """An existing run folder with its configs.
 
     Raises:
-        CheckpointError: no such folder or no readable config.json in it.
+        CheckpointError: no such folder (or a file instead), or no readable config.json in it.
     """
     folder = RunFolder(Path(path))
+    if folder.path.is_file():
+        raise CheckpointError(
+            f"{str(path)!r} is a file; expected a run folder (the folder holding {CHECKPOINT_NAME})"
+        )
     if not folder.path.is_dir():
         raise CheckpointError(f"run folder {str(path)!r} does not exist")
     if not folder.config.is_file():
