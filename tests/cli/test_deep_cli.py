@@ -74,6 +74,11 @@ def test_library_errors_are_one_line_and_exit_2(tmp_path: Path, capsys: pytest.C
         (["train", "exploration", "--resume", str(tmp_path / "missing")], "does not exist"),
         (["train", "exploration", "--agent", "ac", "--option-mode", "one_step"], "--option-mode"),
         (["train", "exploration", "--device", "tpu"], "device must be"),
+        # settings given with --resume used to be ignored silently (config.json rules)
+        (
+            ["train", "exploration", "--resume", str(tmp_path / "missing"), "--frames", "9"],
+            "--frames would be ignored",
+        ),
     ]
     for argv, message in cases:
         assert main(argv) == 2

@@ -95,7 +95,9 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--termination-coef", type=_non_negative_float, default=None, help="oi only (1.0)")
     p.add_argument("--resume", metavar="RUN_DIR", default=None, help="continue a run folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=_train)
+    # Flags that --resume would silently ignore (the run's config.json rules): refused with it.
+    settings = {a.dest: a.default for a in p._actions if a.dest not in ("help", "resume", "no_progress")}
+    p.set_defaults(func=_train, _settings=settings)
 
 
 _AGENT_FLAGS = {
@@ -117,6 +119,13 @@ def _train(args: argparse.Namespace) -> int:
     from oi.errors import ConfigError
 
     if args.resume is not None:
+        given = [name for name, default in args._settings.items() if getattr(args, name) != default]
+        if given:
+            flags = ", ".join("--" + name.replace("_", "-").replace("map-name", "map") for name in given)
+            raise ConfigError(
+                f"--resume continues a run with the settings of its config.json; {flags} would be "
+                "ignored: drop them (or edit RUN_DIR/config.json)"
+            )
         folder, counters = resume(args.resume, show_progress=not args.no_progress)
     else:
         check_output_dir(args.out)
