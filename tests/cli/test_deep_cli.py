@@ -181,3 +181,14 @@ def test_output_and_run_paths_that_are_files(tmp_path: Path, capsys: pytest.Capt
         err = capsys.readouterr().err
         assert err.startswith("oi: error:") and message in err and err.count("\n") == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]
+
+
+def test_reproduce_help_gives_the_default_size_and_the_paper_flag(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["reproduce", "exploration", "--help"])
+    assert info.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "Default size: the small built-in map, synchronous A2C over 16 environments" in text
+    assert "50 episodes per worker" in text and "--paper" in text and "100 episodes per worker" in text
