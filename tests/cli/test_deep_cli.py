@@ -192,3 +192,21 @@ def test_reproduce_help_gives_the_default_size_and_the_paper_flag(
     text = " ".join(capsys.readouterr().out.split())
     assert "Default size: the small built-in map, synchronous A2C over 16 environments" in text
     assert "50 episodes per worker" in text and "--paper" in text and "100 episodes per worker" in text
+
+
+def test_run_on_a_map_file_can_be_evaluated_from_another_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """config.json used to keep a relative map path, so eval/resume elsewhere found no map."""
+    work, elsewhere = tmp_path / "work", tmp_path / "elsewhere"
+    work.mkdir()
+    elsewhere.mkdir()
+    monkeypatch.chdir(work)
+    assert main(["generate-map", "--rooms", "2", "--seed", "1", "--out", "house.json"]) == 0
+    argv = ["train", "exploration", "--agent", "ac", "--workers", "1", "--frames", "10"]
+    assert main([*argv, *SMALL, "--map", "house.json", "--out", "runs"]) == 0
+    run = only_run(work / "runs").resolve()
+    assert json.loads((run / "config.json").read_text())["run"]["map_name"] == str(work / "house.json")
+    monkeypatch.chdir(elsewhere)
+    capsys.readouterr()
+    assert main(["eval", str(run), "--episodes", "1", "--max-episode-steps", "5", "--no-frontier"]) == 0

@@ -41,6 +41,16 @@ def _non_negative_float(text: str) -> float:
     return value
 
 
+def _map_for_config(map_name: str) -> str:
+    """A map file's absolute path (a run folder is evaluated and resumed from any directory);
+    built-in names as given."""
+    from oi.envs.exploration import BUILTIN_MAPS
+
+    if map_name in ("default", "small", *BUILTIN_MAPS) or not os.path.isfile(map_name):
+        return map_name
+    return os.path.abspath(map_name)
+
+
 def _add_env_arguments(
     parser: argparse.ArgumentParser, *, workers: int = 16, map_name: str = "default"
 ) -> None:
@@ -136,7 +146,7 @@ def _train(args: argparse.Namespace) -> int:
                     raise ConfigError(f"--{flag.replace('_', '-')} is a setting of --agent oi, not of 'ac'")
         agent = agent_config(args.agent, **fields)
         run = RunConfig(
-            map_name=args.map_name,
+            map_name=_map_for_config(args.map_name),
             max_episode_steps=args.max_episode_steps,
             workers=args.workers,
             mode=args.mode,
@@ -243,7 +253,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         mode=mode,
         runs=args.runs,
         seed=args.seed,
-        map_name=args.map_name,
+        map_name=_map_for_config(args.map_name),
         max_episode_steps=args.max_episode_steps,
         threads=threads,
         device=args.device,
