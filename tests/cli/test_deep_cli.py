@@ -210,3 +210,14 @@ def test_run_on_a_map_file_can_be_evaluated_from_another_directory(
     monkeypatch.chdir(elsewhere)
     capsys.readouterr()
     assert main(["eval", str(run), "--episodes", "1", "--max-episode-steps", "5", "--no-frontier"]) == 0
+
+
+@pytest.mark.parametrize("flag", ["--entropy-coef", "--lr", "--max-grad-norm", "--termination-coef"])
+def test_infinite_settings_exit_2(flag: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``--entropy-coef inf`` used to create a run folder and die in a traceback."""
+    with pytest.raises(SystemExit) as info:
+        main(["train", "exploration", flag, "inf", "--out", str(tmp_path)])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "expected a finite" in err and err.count("\n") == 1
+    assert not list(tmp_path.iterdir())

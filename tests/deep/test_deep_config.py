@@ -50,3 +50,18 @@ def test_round_trip_through_plain_dicts() -> None:
     assert agent_config_from_dict(agent.to_dict()) == agent
     run = RunConfig(workers=3, seed=7)
     assert run_config_from_dict(run.to_dict()) == run
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"entropy_coef": float("inf")},
+        {"learning_rate": float("inf")},
+        {"max_grad_norm": float("nan")},
+        {"termination_coef": float("inf")},
+    ],
+)
+def test_infinite_coefficients_are_refused(fields: dict[str, float]) -> None:
+    """``--entropy-coef inf`` used to start training and crash on NaN probabilities."""
+    with pytest.raises(ConfigError, match="must be a finite number"):
+        agent_config("oi", **fields)

@@ -7,6 +7,7 @@ Sec. IV-B) and A3C (Mnih et al. 2016) where it is silent; ``docs/deep.md`` lists
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -184,13 +185,14 @@ def run_config_from_dict(data: dict[str, Any]) -> RunConfig:
 
 
 def _check_positive(name: str, value: float) -> None:
-    if not value > 0:
-        raise ConfigError(f"{name} must be > 0, got {value!r}")
+    # inf would pass ``> 0`` and end the run in NaN probabilities (and non-JSON config.json)
+    if not (value > 0 and math.isfinite(value)):
+        raise ConfigError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 def _check_non_negative(name: str, value: float) -> None:
-    if not value >= 0:
-        raise ConfigError(f"{name} must be >= 0, got {value!r}")
+    if not (value >= 0 and math.isfinite(value)):
+        raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
 
 
 def _check_range(name: str, value: float, low: float, high: float) -> None:
