@@ -150,9 +150,7 @@ def test_ctrl_c_stops_a3c_workers_quietly(tmp_path: Path) -> None:
         deadline = time.monotonic() + 60
         while not list(out.glob("*/checkpoint.pt")) and time.monotonic() < deadline:
             time.sleep(0.05)
-        group = subprocess.run(["pgrep", "-g", str(process.pid)], capture_output=True, text=True)
-        members = [int(pid) for pid in group.stdout.split()]
-        assert len(members) == 3  # the main process and its two workers
+        assert len(_process_group(process.pid)) == 3  # the main process and its two workers
         os.killpg(process.pid, signal.SIGINT)
         _, err = process.communicate(timeout=30)
     finally:
@@ -161,8 +159,20 @@ def test_ctrl_c_stops_a3c_workers_quietly(tmp_path: Path) -> None:
     assert process.returncode == 130, err[-2000:]
     assert err.splitlines() == ["oi: interrupted; results written so far are kept"], err[-2000:]
     time.sleep(0.5)
-    left = subprocess.run(["pgrep", "-g", str(process.pid)], capture_output=True, text=True)
-    assert left.stdout.split() == []
+    assert _process_group(process.pid) == []
+
+
+def _process_group(pgid: int) -> list[int]:
+    """Live processes of a process group, from /proc (no zombies)."""
+    members = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[0] != "Z" and int(fields[2]) == pgid:
+            members.append(int(stat.parent.name))
+    return members
 
 
 def test_output_and_run_paths_that_are_files(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
