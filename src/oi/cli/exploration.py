@@ -91,11 +91,11 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
 
     explorers = groups["bench"].add_parser(
         "explorers",
-        help="path length to 95%% coverage of the classic explorers against nearest frontier",
+        help="path length to 95% coverage of the classic explorers against nearest frontier",
         description="Run the classic explorers (nearest frontier, nearest + early switch, "
         "gain - 0.5 distance, gain / distance, gain / distance + early switch) and the lookahead "
         "planner on the evaluation houses from the same starts; print the per-episode path "
-        "reduction against nearest frontier with paired bootstrap 95%% intervals, and the "
+        "reduction against nearest frontier with paired bootstrap 95% intervals, and the "
         "steps per second of each explorer, of the environment alone and under planner options.",
     )
     explorers.add_argument("--houses", type=positive_int, default=20, help="evaluation houses (20)")

@@ -277,7 +277,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.set_defaults(func=_bench)
 
     text = ("grid search of one method's settings on Four-Rooms, scored by the mean episode "
-            "length over all runs and episodes; mean and 95%% CI over runs per setting, the best "
+            "length over all runs and episodes; mean and 95% CI over runs per setting, the best "
             "setting last")
     p = groups["sweep"].add_parser("fourrooms", help=text, description=text)
     p.add_argument("--method", default="oi", help="ac, oc, oi or noint (oi)")

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from oi import __version__
 from oi.cli.backend import backend_scope
@@ -34,9 +35,28 @@ GROUPS = {
 }
 
 
+class PlainHelpFormatter(argparse.HelpFormatter):
+    """Help texts are plain text: a ``%`` is printed as written (argparse would %-format them, so
+    one "95% CI" crashed ``oi --help``); ``%(default)s`` and the like are still expanded."""
+
+    def _expand_help(self, action: argparse.Action) -> str:
+        text = self._get_help_string(action) or ""
+        params = {**vars(action), "prog": self._prog}
+        params = {k: v for k, v in params.items() if v is not argparse.SUPPRESS}
+        for name in ("choices",):
+            if params.get(name) is not None:
+                params[name] = ", ".join(map(str, params[name]))
+        return re.sub(r"%\((\w+)\)s", lambda m: str(params.get(m.group(1), m.group(0))), text)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """An argument parser whose errors are one line on stderr (with a pointer to ``--help``) and
-    exit code 2; sub-command parsers inherit it."""
+    exit code 2; sub-command parsers inherit it, and its help texts are plain text
+    (:class:`PlainHelpFormatter`)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("formatter_class", PlainHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> NoReturn:
         """Print ``oi: error: PROG: MESSAGE`` and exit with code 2."""

@@ -39,7 +39,7 @@ def _sweep_file(args: argparse.Namespace) -> int:
 def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     """Add ``oi sweep file``."""
     text = ("a sweep described in a YAML or TOML file (experiment fourrooms or exploration, fixed "
-            "settings, a grid, seeds per point): mean and 95%% CI per grid point, and the best "
+            "settings, a grid, seeds per point): mean and 95% CI per grid point, and the best "
             "point; on --backend ray one Ray Tune trial per grid point")
     p = groups["sweep"].add_parser("file", help=text, description=text)
     p.add_argument("sweep_file", metavar="SWEEP_FILE", help="a .yaml, .yml or .toml sweep file "
