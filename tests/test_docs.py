@@ -61,16 +61,19 @@ def _option_strings(parser: argparse.ArgumentParser) -> set[str]:
     return {s for a in parser._actions for s in a.option_strings}
 
 
-def reproduce_flags() -> dict[str, list[str]]:
-    """``{name: [--flag, ...]}`` of every ``oi reproduce`` command, as the parser has them."""
-    return {name: _flags(sub) for name, sub in _subparsers(_subparsers(build_parser())["reproduce"]).items()}
+def reproduce_commands() -> dict[str, tuple[str, list[str]]]:
+    """``{name: (help, [--flag, ...])}`` of every ``oi reproduce`` command, as the parser has them."""
+    group = next(a for a in _subparsers(build_parser())["reproduce"]._actions
+                 if isinstance(a, argparse._SubParsersAction))
+    helps = {a.dest: a.help or "" for a in group._choices_actions}
+    return {name: (helps[name], _flags(sub)) for name, sub in group.choices.items()}
 
 
 # ---------------------------------------------------------------------------------- generated figures
 @pytest.mark.parametrize("path", PAGES, ids=_name)
 def test_every_generated_region_is_what_its_results_file_gives(path: Path) -> None:
     text = path.read_text()
-    rendered = render(text, path.parent, reproduce_flags())
+    rendered = render(text, path.parent, reproduce_commands())
     if rendered != text and UPDATE:
         path.write_text(rendered)
         return

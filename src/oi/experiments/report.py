@@ -325,18 +325,19 @@ def deployment(docs: Sequence[Any]) -> str:
 
 
 # ---------------------------------------------------------------------------------- the CLI
-def reproduce_options(flags: Mapping[str, Sequence[str]]) -> str:
-    """Every ``oi reproduce`` command with the options it takes (``{name: [--flag, ...]}``, read
-    from the parser by the caller): a table, then the options they all take."""
-    if not flags:
+def reproduce_options(commands: Mapping[str, tuple[str, Sequence[str]]]) -> str:
+    """Every ``oi reproduce`` command, what it does and the options it takes
+    (``{name: (help, [--flag, ...])}`` in the parser's order, read from the parser by the caller):
+    a table, then the options they all take."""
+    if not commands:
         raise ReportError("reproduce-options needs the reproduce commands, got none")
-    ordered = dict(sorted(flags.items()))
-    first = next(iter(ordered.values()))
-    common = [f for f in first if all(f in fl for fl in ordered.values())]
-    rows = [[f"`oi reproduce {name}`", " ".join(f"`{f}`" for f in fl)] for name, fl in ordered.items()]
+    flags = [fl for _, fl in commands.values()]
+    common = [f for f in flags[0] if all(f in fl for fl in flags)]
+    rows = [[f"`oi reproduce {name}`", text, " ".join(f"`{f}`" for f in fl)]
+            for name, (text, fl) in commands.items()]
     said = ", ".join(f"`{f}`" for f in common) if common else "no option in common"
-    return (_table(["command", "options"], rows)
-            + f"\nAll of them take {said}; `--help` says what each does.\n")
+    return (_table(["command", "what it does", "options"], rows)
+            + f"\nAll of them take {said}; `oi reproduce NAME --help` says what each option does.\n")
 
 
 # ---------------------------------------------------------------------------------- rendering
@@ -374,9 +375,10 @@ def _load(base: Path, name: str) -> Any:
 
 
 def render(text: str, base: str | Path,
-           reproduce_flags: Mapping[str, Sequence[str]] | None = None) -> str:
+           reproduce_commands: Mapping[str, tuple[str, Sequence[str]]] | None = None) -> str:
     """``text`` with every region regenerated from its results files (relative to ``base``);
-    ``reproduce-options`` regions from ``reproduce_flags`` (left as they are without it).
+    ``reproduce-options`` regions from ``reproduce_commands`` (see :func:`reproduce_options`;
+    left as they are without it).
 
     Raises:
         ReportError: an unknown generator, a missing or malformed file, or a file without the
@@ -387,9 +389,9 @@ def render(text: str, base: str | Path,
     def replace(match: re.Match[str]) -> str:
         name, files = match["name"], match["files"].split()
         if name == "reproduce-options":
-            if reproduce_flags is None:
+            if reproduce_commands is None:
                 return match[0]
-            body = reproduce_options(reproduce_flags)
+            body = reproduce_options(reproduce_commands)
         elif name in GENERATORS:
             docs = [_load(base, f) for f in files]
             try:
