@@ -202,6 +202,34 @@ def test_every_command_shown_parses(path: Path, words: list[str]) -> None:
     assert callable(args.func)
 
 
+def _synopses(text: str) -> list[str]:
+    """The ``oi ...`` synopses of plain ``` blocks (optional parts in brackets), continuation
+    lines joined."""
+    found: list[str] = []
+    for code in _blocks(text, ""):
+        for line in code.splitlines():
+            if line.startswith("oi "):
+                found.append(line)
+            elif line.startswith(" ") and found and line.strip().startswith("["):
+                found[-1] += " " + line.strip()
+    return [line.split("  #")[0] for line in found]
+
+
+SYNOPSES = [(path, line) for path in PAGES for line in _synopses(path.read_text())]
+
+
+@pytest.mark.parametrize(("path", "line"), SYNOPSES, ids=[f"{_name(p)}: {line[:60]}" for p, line in SYNOPSES])
+def test_every_synopsis_shown_parses_and_has_the_options_it_names(path: Path, line: str) -> None:
+    words = shlex.split(_synopsis(line))[1:]
+    try:
+        build_parser().parse_args(words)
+    except SystemExit:
+        pytest.fail(f"{_name(path)} shows `{line}`, whose `oi {' '.join(words)}` does not parse")
+    named = set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", line))
+    missing = named - _option_strings(_command(words))
+    assert not missing, f"{_name(path)}: `oi {' '.join(words[:2])}` has no {sorted(missing)}"
+
+
 def _table_rows(text: str, heading: str) -> list[list[str]]:
     section = text[text.index(heading):]
     section = section[:section.find("\n## ", 1)]
