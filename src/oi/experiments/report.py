@@ -194,6 +194,26 @@ def fig6_windows(docs: Sequence[Any]) -> str:
     return _table(["episodes", "OI mean length", "AC mean length"], rows)
 
 
+def _eval_summary(summary: dict[str, Any]) -> str:
+    successes = round(summary["success_rate"] * summary["episodes"])
+    return (f"{successes} of {summary['episodes']} starts, "
+            f"{summary['mean_steps_to_threshold']:.0f} steps to 95%")
+
+
+def deep_eval(docs: Sequence[Any]) -> str:
+    """A trained run deployed (``eval.json`` of ``oi eval RUN_DIR``), inline: successes and mean
+    steps to the coverage threshold."""
+    return _eval_summary(_one(docs, "deep-eval")["summary"])
+
+
+def deep_eval_frontier(docs: Sequence[Any]) -> str:
+    """The frontier explorer from the same starts (``eval.json``), inline."""
+    frontier = _one(docs, "deep-eval-frontier")["frontier"]
+    if frontier is None:
+        raise ReportError("deep-eval-frontier: the eval was run with --no-frontier")
+    return _eval_summary(frontier["summary"])
+
+
 # ---------------------------------------------------------------------------------- explorer
 #: The learned explorer's table: (label, key in ``explorer.json``'s summary), in reading order;
 #: ``None`` starts a section.
@@ -353,6 +373,8 @@ GENERATORS: dict[str, Generator] = {
     "schedule": schedule,
     "fig6-gap": fig6_gap,
     "fig6-windows": fig6_windows,
+    "deep-eval": deep_eval,
+    "deep-eval-frontier": deep_eval_frontier,
     "explorer": explorer,
     "explorer-brief": explorer_brief,
     "deployment": deployment,
