@@ -111,8 +111,12 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
                    help="oi only: the move options run straight until blocked, or one step "
                    "(shorthand for --options moves / moves-one-step)")
     p.add_argument("--options", default=None,
-                   help="oi only: the options, a library (moves, moves-one-step, planners) or "
-                   "package.module:function (moves)")
+                   help="oi only: the options, a library (moves, moves-one-step, planners, "
+                   "planners-ranked, targets-K: the top-K targets) or package.module:function (moves)")
+    p.add_argument("--heads", choices=("per_option", "scored"), default=None,
+                   help="oi only: the paper's heads, one per option, or heads that score each option "
+                   "from the observation and the option's features, weights shared across options "
+                   "(needs options that describe themselves: planners, targets-K) (per_option)")
     p.add_argument("--env", dest="env_id", default="oi/Exploration-v0",
                    help="a registered Gymnasium id with image observations (oi/Exploration-v0)")
     p.add_argument("--observation", default=None,
@@ -154,10 +158,11 @@ _AGENT_FLAGS = {
     "interruption_after": "interruption_after",
     "interruption_ramp": "interruption_ramp",
     "greedy_termination": "greedy_termination",
+    "heads": "heads",
 }
 #: Flags of Option-Interruption only.
 _OI_FLAGS = ("option_mode", "options", "termination_coef", "termination_credit", "interruption_after",
-             "interruption_ramp", "greedy_termination")
+             "interruption_ramp", "greedy_termination", "heads")
 #: Most workers (A3C processes or A2C environments) a run may ask for on one machine.
 MAX_WORKERS = 256
 

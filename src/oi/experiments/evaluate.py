@@ -21,7 +21,7 @@ from oi.agents.deep.config import EXPLORATION_ID, RunConfig
 from oi.agents.deep.network import build_network
 from oi.errors import ConfigError
 from oi.runners.checkpoint import load_checkpoint
-from oi.runners.envs import EnvBatch, env_factory, network_shape
+from oi.runners.envs import EnvBatch, env_factory, network_spec
 from oi.runners.run_folder import load_weights, open_run_folder
 from oi.utils.atomic import write_json
 
@@ -35,8 +35,8 @@ def load_policy(path: str | Path) -> tuple[Any, Any, Any]:
     """
     folder, agent, run = open_run_folder(path)
     state = load_checkpoint(folder.checkpoint, expected_agent=agent.agent)
-    n_choices, shape = network_shape(run, options=agent.uses_options)
-    model = build_network(agent.agent, n_choices, shape)
+    spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
+    model = build_network(agent, *spec)
     load_weights(model, state, folder)
     model.eval()
     return model, agent, run
@@ -59,18 +59,19 @@ def policy_episode(
         on_step: Called with the (unwrapped) environment after the reset and after every step
             but the last (e.g. to grab a rendered frame).
     """
-    envs = EnvBatch(run, [seed], options=agent.uses_options)
+    envs = EnvBatch(run, [seed], options=agent.uses_options, features=agent.uses_features)
     actor = Actor(agent, 1, torch.Generator().manual_seed(seed), greedy=greedy)
     observation = envs.reset()
     if on_step is not None:
         on_step(envs.envs[0].unwrapped)
-    available, finished = envs.available, envs.option_finished.copy()
+    available, finished, features = envs.available, envs.option_finished.copy(), envs.features
     options = 0
     path: list[float] = [0.0]
     coverage: list[float] = []
     with torch.no_grad():
         while True:
-            out = model(torch.from_numpy(observation))
+            phi = None if features is None else torch.from_numpy(features)
+            out = model(torch.from_numpy(observation), phi)
             choice = actor.act(out, available, finished, observation)
             options += int(choice.option_start[0])
             step = envs.step(choice)
@@ -84,6 +85,7 @@ def policy_episode(
             if on_step is not None:
                 on_step(envs.envs[0].unwrapped)
             observation, available, finished = step.observation, step.available, step.option_finished
+            features = step.features
     for env in envs.envs:
         env.close()
     traced = {"trace_path": path[1:], "trace_coverage": coverage} if trace else {}

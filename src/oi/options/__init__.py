@@ -4,7 +4,7 @@ environments (:class:`OptionBatch`)."""
 
 from oi.options.batched import OptionBatch, VectorisedOptions
 from oi.options.option import Option, OptionError, OptionSet, OptionTables
-from oi.options.wrapper import OptionsWrapper
+from oi.options.wrapper import OptionFeaturesObservation, OptionsWrapper
 
-__all__ = ["Option", "OptionBatch", "OptionError", "OptionSet", "OptionTables", "OptionsWrapper",
-           "VectorisedOptions"]
+__all__ = ["Option", "OptionBatch", "OptionError", "OptionFeaturesObservation", "OptionSet", "OptionTables",
+           "OptionsWrapper", "VectorisedOptions"]

@@ -9,7 +9,9 @@ options. ``tests/options/test_batched.py`` shows both paths give the same trajec
 
 Both paths have one interface: ``reset_one(i)`` and ``step(option, start) -> (observations,
 rewards, terminated, truncated, infos, finished)`` over the batch, with the new masks in
-:attr:`OptionBatch.available`. An environment whose episode ended is *not* reset here: the runner
+:attr:`OptionBatch.available` and, where the options describe themselves, their descriptions in
+:attr:`OptionBatch.features` (``float32[B, n, d]``, as the wrapper's ``info["option_features"]``).
+An environment whose episode ended is *not* reset here: the runner
 that owns the batch decides (:mod:`oi.runners.envs`).
 """
 
@@ -36,6 +38,9 @@ class VectorisedOptions(ABC):
 
     #: The ``info`` entry the vectorised options read (stacked over the batch).
     state_key: str = ""
+    #: ``d`` of :meth:`features` (0: not implemented; a batch of options that describe
+    #: themselves then runs the general path).
+    n_features: int = 0
 
     @abstractmethod
     def available(self, state: np.ndarray) -> np.ndarray:
@@ -49,6 +54,12 @@ class VectorisedOptions(ABC):
     def finished(self, state: np.ndarray, option: np.ndarray, steps: np.ndarray) -> np.ndarray:
         """``bool[B]``: each option's natural end in the new state, after ``steps`` steps."""
 
+    def features(self, state: np.ndarray, running: np.ndarray) -> np.ndarray:
+        """``float32[B, n, d]``: every option's description of itself (the same values as the
+        options' ``features``), given the running option of each environment (-1: none).
+        Rows of options that are neither available nor running are zeroed by the batch."""
+        raise NotImplementedError(f"{type(self).__name__} does not describe its options")
+
 
 class OptionBatch:
     """B environments driven by options (see the module docstring).
@@ -59,25 +70,38 @@ class OptionBatch:
             environment.
         vectorised: Use the option set's vectorised implementation where it has one (True), or
             always the general per-environment path (False).
+        features: Ask the options to describe themselves (:attr:`features`), where they do.
+
+    Attributes:
+        available: ``bool[B, n]``: the options available in each environment now.
+        features: ``float32[B, n, d]``: the options' descriptions of themselves now (``d`` =
+            :attr:`n_features`, 0 where the options do not describe themselves or ``features``
+            is False).
     """
 
     def __init__(self, envs: Sequence[gym.Env], options: OptionSet | Callable[[gym.Env], OptionSet],
-                 *, vectorised: bool = True) -> None:
+                 *, vectorised: bool = True, features: bool = True) -> None:
         if not envs:
             raise ConfigError("an OptionBatch needs at least one environment")
         sets = [build_options(options, env) for env in envs]
         self.names = sets[0].names
         self.n_options = len(self.names)
+        self.feature_names = sets[0].feature_names if features else ()
+        self.n_features = len(self.feature_names)
         self.vector: VectorisedOptions | None = sets[0].vectorised if vectorised else None
+        if self.vector is not None and self.n_features and self.vector.n_features != self.n_features:
+            self.vector = None  # its twin does not describe the options: the general path does
         if self.vector is not None:
             self.envs: list[gym.Env] = list(envs)
             self._state = np.zeros(0)
         else:
-            self.envs = [OptionsWrapper(env, s) for env, s in zip(envs, sets, strict=True)]
+            self.envs = [OptionsWrapper(env, s, features=features)
+                         for env, s in zip(envs, sets, strict=True)]
         B = len(self.envs)
         self.running = np.full(B, -1, dtype=np.int64)
         self.steps = np.zeros(B, dtype=np.int64)
         self.available = np.zeros((B, self.n_options), dtype=bool)
+        self.features = np.zeros((B, self.n_options, self.n_features), dtype=np.float32)
 
     def __len__(self) -> int:
         return len(self.envs)
@@ -98,8 +122,13 @@ class OptionBatch:
                 self._state = np.zeros((len(self.envs), *row.shape), dtype=row.dtype)
             self._state[index] = row
             self.available[index] = self.vector.available(self._state[index : index + 1])[0]
+            if self.n_features:
+                rows = self.vector.features(self._state[index : index + 1], self.running[index : index + 1])
+                self.features[index] = rows[0] * self.available[index, :, None]
         else:
             self.available[index] = info["option_available"]
+            if self.n_features:
+                self.features[index] = info["option_features"]
         if not self.available[index].any():
             raise OptionError(f"no option is available at the start of environment {index}")
         return obs, info
@@ -142,6 +171,10 @@ class OptionBatch:
             finished = self.vector.finished(self._state, option, self.steps)
             self.available = self.vector.available(self._state)
             self.available[terminated | truncated] = False  # as the wrapper: nothing after the end
+            if self.n_features:
+                running = np.where(finished | terminated | truncated, -1, option)
+                asked = self.available | (running[:, None] == np.arange(self.n_options))
+                self.features = self.vector.features(self._state, running) * asked[:, :, None]
         else:
             finished = np.zeros(B, dtype=bool)
             for i, env in enumerate(self.envs):
@@ -150,6 +183,8 @@ class OptionBatch:
                 terminated[i], truncated[i] = term, trunc
                 finished[i] = info["option_finished"]
                 self.available[i] = info["option_available"]
+                if self.n_features:
+                    self.features[i] = info["option_features"]
             self.steps = np.where(start, 1, self.steps + 1)
         self.running = np.where(finished, -1, option)
         return observations, rewards, terminated, truncated, infos, finished

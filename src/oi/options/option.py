@@ -19,6 +19,16 @@ environment exposes (``env.unwrapped.option_state()``, a user function, or the o
     )
     once = Option.one_step("jump", initiation=lambda s: True, action=4)   # "do this once"
 
+An option may also *describe itself*: ``features(state)`` returns a vector of a fixed length
+``d`` (the same for every option of a set, named by ``OptionSet(..., feature_names=...)``): what
+the method knows about its own next move (a planner option: its route's length, the gain at its
+target, how far it has got). Agents that score options by what they describe
+(``DeepOptionInterruptionConfig(heads="scored")``) read them; the others never ask::
+
+    to_door = Option("to_door", route.can_start, route.next_action, route.done, begin=route.plan,
+                     features=lambda s: [route.length(s), float(route.running)])
+    options = OptionSet([to_door, ...], feature_names=("route_length", "running"))
+
 Three kinds of option can be written:
 
 * **Stateless** (the example above): the natural end is a test on the state.
@@ -78,6 +88,10 @@ class Option:
             there). None for stateless options.
         max_steps: The option ends naturally after this many primitive steps (1: a one-step
             option). None: no bound.
+        features: What the option knows about its own next move in an option state: a vector
+            of the length its :class:`OptionSet` names (``feature_names``), finite floats. It is
+            asked where the option may start and, while it runs, at every state it reaches
+            (there it describes its own plan). None: the option does not describe itself.
     """
 
     name: str
@@ -86,6 +100,7 @@ class Option:
     is_finished: Callable[[Any], bool] = never
     begin: Callable[[Any], None] | None = None
     max_steps: int | None = None
+    features: Callable[[Any], Any] | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -96,6 +111,9 @@ class Option:
                                   f"{getattr(self, field)!r}")
         if self.begin is not None and not callable(self.begin):
             raise ConfigError(f"option {self.name!r}: begin must be callable or None, got {self.begin!r}")
+        if self.features is not None and not callable(self.features):
+            raise ConfigError(f"option {self.name!r}: features must be callable or None, got "
+                              f"{self.features!r}")
         if self.max_steps is not None and (
             isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1
         ):
@@ -104,10 +122,11 @@ class Option:
 
     @classmethod
     def one_step(cls, name: str, initiation: Callable[[Any], bool],
-                 action: int | Callable[[Any], int | None]) -> Option:
+                 action: int | Callable[[Any], int | None], *,
+                 features: Callable[[Any], Any] | None = None) -> Option:
         """An option that takes one primitive action and ends ("do this once")."""
         policy = action if callable(action) else (lambda state, a=int(action): a)
-        return cls(name, initiation, policy, never, None, 1)
+        return cls(name, initiation, policy, never, None, 1, features)
 
     @property
     def is_stateful(self) -> bool:
@@ -148,6 +167,59 @@ class Option:
             raise OptionError(f"option {self.name!r} returned action {int(action)} in state "
                               f"{_describe(state)}; expected an action in [0, {n_actions})")
         return int(action)
+
+    def checked_features(self, state: Any, names: Sequence[str]) -> np.ndarray:
+        """``features(state)`` as ``float32[len(names)]``, checked: the right length, finite.
+
+        Raises:
+            OptionError: the option has no features, they raised, have another length than
+                ``names``, or a value is NaN or infinite; the message names the option, the
+                state and the bad value.
+        """
+        if self.features is None:
+            raise OptionError(f"option {self.name!r} does not describe itself (features=None)")
+        try:
+            raw = self.features(state)
+            values = np.asarray(raw, dtype=np.float64)
+        except OptionError:
+            raise
+        except Exception as err:
+            raise OptionError(f"option {self.name!r} failed to describe itself in state "
+                              f"{_describe(state)}: {type(err).__name__}: {err}") from err
+        if values.shape != (len(names),):
+            raise OptionError(f"option {self.name!r} described itself with {_describe(raw)} in state "
+                              f"{_describe(state)}: shape {values.shape}; expected {len(names)} "
+                              f"values ({', '.join(names)})")
+        bad = np.flatnonzero(~np.isfinite(values))
+        if bad.size:
+            k = int(bad[0])
+            raise OptionError(f"option {self.name!r}: feature {names[k]!r} is {float(values[k])!r} in state "
+                              f"{_describe(state)}; features must be finite")
+        return values.astype(np.float32)
+
+
+def _check_feature_names(options: tuple[Option, ...], names: Sequence[str] | None) -> tuple[str, ...]:
+    described = [o.name for o in options if o.features is not None]
+    if names is None:
+        if described:
+            raise ConfigError(f"option(s) {described} describe themselves (features); name the "
+                              "values with OptionSet(..., feature_names=[...])")
+        return ()
+    if isinstance(names, str) or not all(isinstance(n, str) and n for n in names):
+        raise ConfigError(f"feature_names must be a list of non-empty strings, got {names!r}")
+    names = tuple(names)
+    if not names:
+        raise ConfigError("feature_names is empty; give the names of the features (or None)")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise ConfigError(f"feature_names must be unique, got duplicates {repeated}")
+    silent = [o.name for o in options if o.features is None]
+    if silent:
+        raise ConfigError(
+            f"option(s) {silent} have no features in a set whose options describe themselves "
+            f"({list(names)}); give each one a description of its own (weights shared across "
+            "options cannot tell apart options all described by zeros)")
+    return names
 
 
 @dataclass(frozen=True)
@@ -214,9 +286,20 @@ class OptionSet(Sequence[Option]):
         vectorised: Optionally, an implementation of these same options over a batch of
             environments without a per-step Python loop (see :mod:`oi.options.batched`); runners
             use it where they can, and a test must show it gives the same trajectories.
+        feature_names: The names of the ``d`` values each option's ``features`` returns, where
+            the options describe themselves (then every option must: an option without
+            features would be described by zeros, the same vector for every such option, and
+            weights shared across options could not tell them apart; give it a constant
+            description of its own instead, e.g. ``features=lambda s: [1.0, 0.0]``).
+
+    Raises:
+        ConfigError: no options, a non-option, duplicate names; ``feature_names`` empty, not
+            unique, given for options without features, or missing where options have them;
+            some options of a described set without features (named).
     """
 
-    def __init__(self, options: Sequence[Option], *, vectorised: Any = None) -> None:
+    def __init__(self, options: Sequence[Option], *, vectorised: Any = None,
+                 feature_names: Sequence[str] | None = None) -> None:
         if len(options) == 0:
             raise ConfigError("an OptionSet needs at least one option, got none")
         bad = [o for o in options if not isinstance(o, Option)]
@@ -228,6 +311,7 @@ class OptionSet(Sequence[Option]):
             raise ConfigError(f"option names must be unique, got duplicates {duplicated}")
         self._options = tuple(options)
         self.vectorised = vectorised
+        self.feature_names = _check_feature_names(self._options, feature_names)
 
     def __getitem__(self, index: int) -> Option:  # type: ignore[override]
         return self._options[index]
@@ -240,9 +324,37 @@ class OptionSet(Sequence[Option]):
         """The option names in order."""
         return tuple(o.name for o in self._options)
 
+    @property
+    def n_features(self) -> int:
+        """``d``: values per option of :meth:`features` (0: the options do not describe
+        themselves)."""
+        return len(self.feature_names)
+
     def available_mask(self, state: Any) -> np.ndarray:
         """``bool[n_options]``: which options may be chosen in ``state``."""
         return np.array([o.available(state) for o in self._options], dtype=bool)
+
+    def features(self, state: Any, which: np.ndarray | None = None) -> np.ndarray:
+        """``float32[n_options, d]``: each option's description of itself in ``state``.
+
+        Args:
+            state: The option state.
+            which: ``bool[n_options]``: the options to ask (the available ones and the running
+                one: an option is only asked where it may start or runs); the other rows are
+                zeros. None: every option.
+
+        Raises:
+            OptionError: an option's features have the wrong length, are not finite, or raised
+                (:meth:`Option.checked_features`).
+        """
+        out = np.zeros((len(self._options), self.n_features), dtype=np.float32)
+        if not self.n_features:
+            return out
+        names = self.feature_names
+        for w, option in enumerate(self._options):
+            if which is None or which[w]:
+                out[w] = option.checked_features(state, names)
+        return out
 
     def tabulate(
         self,

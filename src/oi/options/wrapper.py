@@ -11,6 +11,8 @@ Sec. II)::
     obs, r, term, trunc, info = env.step(w)          # continue ω if it runs, else start it
     obs, r, term, trunc, info = env.step((w, True))  # start ω afresh (after an interruption)
     info["option_finished"]           # ω reached its natural end in the new state
+    info["option_features"]           # float32[n, d]: each option's description of itself
+                                      # (where the options describe themselves)
 
 What the options read, the *option state*, is by default ``env.unwrapped.option_state()`` where
 the environment defines it (the exploration task exposes its known map and pose there), else the
@@ -57,11 +59,17 @@ class OptionsWrapper(gym.Wrapper):
             keep their plans per environment, so each environment needs its own).
         option_state: ``fn(env, observation, info)`` giving what the options read; default
             ``env.unwrapped.option_state()`` if it exists, else the observation.
+        features: Ask the options to describe themselves after every reset and step, where
+            they do (:meth:`OptionSet.features`); False saves the cost for agents that do not
+            read them.
 
     The ``info`` of ``reset`` and ``step`` gains: ``option_available`` (``bool[n]``), and after a
     step ``option`` (the option that acted), ``option_start`` (it started on this step),
     ``option_steps`` (its primitive steps so far), ``option_finished`` (its natural end in the
-    new state) and ``primitive_action``.
+    new state) and ``primitive_action``. Where the options describe themselves (and
+    ``features``), ``option_features``: ``float32[n, d]``, the available options' and the
+    running option's descriptions of themselves in the new state (other rows, and every row
+    once the episode has ended, zeros); the names are ``wrapper.options.feature_names``.
     """
 
     def __init__(
@@ -70,9 +78,12 @@ class OptionsWrapper(gym.Wrapper):
         options: OptionSet | Callable[[gym.Env], OptionSet],
         *,
         option_state: OptionStateFn | None = None,
+        features: bool = True,
     ) -> None:
         super().__init__(env)
         self.options = build_options(options, env)
+        self.describes = bool(features) and self.options.n_features > 0
+        self._features = np.zeros((len(self.options), self.options.n_features), dtype=np.float32)
         self.action_space = spaces.Discrete(len(self.options))
         base = env.action_space
         self._n_actions = int(base.n) if isinstance(base, spaces.Discrete) else None
@@ -106,6 +117,23 @@ class OptionsWrapper(gym.Wrapper):
         """``bool[n]``: the options that may be chosen in the current state (a copy)."""
         return self._available.copy()
 
+    @property
+    def option_features(self) -> np.ndarray:
+        """``float32[n, d]``: the options' descriptions of themselves now (a copy; zeros where
+        the wrapper does not ask them, see the class docstring)."""
+        return self._features.copy()
+
+    def _describe_options(self) -> None:
+        if not self.describes:
+            return
+        if self._done:
+            self._features[:] = 0.0
+            return
+        which = self._available.copy()
+        if self._running != NO_OPTION:
+            which[self._running] = True
+        self._features = self.options.features(self._state, which)
+
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[Any, dict[str, Any]]:
@@ -115,8 +143,11 @@ class OptionsWrapper(gym.Wrapper):
         self._state = self.read_option_state(obs, info)
         self._available = self.options.available_mask(self._state)
         self._check_some_available(terminated=False)
+        self._describe_options()
         info = dict(info)
         info["option_available"] = self._available.copy()
+        if self.describes:
+            info["option_features"] = self._features.copy()
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
@@ -154,6 +185,9 @@ class OptionsWrapper(gym.Wrapper):
         else:
             self._available = self.options.available_mask(self._state)
             self._check_some_available(terminated=False)
+        if finished:
+            self._running = NO_OPTION
+        self._describe_options()
         info = dict(info)
         info.update(
             option=omega,
@@ -163,8 +197,8 @@ class OptionsWrapper(gym.Wrapper):
             option_available=self._available.copy(),
             primitive_action=primitive,
         )
-        if finished:
-            self._running = NO_OPTION
+        if self.describes:
+            info["option_features"] = self._features.copy()
         return obs, reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ internals
@@ -196,3 +230,53 @@ class OptionsWrapper(gym.Wrapper):
 def _short(state: Any) -> str:
     text = repr(state)
     return text if len(text) <= 80 else text[:77] + "..."
+
+
+class OptionFeaturesObservation(gym.Wrapper):
+    """An :class:`OptionsWrapper`'s observations joined with what its options describe, as one
+    ``Dict`` observation, for agents of other libraries that read only observations::
+
+        env = OptionFeaturesObservation(OptionsWrapper(gym.make("oi/Exploration-v0"),
+                                                        target_options))
+        obs, info = env.reset(seed=0)
+        obs["observation"], obs["option_features"], obs["option_available"]
+
+    Keys: ``observation`` (the wrapped observation), ``option_features`` (``float32[n, d]``,
+    ``info["option_features"]``) and ``option_available`` (``int8[n]``, the meta-policy's mask).
+    ``info`` is passed on unchanged.
+
+    Args:
+        env: An :class:`OptionsWrapper` whose options describe themselves.
+
+    Raises:
+        ConfigError: ``env`` is not an OptionsWrapper, or its options have no features.
+    """
+
+    def __init__(self, env: OptionsWrapper) -> None:
+        if not isinstance(env, OptionsWrapper):
+            raise ConfigError(f"OptionFeaturesObservation wraps an OptionsWrapper, got {type(env).__name__}")
+        if not env.describes:
+            raise ConfigError(f"the options {list(env.options.names)} do not describe themselves "
+                              "(no feature_names), so there are no option features to observe")
+        super().__init__(env)
+        n, d = len(env.options), env.options.n_features
+        self.observation_space = spaces.Dict({
+            "observation": env.observation_space,
+            "option_features": spaces.Box(-np.inf, np.inf, (n, d), np.float32),
+            "option_available": spaces.MultiBinary(n),
+        })
+
+    def _join(self, observation: Any, info: dict[str, Any]) -> dict[str, Any]:
+        return {"observation": observation, "option_features": info["option_features"],
+                "option_available": np.asarray(info["option_available"], dtype=np.int8)}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[Any, dict[str, Any]]:
+        """Reset; the observation as a dict (see the class docstring)."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        return self._join(obs, info), info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """One primitive step of option ``action`` (:meth:`OptionsWrapper.step`)."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._join(obs, info), reward, terminated, truncated, info

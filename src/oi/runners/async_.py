@@ -42,7 +42,7 @@ from oi.agents.deep.config import DeepActorCriticConfig, RunConfig
 from oi.agents.deep.learner import clip_gradients, make_optimizer, segment_loss
 from oi.agents.deep.network import build_network
 from oi.runners.checkpoint import save_checkpoint
-from oi.runners.envs import EnvBatch, env_seeds, network_shape
+from oi.runners.envs import EnvBatch, env_seeds, network_spec
 from oi.runners.metrics import RunLogger
 from oi.runners.progress import Progress, RestartLog, RunStoppedError, describe_exit
 from oi.runners.rollout import SegmentCollector
@@ -130,9 +130,9 @@ def _worker(
         torch.set_num_threads(1)
         torch.manual_seed(seed)
         episodes_done = int(counters.episodes[index])
-        env = EnvBatch(run, [seed], options=agent.uses_options, worker_offset=index,
-                       episodes_done=[episodes_done])
-        local = build_network(agent.agent, env.n_choices, env.observation_shape)
+        env = EnvBatch(run, [seed], options=agent.uses_options, features=agent.uses_features,
+                       worker_offset=index, episodes_done=[episodes_done])
+        local = build_network(agent, env.n_choices, env.observation_shape, env.n_features)
         generator = torch.Generator().manual_seed(seed)
         actor = Actor(agent, 1, generator, episodes_done=[episodes_done])
         collector = SegmentCollector(agent, env, actor)
@@ -298,9 +298,9 @@ def train_async(
     """
     torch.set_num_threads(1)
     # A bad environment, map or option set fails here, not in 16 workers.
-    n_choices, observation_shape = network_shape(run, options=agent.uses_options)
+    spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
     torch.manual_seed(run.seed)
-    model = build_network(agent, n_choices, observation_shape)
+    model = build_network(agent, *spec)
     frames0, updates0, episodes0 = 0, 0, [0] * run.workers
     if resume is not None:
         load_weights(model, resume, folder)

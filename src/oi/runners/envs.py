@@ -100,6 +100,8 @@ class StepResult(NamedTuple):
         final_observation: ``uint8[B, ...]``: the last observation of each ended episode (other
             rows: the next observation), for bootstrapping ``V`` at the cap.
         finished: The episodes that ended this step.
+        features: ``float32[B, n, d]``: the options' descriptions of themselves at the next
+            observations (where the batch asks for them; else None).
     """
 
     observation: np.ndarray
@@ -110,6 +112,7 @@ class StepResult(NamedTuple):
     truncated: np.ndarray
     final_observation: np.ndarray
     finished: list[EpisodeRecord]
+    features: np.ndarray | None = None
 
 
 def _number(info: dict[str, Any], key: str, default: float) -> float:
@@ -127,6 +130,7 @@ class EnvBatch:
         run: The run's config (environment, options, step cap).
         seeds: First reset seed of each environment; later resets continue its ``np_random``.
         options: Run the run's options (Option-Interruption) or take primitive actions (AC).
+        features: Ask the options to describe themselves (agents with scored heads).
         worker_offset: Index of the first environment in episode records.
         episodes_done: Episodes each environment has already finished (when resuming).
         make_env: The environment factory (default: :func:`env_factory` of ``run``).
@@ -138,6 +142,7 @@ class EnvBatch:
         seeds: list[int],
         *,
         options: bool,
+        features: bool = False,
         worker_offset: int = 0,
         episodes_done: list[int] | None = None,
         make_env: Callable[[], gym.Env] | None = None,
@@ -149,10 +154,13 @@ class EnvBatch:
             raise ConfigError(f"the deep agents need Box (image) observations; {run.env_id!r} has {space}")
         self.observation_shape = tuple(int(s) for s in space.shape)
         self.options: OptionBatch | None = None
+        self.n_features = 0
         if options:
             factory = resolve_options(run.options)
-            self.options = OptionBatch(envs, factory, vectorised=run.vectorised_options)
+            self.options = OptionBatch(envs, factory, vectorised=run.vectorised_options,
+                                       features=features)
             self.n_choices = self.options.n_options
+            self.n_features = self.options.n_features
         else:
             action_space = envs[0].action_space
             if not isinstance(action_space, gym.spaces.Discrete):
@@ -177,6 +185,14 @@ class EnvBatch:
     def available(self) -> np.ndarray | None:
         """``bool[B, n]``: the options available now (None for AC)."""
         return None if self.options is None else self.options.available.copy()
+
+    @property
+    def features(self) -> np.ndarray | None:
+        """``float32[B, n, d]``: the options' descriptions of themselves now (None where not
+        asked for, or the options have none)."""
+        if self.options is None or not self.n_features:
+            return None
+        return self.options.features.copy()
 
     def _reset(self, i: int, seed: int | None) -> None:
         if self.options is not None:
@@ -240,13 +256,35 @@ class EnvBatch:
             trunc & ~term,
             final,
             finished,
+            self.features,
         )
+
+
+class NetworkSpec(NamedTuple):
+    """What the network of a run is built for.
+
+    Attributes:
+        n_choices: Options (Option-Interruption) or actions (AC).
+        observation_shape: One observation's shape.
+        n_features: ``d`` of the options' features (0 where not asked for or there are none).
+    """
+
+    n_choices: int
+    observation_shape: tuple[int, ...]
+    n_features: int
+
+
+def network_spec(run: RunConfig, *, options: bool, features: bool = False) -> NetworkSpec:
+    """The :class:`NetworkSpec` of a run's environments (``features``: for heads that read the
+    options' features)."""
+    batch = EnvBatch(run, [0], options=options, features=features)
+    for env in batch.envs:
+        env.close()
+    return NetworkSpec(batch.n_choices, batch.observation_shape, batch.n_features)
 
 
 def network_shape(run: RunConfig, *, options: bool) -> tuple[int, tuple[int, ...]]:
     """``(n_choices, observation_shape)`` of the network a run needs: the number of options
     (Option-Interruption) or of actions (AC), and the shape of one observation."""
-    batch = EnvBatch(run, [0], options=options)
-    for env in batch.envs:
-        env.close()
-    return batch.n_choices, batch.observation_shape
+    spec = network_spec(run, options=options)
+    return spec.n_choices, spec.observation_shape

@@ -47,7 +47,7 @@ from oi.agents.deep.network import build_network
 from oi.errors import ConfigError
 from oi.runners.async_ import MAX_RESTARTS, restart_seeds
 from oi.runners.checkpoint import save_checkpoint
-from oi.runners.envs import EnvBatch, env_seeds, network_shape
+from oi.runners.envs import EnvBatch, env_seeds, network_spec
 from oi.runners.metrics import RunLogger
 from oi.runners.progress import Progress, RestartLog, RunStoppedError
 from oi.runners.ray_cluster import Backend, require_ray
@@ -114,9 +114,9 @@ class RolloutWorker:
         """(Re)build the environments, reset with ``seeds``, the network and the actor (its
         generator seeded with ``seeds[0]``); returns where this worker runs."""
         torch.manual_seed(seeds[0])
-        env = EnvBatch(self.run, seeds, options=self.agent.uses_options, worker_offset=self.envs[0],
-                       episodes_done=episodes_done)
-        self.net = build_network(self.agent.agent, env.n_choices, env.observation_shape)
+        env = EnvBatch(self.run, seeds, options=self.agent.uses_options, features=self.agent.uses_features,
+                       worker_offset=self.envs[0], episodes_done=episodes_done)
+        self.net = build_network(self.agent, env.n_choices, env.observation_shape, env.n_features)
         actor = Actor(self.agent, len(seeds), torch.Generator().manual_seed(seeds[0]),
                       episodes_done=episodes_done)
         self.collector = SegmentCollector(self.agent, env, actor)
@@ -192,9 +192,9 @@ def train_ray(
         raise ConfigError(f"device {run.device!r}: on --backend ray the learner and the rollout workers "
                           "run on CPUs; drop --device")
     torch.set_num_threads(1)
-    n_choices, observation_shape = network_shape(run, options=agent.uses_options)
+    spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
     torch.manual_seed(run.seed)
-    model = build_network(agent, n_choices, observation_shape)
+    model = build_network(agent, *spec)
     optimizer = make_optimizer(list(model.parameters()), agent)
     frames, updates, episodes0 = 0, 0, [0] * run.workers
     if resume is not None:

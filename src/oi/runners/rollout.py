@@ -29,6 +29,7 @@ class Rollout:
         self.terminals: list[np.ndarray] = []
         self.truncations: list[np.ndarray] = []
         self.final_values: list[np.ndarray | None] = []
+        self.features: list[np.ndarray] = []
 
     def __len__(self) -> int:
         return len(self.choices)
@@ -41,6 +42,7 @@ class Rollout:
         terminal: np.ndarray,
         truncated: np.ndarray,
         final_value: np.ndarray | None = None,
+        features: np.ndarray | None = None,
     ) -> None:
         """Store one step of B environments.
 
@@ -51,6 +53,8 @@ class Rollout:
             terminal: ``bool[B]``: ``s_{t+1}`` is terminal (success).
             truncated: ``bool[B]``: the episode hit its step cap at ``s_{t+1}``.
             final_value: ``float[B]``: ``V`` of the final observation where truncated (else any).
+            features: ``float32[B, n, d]``: the options' features at ``s_t`` (agents that read
+                them; give them at every step or at none).
         """
         terminal = np.asarray(terminal, dtype=bool)
         self.observations.append(observation)
@@ -59,6 +63,8 @@ class Rollout:
         self.terminals.append(terminal)
         self.truncations.append(np.asarray(truncated, dtype=bool) & ~terminal)
         self.final_values.append(None if final_value is None else np.asarray(final_value))
+        if features is not None:
+            self.features.append(np.asarray(features, dtype=np.float32))
 
     def finish(self, bootstrap_value: np.ndarray, device: torch.device | str = "cpu") -> Batch:
         """Stack the segment, bootstrapping with ``V(s_T)`` (``bootstrap_value``, ``[B]``)."""
@@ -88,6 +94,10 @@ class Rollout:
         def tensor(array: np.ndarray) -> torch.Tensor:
             return torch.from_numpy(np.ascontiguousarray(array)).to(device)
 
+        if self.features and len(self.features) != len(self.choices):
+            raise ValueError(f"features were given at {len(self.features)} of {len(self.choices)} steps; "
+                             "give them at every step or at none")
+
         return Batch(
             observation=tensor(np.stack(self.observations)),
             available=tensor(available),
@@ -98,6 +108,7 @@ class Rollout:
             option_end=tensor(option_end),
             v_tp1=tensor(v_tp1),
             returns=tensor(returns),
+            features=tensor(np.stack(self.features)) if self.features else None,
         )
 
 
@@ -119,7 +130,11 @@ class SegmentCollector:
         self.device = torch.device(device)
         self.observation = envs.reset()
         self.available = envs.available
+        self.features = envs.features
         self.option_finished = envs.option_finished.copy()
+
+    def _tensor(self, array: np.ndarray | None) -> torch.Tensor | None:
+        return None if array is None else torch.from_numpy(array).to(self.device)
 
     def collect(self, model: torch.nn.Module) -> tuple[Batch, list[Any]]:
         """``rollout_steps`` steps of every environment with ``model`` (no gradient).
@@ -132,21 +147,23 @@ class SegmentCollector:
         finished: list[Any] = []
         for _ in range(self.config.rollout_steps):
             with torch.no_grad():
-                out = model(torch.from_numpy(self.observation).to(self.device))
+                out = model(torch.from_numpy(self.observation).to(self.device), self._tensor(self.features))
             choice = self.actor.act(out, self.available, self.option_finished)
             step = self.envs.step(choice)
             final_value = None
             if step.truncated.any():
                 with torch.no_grad():
                     final = torch.from_numpy(step.final_observation).to(self.device)
-                    final_value = model(final).value.cpu().numpy()
+                    final_value = model.state_value(final).cpu().numpy()  # type: ignore[operator]
             rollout.add(self.observation, choice, step.reward, step.terminal, step.truncated,
-                        final_value)
+                        final_value, self.features)
             for episode in step.finished:
                 self.actor.episode_reset(episode.worker - self.envs.worker_offset)
                 finished.append(episode)
             self.observation, self.available = step.observation, step.available
+            self.features = step.features
             self.option_finished = step.option_finished
         with torch.no_grad():
-            bootstrap = model(torch.from_numpy(self.observation).to(self.device)).value.cpu().numpy()
+            bootstrap = model.state_value(  # type: ignore[operator]
+                torch.from_numpy(self.observation).to(self.device)).cpu().numpy()
         return rollout.finish(bootstrap, self.device), finished

@@ -17,7 +17,7 @@ import torch
 from oi.agents.deep.actor import Actor
 from oi.agents.deep.config import DeepActorCriticConfig, RunConfig
 from oi.agents.deep.learner import clip_gradients, make_optimizer, segment_loss
-from oi.agents.deep.network import build_network
+from oi.agents.deep.network import build_network, example_features
 from oi.runners.checkpoint import save_checkpoint
 from oi.runners.envs import EnvBatch, env_seeds
 from oi.runners.metrics import RunLogger
@@ -45,7 +45,7 @@ def calibrate_threads(model: torch.nn.Module, batch: int, cores: int,
         for rep in range(4):
             if rep == 1:
                 start = time.perf_counter()
-            out = model(x)
+            out = model(x, example_features(model, batch))
             out.value.sum().add(out.logits.sum()).backward()
         speeds[n] = 3 * batch / (time.perf_counter() - start)
     model.zero_grad(set_to_none=True)
@@ -101,10 +101,11 @@ def train_sync(
         run,
         env_seeds(run.seed, run.workers, generation=frames),
         options=agent.uses_options,
+        features=agent.uses_features,
         episodes_done=episodes,
     )
     torch.manual_seed(run.seed)
-    model = build_network(agent, envs.n_choices, envs.observation_shape).to(device)
+    model = build_network(agent, envs.n_choices, envs.observation_shape, envs.n_features).to(device)
     threads, calibration = configure_threads(run.threads, model, run.workers * agent.rollout_steps,
                                              envs.observation_shape)
     write_json(

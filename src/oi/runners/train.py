@@ -70,9 +70,14 @@ def train(
         **kwargs: To the runner (``show_progress``, ``tensorboard``; Ray: ``actors``).
     """
     check_device(run)
-    from oi.runners.envs import network_shape
+    from oi.runners.envs import network_spec
 
-    network_shape(run, options=agent.uses_options)  # a bad env, map or options fail before a folder
+    # a bad env, map or options fail before a folder
+    spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
+    if agent.uses_features and not spec.n_features:
+        raise ConfigError(f"heads 'scored' score options by their features, and the options "
+                          f"{run.options!r} do not describe themselves; choose options with features "
+                          "(planners, planners-ranked, targets-K) or heads 'per_option'")
     folder = create_run_folder(out, agent, run)
     return folder, _dispatch(agent, run, folder, None, backend, **kwargs)
 

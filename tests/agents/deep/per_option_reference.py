@@ -14,13 +14,13 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from deep_helpers import small_run  # noqa: E402
-from oi.agents.deep.actor import Actor  # noqa: E402
-from oi.agents.deep.config import agent_config  # noqa: E402
-from oi.agents.deep.learner import clip_gradients, make_optimizer, segment_loss  # noqa: E402
-from oi.agents.deep.network import build_network  # noqa: E402
-from oi.runners.envs import EnvBatch, env_seeds  # noqa: E402
-from oi.runners.rollout import SegmentCollector  # noqa: E402
+from deep_helpers import small_run
+from oi.agents.deep.actor import Actor
+from oi.agents.deep.config import agent_config
+from oi.agents.deep.learner import clip_gradients, make_optimizer, segment_loss
+from oi.agents.deep.network import build_network
+from oi.runners.envs import EnvBatch, env_seeds
+from oi.runners.rollout import SegmentCollector
 
 
 def trajectory(options: str, updates: int = 6) -> dict[str, Any]:

@@ -21,6 +21,8 @@ class Batch(NamedTuple):
         v_tp1: ``V(s_{t+1})`` from acting (the final observation's for truncated episodes).
         returns: ``R_i`` of Algorithm 1 (:func:`oi.learn.returns.option_returns`), computed
             when the segment is finished.
+        features: ``float32[T, B, n, d]``: the options' descriptions of themselves at ``s_t``
+            (agents that read them: the scored heads; else None).
     """
 
     observation: torch.Tensor
@@ -32,3 +34,4 @@ class Batch(NamedTuple):
     option_end: torch.Tensor
     v_tp1: torch.Tensor
     returns: torch.Tensor
+    features: torch.Tensor | None = None

@@ -30,6 +30,8 @@ AGENTS = ("oi", "ac")
 MODES = ("async", "sync")
 #: How the deep agents scale the advantages of Eq. 6 and Eq. 7.
 DeepAdvantageScale = Literal["none", "batch_rms"]
+#: The option heads of the deep Option-Interruption agent.
+OptionHeads = Literal["per_option", "scored"]
 
 #: The exploration environment, the runs' default.
 EXPLORATION_ID = "oi/Exploration-v0"
@@ -91,6 +93,11 @@ class DeepActorCriticConfig:
         """Whether the agent chooses options (else primitive actions)."""
         return False
 
+    @property
+    def uses_features(self) -> bool:
+        """Whether the agent reads the options' features."""
+        return False
+
     def to_dict(self) -> dict[str, Any]:
         """Plain-type fields, with the agent name, for config.json and checkpoints."""
         return {"agent": self.agent, **dataclasses.asdict(self)}
@@ -119,6 +126,12 @@ class DeepOptionInterruptionConfig(DeepActorCriticConfig, InterruptionSettings):
             uniform start, as in the paper). Where one option is an existing method worth
             following (the ``gain_rate`` planner option is the best classic explorer), a prior
             for it starts the agent at that method and lets learning improve on it.
+        heads: ``"per_option"``: the paper's heads, one meta-policy logit and one termination per
+            option index; ``"scored"``: the options describe themselves and one small network
+            scores each from the observation's embedding and its features, with weights shared
+            across options (:class:`oi.agents.deep.network.OptionScorer`; any number of options,
+            in any order; no ``option_prior``).
+        score_hidden: Hidden units of each scorer of the scored heads.
     """
 
     agent: ClassVar[str] = "oi"
@@ -126,6 +139,8 @@ class DeepOptionInterruptionConfig(DeepActorCriticConfig, InterruptionSettings):
     termination_coef: float = 1.0
     initial_termination: float = 0.5
     option_prior: tuple[float, ...] = ()
+    heads: OptionHeads = "per_option"
+    score_hidden: int = 64
 
     def __post_init__(self) -> None:
         DeepActorCriticConfig.__post_init__(self)
@@ -140,6 +155,16 @@ class DeepOptionInterruptionConfig(DeepActorCriticConfig, InterruptionSettings):
         if self.greedy_termination == "value":
             raise ConfigError("greedy_termination='value' needs learned option values, which the "
                               "deep agent has not; choose threshold, sampled, preferred or never")
+        check_choice("heads", self.heads, OptionHeads)
+        check_count("score_hidden", self.score_hidden, 1)
+        if self.heads == "scored" and self.option_prior:
+            raise ConfigError("option_prior gives logits per option index, which scored heads do not "
+                              "have; drop it (describe the preferred option in its features)")
+
+    @property
+    def uses_features(self) -> bool:
+        """Whether the agent reads the options' features (scored heads)."""
+        return self.heads == "scored"
 
     @property
     def uses_options(self) -> bool:

@@ -46,7 +46,8 @@ def segment_loss(
     """
     T, B = batch.choice.shape
     is_options = isinstance(config, DeepOptionInterruptionConfig)
-    out = model(batch.observation.reshape(T * B, *batch.observation.shape[2:]))
+    features = None if batch.features is None else batch.features.reshape(T * B, *batch.features.shape[2:])
+    out = model(batch.observation.reshape(T * B, *batch.observation.shape[2:]), features)
     available = batch.available.reshape(T * B, -1) if is_options else None
     ev = evaluate_choices(out, available, batch.choice.reshape(-1))
     log_prob, entropy_t, value = (x.reshape(T, B) for x in (ev.log_prob, ev.entropy, ev.value))

@@ -16,7 +16,20 @@ each followed by a ReLU (the paper is silent on activations; ReLU as in A3C). He
 
 * :class:`ActorCriticNet`: policy logits over the 4 moves and a value ``V(s)``.
 * :class:`OptionInterruptionNet`: meta-policy logits over the ``n`` options (``π_Ω``), a value
-  ``V_Ω(s)``, and ``n`` sigmoid termination heads ``β_ω(s)``.
+  ``V_Ω(s)``, and ``n`` sigmoid termination heads ``β_ω(s)``. Two kinds of option heads
+  (``heads``): ``"per_option"``, the paper's fixed heads, one output per option index; or
+  ``"scored"`` (:class:`OptionScorer`): the options describe themselves (``φ_ω``, float
+  ``[B, n, d]``) and one small network scores each from the torso's embedding ``h`` and its
+  description, with weights shared across options::
+
+      logit_ω = f_θ([h, φ_ω])           π_Ω(ω|s) = softmax over the available ω   (Eq. 6)
+      β_ω(s)  = σ(g_ϑ([h, φ_ω]))                                                  (Eq. 7)
+
+  so the same weights serve any number of options and any order of them (permuting the
+  options permutes the logits and the β).
+
+Every network's ``forward`` takes ``(observation, features)``; ``features`` is None for the
+per-option heads and AC (they ignore it) and required by the scored heads.
 """
 
 from __future__ import annotations
@@ -31,6 +44,8 @@ from torch import nn
 OBSERVATION_SIZE = 80
 #: The smallest image side the paper's three convolutions fit.
 MIN_SIDE = 36
+#: Kinds of option heads of :class:`OptionInterruptionNet`.
+HEADS = ("per_option", "scored")
 
 
 class HeadsOutput(NamedTuple):
@@ -121,20 +136,99 @@ class ActorCriticNet(nn.Module):
         """Size of the policy head."""
         return int(self.policy.out_features)
 
-    def forward(self, observation: torch.Tensor) -> HeadsOutput:
-        """Policy logits and value of each observation."""
+    def state_value(self, observation: torch.Tensor) -> torch.Tensor:
+        """``[B]``: ``V(s)`` alone (bootstrapping needs no option features)."""
+        return self.value(self.torso(observation)).squeeze(-1)  # type: ignore[no-any-return]
+
+    def forward(self, observation: torch.Tensor, features: torch.Tensor | None = None) -> HeadsOutput:
+        """Policy logits and value of each observation (``features`` is not read)."""
         h = self.torso(observation)
         return HeadsOutput(self.policy(h), self.value(h).squeeze(-1), None)
 
 
+def symlog(x: torch.Tensor) -> torch.Tensor:
+    """``sign(x) log(1 + |x|)``: option features in their own units (metres, counts) squashed to
+    a range a small network takes, without statistics to keep (DreamerV3's input transform)."""
+    return torch.sign(x) * torch.log1p(torch.abs(x))
+
+
+class OptionScorer(nn.Module):
+    """A small network ``f([h, φ_ω]) -> R`` applied to every option with the same weights.
+
+    One hidden layer of ``hidden`` ReLU units on the concatenation of the embedding ``h`` and
+    the option's (squashed, :func:`symlog`) features ``φ_ω``; the first layer is split in its
+    ``h`` and ``φ`` parts, so ``h``'s part is computed once per state, not once per option.
+
+    Args:
+        n_features: ``d``.
+        hidden: Hidden units.
+        embedding: Size of ``h``.
+    """
+
+    def __init__(self, n_features: int, hidden: int = 64, embedding: int = 512) -> None:
+        super().__init__()
+        self.n_features = int(n_features)
+        self.state = nn.Linear(embedding, hidden)
+        self.option = nn.Linear(self.n_features, hidden, bias=False)
+        self.out = nn.Linear(hidden, 1)
+
+    def forward(self, h: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
+        """``[B, n]``: the score of each option, from ``h`` ``[B, embedding]`` and ``features``
+        ``[B, n, d]``."""
+        if features.dim() != 3 or features.shape[0] != h.shape[0] or features.shape[2] != self.n_features:
+            raise ValueError(f"expected option features of shape [{h.shape[0]}, n, {self.n_features}], "
+                             f"got {tuple(features.shape)}")
+        hidden = torch.relu(self.state(h).unsqueeze(1) + self.option(symlog(features.float())))
+        return self.out(hidden).squeeze(-1)
+
+
 class OptionInterruptionNet(nn.Module):
-    """The Option-Interruption network: meta-policy π_Ω, value V_Ω and n termination heads β_ω."""
+    """The Option-Interruption network: meta-policy π_Ω, value V_Ω and termination heads β_ω.
+
+    Args:
+        n_options: ``n`` (per-option heads: the size of the heads; scored heads serve any
+            number, this one is recorded only).
+        observation_shape: One observation's shape.
+        initial_termination: ``β_ω`` everywhere at the start.
+        option_prior: Per-option heads: logits added to the meta-policy at the start.
+        heads: ``"per_option"`` (the paper's) or ``"scored"`` (see the module docstring).
+        n_features: ``d`` of the options' features (scored heads).
+        hidden: Hidden units of each scorer (scored heads).
+
+    Raises:
+        ConfigError: an unknown ``heads``; scored heads without features (``n_features`` 0) or
+            with an ``option_prior`` (a prior over option indices means nothing to heads that
+            do not know indices); a prior of the wrong length.
+    """
 
     def __init__(self, n_options: int = 4,
                  observation_shape: tuple[int, ...] = (OBSERVATION_SIZE, OBSERVATION_SIZE), *,
-                 initial_termination: float = 0.5, option_prior: tuple[float, ...] = ()) -> None:
+                 initial_termination: float = 0.5, option_prior: tuple[float, ...] = (),
+                 heads: str = "per_option", n_features: int = 0, hidden: int = 64) -> None:
         super().__init__()
+        from oi.errors import ConfigError
+
+        if heads not in HEADS:
+            raise ConfigError(f"heads must be one of {list(HEADS)}, got {heads!r}")
+        self.heads = heads
+        self.n_options = int(n_options)
+        termination_bias = math.log(initial_termination / (1 - initial_termination))
         self.torso = ConvTorso(observation_shape)
+        if heads == "scored":
+            if n_features < 1:
+                raise ConfigError("scored heads score options by their features, and these options "
+                                  "have none (give the option set feature_names and each option "
+                                  "features), or use heads='per_option'")
+            if option_prior:
+                raise ConfigError("option_prior gives logits per option index; scored heads have no "
+                                  "per-index logits (describe the preferred option in its features)")
+            self.value = nn.Linear(512, 1)
+            self.meta_policy_scorer = OptionScorer(n_features, hidden)
+            self.termination_scorer = OptionScorer(n_features, hidden)
+            _init_heads(self.meta_policy_scorer.out, self.value)
+            nn.init.zeros_(self.termination_scorer.out.weight)
+            nn.init.constant_(self.termination_scorer.out.bias, termination_bias)
+            return
         self.meta_policy = nn.Linear(512, n_options)
         self.value = nn.Linear(512, 1)
         self.termination = nn.Linear(512, n_options)
@@ -142,7 +236,7 @@ class OptionInterruptionNet(nn.Module):
         # β_ω starts at initial_termination everywhere (the paper: sigmoid(0) = 0.5, no prior for
         # or against interrupting).
         nn.init.zeros_(self.termination.weight)
-        nn.init.constant_(self.termination.bias, math.log(initial_termination / (1 - initial_termination)))
+        nn.init.constant_(self.termination.bias, termination_bias)
         if option_prior:
             if len(option_prior) != n_options:
                 from oi.errors import ConfigError
@@ -154,12 +248,30 @@ class OptionInterruptionNet(nn.Module):
 
     @property
     def n_choices(self) -> int:
-        """Number of options n."""
-        return int(self.meta_policy.out_features)
+        """Number of options n (scored heads: the number it was built for)."""
+        return self.n_options
 
-    def forward(self, observation: torch.Tensor) -> HeadsOutput:
-        """Meta-policy logits, value and termination probabilities of each observation."""
+    def state_value(self, observation: torch.Tensor) -> torch.Tensor:
+        """``[B]``: ``V_Ω(s)`` alone (a function of the embedding only, whatever the heads)."""
+        return self.value(self.torso(observation)).squeeze(-1)  # type: ignore[no-any-return]
+
+    def forward(self, observation: torch.Tensor, features: torch.Tensor | None = None) -> HeadsOutput:
+        """Meta-policy logits, value and termination probabilities of each observation.
+
+        Args:
+            observation: ``[B, ...]`` observations.
+            features: ``float[B, n, d]``: the options' features (scored heads; not read by the
+                per-option heads).
+        """
         h = self.torso(observation)
+        if self.heads == "scored":
+            if features is None:
+                raise ValueError("scored heads need the options' features: forward(observation, features)")
+            return HeadsOutput(
+                self.meta_policy_scorer(h, features),
+                self.value(h).squeeze(-1),
+                torch.sigmoid(self.termination_scorer(h, features)),
+            )
         return HeadsOutput(
             self.meta_policy(h),
             self.value(h).squeeze(-1),
@@ -169,24 +281,36 @@ class OptionInterruptionNet(nn.Module):
 
 def build_network(agent: Any, n_choices: int = 4,
                   observation_shape: tuple[int, ...] = (OBSERVATION_SIZE, OBSERVATION_SIZE),
-                  ) -> ActorCriticNet | OptionInterruptionNet:
+                  n_features: int = 0) -> ActorCriticNet | OptionInterruptionNet:
     """The network of ``agent`` (``"ac"``: ``n_choices`` actions; ``"oi"``: ``n_choices`` options)
     for observations of ``observation_shape``.
 
     ``agent`` is the agent's name or its config; a deep Option-Interruption config also sets the
-    initial termination probability and the meta-policy's prior (``initial_termination``,
-    ``option_prior``).
+    initial termination probability, the meta-policy's prior (``initial_termination``,
+    ``option_prior``) and the kind of heads (``heads``, ``score_hidden``; scored heads read
+    ``n_features`` per option).
     """
     name = agent if isinstance(agent, str) else agent.agent
     if name == "ac":
         return ActorCriticNet(n_choices, observation_shape)
     if name == "oi":
-        priors = {} if isinstance(agent, str) else {
+        settings: dict[str, Any] = {} if isinstance(agent, str) else {
             "initial_termination": agent.initial_termination, "option_prior": agent.option_prior}
-        return OptionInterruptionNet(n_choices, observation_shape, **priors)
+        if getattr(agent, "heads", "per_option") == "scored":
+            settings.update(heads="scored", n_features=n_features, hidden=agent.score_hidden)
+        return OptionInterruptionNet(n_choices, observation_shape, **settings)
     from oi.errors import ConfigError
 
     raise ConfigError(f"unknown agent {agent!r}; expected 'oi' or 'ac'")
+
+
+def example_features(model: nn.Module, batch: int) -> torch.Tensor | None:
+    """Zero features of the shape ``model`` reads for ``batch`` states (None: it reads none), e.g.
+    to time a forward pass."""
+    if not isinstance(model, OptionInterruptionNet) or model.heads != "scored":
+        return None
+    device = next(model.parameters()).device
+    return torch.zeros(batch, model.n_options, model.meta_policy_scorer.n_features, device=device)
 
 
 def _init_heads(policy: nn.Linear, value: nn.Linear) -> None:

@@ -3,13 +3,15 @@
 (:mod:`.planners`).
 
 Runs name their options by a string (stored in run folders, so that a run is evaluated and resumed
-with the same options): a library name of :data:`LIBRARIES`, or ``"package.module:function"`` for a
-user's own factory ``env -> OptionSet``.
+with the same options): a library name of :data:`LIBRARIES`, ``targets-K`` (the top-K targets as
+options, :func:`oi.options.library.planners.target_options`), or ``"package.module:function"`` for
+a user's own factory ``env -> OptionSet``.
 """
 
 from __future__ import annotations
 
 import importlib
+import re
 from collections.abc import Callable
 from functools import partial
 from typing import Any
@@ -25,6 +27,8 @@ LIBRARIES: dict[str, tuple[str, dict[str, Any]]] = {
     "planners-ranked": ("oi.options.library.planners:planner_options",
                         {"names": ("gain_rate", "gain_rate_2", "gain_rate_3", "gain_rate_4")}),
 }
+#: ``targets-K``, K in 1..64: the top-K targets by gain / distance as options.
+TARGETS_LIBRARY = re.compile(r"targets-([1-9]|[1-5][0-9]|6[0-4])")
 
 
 def resolve_options(spec: str) -> Callable[[Any], OptionSet]:
@@ -36,6 +40,11 @@ def resolve_options(spec: str) -> Callable[[Any], OptionSet]:
     Raises:
         ConfigError: an unknown name, a module or function that cannot be imported.
     """
+    ranked = TARGETS_LIBRARY.fullmatch(spec)
+    if ranked:
+        from oi.options.library.planners import target_options
+
+        return partial(target_options, k=int(ranked.group(1)))
     target, kwargs = LIBRARIES.get(spec, (spec, {}))
     if ":" not in target:
         raise ConfigError(f"unknown options {spec!r}; expected one of {sorted(LIBRARIES)} or "

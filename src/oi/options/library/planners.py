@@ -50,10 +50,24 @@ targets of a step are computed once, however many options ask (the wrapper asks 
 initiation at every step). Build the options per environment instance::
 
     env = OptionsWrapper(gym.make("oi/Exploration-v0"), planner_options)
+
+**Ranked targets as options** (:func:`target_options`, the libraries ``targets-K``): ``target_1``
+.. ``target_K``, option ``k`` heads for the k-th best target by gain / distance when it starts
+(``target_1`` is ``gain_rate``). Which target is k-th changes from step to step, so a fixed head
+per option name cannot tell what ``target_3`` stands for; the options therefore describe
+themselves.
+
+**Features.** Every option built here describes itself (:data:`PLANNER_FEATURES`, see
+:mod:`oi.options.library.target_features`): a planner option that does not run describes the
+target it would choose now, a running one its own route (how much is left, how far it has got,
+how much of its target's gain is left); the move options say they are moves and in which
+direction. The candidates are described once per step, vectorised; an agent that does not read
+features never asks (``OptionsWrapper(..., features=False)``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from typing import Any
@@ -64,7 +78,8 @@ import numpy as np
 from oi.envs.exploration.env import ExplorationEnv
 from oi.envs.exploration.state import ExplorationState
 from oi.errors import ConfigError
-from oi.options.library.moves import move_options
+from oi.options.library.moves import MoveDescription, move_options
+from oi.options.library.target_features import PLANNER_FEATURES, TargetTable, target_table
 from oi.options.option import Option, OptionSet
 from oi.planning.targets import (
     BEST_CLASSIC_RULE,
@@ -92,6 +107,9 @@ PLANNER_OPTIONS: tuple[str, ...] = (
 #: named.
 RANKED_OPTIONS: tuple[str, ...] = ("gain_rate_2", "gain_rate_3", "gain_rate_4")
 
+#: Most options of :func:`target_options`.
+MAX_TARGET_OPTIONS: int = 64
+
 #: Width of a doorway for ``finish_room``'s rooms, metres (doors are 0.7 to 1.2 m wide).
 DOOR_WIDTH_M: float = 1.2
 
@@ -108,6 +126,7 @@ class SharedPlanner:
         self.planner = planner if planner is not None else FrontierPlanner()
         self._state: ExplorationState | None = None
         self._view: RobotView | None = None
+        self._table: TargetTable | None = None
 
     def view(self, state: ExplorationState) -> RobotView:
         """The robot's view of ``state``."""
@@ -119,6 +138,18 @@ class SharedPlanner:
     def targets(self, state: ExplorationState) -> Targets:
         """The frontier targets of ``state``."""
         return self.planner.targets(self.view(state))
+
+    def table(self, state: ExplorationState) -> TargetTable:
+        """The candidates of ``state`` described (:func:`target_table`; once per moment and set
+        of targets)."""
+        view = self.view(state)
+        targets = self.planner.targets(view)
+        table = self._table
+        if table is None or table.targets is not targets or table.heading != state.heading:
+            table = target_table(view, targets, self.planner.order(view),
+                                 self.planner.room(view, DOOR_WIDTH_M), int(state.heading))
+            self._table = table
+        return table
 
 
 class PlannerOption:
@@ -152,6 +183,7 @@ class PlannerOption:
         self.route: Route | None = None
         self.plans = 0
         self.last_end: tuple[str, tuple[int, int] | None] | None = None
+        self.acted_at: tuple[int, int] | None = None
 
     def _keep(self, state: ExplorationState, targets: Targets) -> np.ndarray | None:
         return None if self.kind is None else self.kind(self.shared, state, targets)
@@ -178,7 +210,40 @@ class PlannerOption:
         route.sync(state.cell)
         if route.finished or state.cell != route.expected_cell:
             return None
+        self.acted_at = (int(state.episode), int(state.steps))
         return route.next_move
+
+    def running(self, state: ExplorationState) -> bool:
+        """Whether this option runs in ``state``: it acted from the state just before and its
+        route has not ended (an interrupted option's route is stale: it did not act)."""
+        return self.route is not None and self.acted_at == (int(state.episode), int(state.steps) - 1)
+
+    def target_index(self, state: ExplorationState) -> int | None:
+        """The candidate :meth:`begin` would head for in ``state`` (None: none of its kind)."""
+        view = self.shared.view(state)
+        targets = self.shared.planner.targets(view)
+        if not len(targets):
+            return None
+        order = self.shared.planner.order(view, self.rule)
+        keep = self._keep(state, targets)
+        if keep is None:
+            return int(order[0])
+        hits = np.flatnonzero(keep[order])
+        return int(order[hits[0]]) if hits.size else None
+
+    def features(self, state: ExplorationState) -> np.ndarray:
+        """What this option knows about its next move (:data:`PLANNER_FEATURES`): its own
+        route while it runs, else the target it would choose."""
+        table = self.shared.table(state)
+        if self.running(state):
+            route = self.route
+            assert route is not None
+            route.sync(state.cell)
+            target = np.array([route.target], dtype=np.int64)
+            known = len(table.targets) and bool((table.targets.cells == target).all(axis=1).any())
+            gain = None if known else self.shared.planner.remaining_gain(table.view, route.target)
+            return table.route_row(route, gain)
+        return table.row(self.target_index(state))
 
     def is_finished(self, state: ExplorationState) -> bool:
         """The natural end: target reached or seen, or no route (a reached target is remembered
@@ -198,7 +263,22 @@ class PlannerOption:
 
     def option(self) -> Option:
         """This planner as an :class:`Option` (stateful: it plans in ``begin``)."""
-        return Option(self.name, self.initiation, self.policy, self.is_finished, begin=self.begin)
+        return Option(self.name, self.initiation, self.policy, self.is_finished, begin=self.begin,
+                      features=self.features)
+
+
+def described_moves(base: ExplorationEnv, shared: SharedPlanner) -> list[Option]:
+    """The four move options (``straight``) describing themselves in a planner set's terms
+    (:meth:`TargetTable.move_row`)."""
+    options = []
+    for action, option in enumerate(move_options(base, mode="straight")):
+        described = MoveDescription(action, "straight")
+
+        def features(state: ExplorationState, described: MoveDescription = described) -> np.ndarray:
+            return shared.table(state).move_row(described.action, described.running(state))
+
+        options.append(dataclasses.replace(option, policy=described.policy, features=features))
+    return options
 
 
 def _in_room(shared: SharedPlanner, state: ExplorationState, targets: Targets) -> np.ndarray:
@@ -248,21 +328,13 @@ def planner_options(
         ConfigError: not an exploration environment, an unknown option name, or a bad
             ``switch_fraction``.
     """
-    base = env.unwrapped if isinstance(env, gym.Env) else env
-    if not isinstance(base, ExplorationEnv):
-        raise ConfigError(f"planner_options needs an ExplorationEnv, got {type(base).__name__}")
-    if switch_fraction is None:
-        switch_fraction = BEST_CLASSIC_RULE.switch_fraction
-    if not (isinstance(switch_fraction, (int, float)) and math.isfinite(switch_fraction)
-            and 0 <= switch_fraction < 1):
-        raise ConfigError(f"switch_fraction must be in [0, 1), got {switch_fraction!r}")
+    base, shared, rate = _planner_parts(env, switch_fraction)
+    switch_fraction = rate.switch_fraction
     chosen = PLANNER_OPTIONS if names is None else tuple(names)
     known = PLANNER_OPTIONS + RANKED_OPTIONS
     unknown = [n for n in chosen if n not in known]
     if unknown or not chosen:
         raise ConfigError(f"unknown planner option(s) {unknown}; expected some of {list(known)}")
-    shared = SharedPlanner(base.frontier_planner)  # the env's: its targets channel shows these
-    rate = SelectionRule(BEST_CLASSIC_RULE.utility, BEST_CLASSIC_RULE.cost_per_m, switch_fraction)
     specs: dict[str, tuple[SelectionRule, Any]] = {
         "gain_rate": (rate, None),
         "nearest": (SelectionRule("nearest", switch_fraction=switch_fraction), None),
@@ -276,5 +348,53 @@ def planner_options(
     }
     options = [PlannerOption(n, shared, *specs[n]).option() for n in chosen]
     if moves:
-        options.extend(move_options(base, mode="straight"))
-    return OptionSet(options)
+        options.extend(described_moves(base, shared))
+    return OptionSet(options, feature_names=PLANNER_FEATURES)
+
+
+def target_options(
+    env: gym.Env[Any, Any] | ExplorationEnv,
+    *,
+    k: int = 8,
+    switch_fraction: float | None = None,
+    moves: bool = True,
+) -> OptionSet:
+    """The top-``k`` targets as options: ``target_1`` .. ``target_k``, option ``i`` heading for
+    the i-th best target by gain / distance when it starts (the libraries ``targets-K``).
+
+    Option ``i`` may start where at least ``i`` targets exist; while it runs, it follows its own
+    route (and describes it), whatever the ranking becomes. ``target_1`` is ``gain_rate``.
+
+    Args:
+        env: An exploration environment, wrapped or not (one option set per environment).
+        k: How many targets (at least 1).
+        switch_fraction: The early switch (see :func:`planner_options`).
+        moves: Append the four described move options (so that some option is available
+            wherever the robot can move, also when no target is left).
+
+    Raises:
+        ConfigError: not an exploration environment, a bad ``k`` or ``switch_fraction``.
+    """
+    if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_TARGET_OPTIONS:
+        raise ConfigError(f"k must be an integer in [1, {MAX_TARGET_OPTIONS}], got {k!r}")
+    base, shared, rate = _planner_parts(env, switch_fraction)
+    options = [PlannerOption(f"target_{i}", shared, rate, _ranked(i)).option() for i in range(1, k + 1)]
+    if moves:
+        options.extend(described_moves(base, shared))
+    return OptionSet(options, feature_names=PLANNER_FEATURES)
+
+
+def _planner_parts(env: gym.Env[Any, Any] | ExplorationEnv, switch_fraction: float | None
+                   ) -> tuple[ExplorationEnv, SharedPlanner, SelectionRule]:
+    """The environment, its shared planner and the gain / distance rule with ``switch_fraction``."""
+    base = env.unwrapped if isinstance(env, gym.Env) else env
+    if not isinstance(base, ExplorationEnv):
+        raise ConfigError(f"planner options need an ExplorationEnv, got {type(base).__name__}")
+    if switch_fraction is None:
+        switch_fraction = BEST_CLASSIC_RULE.switch_fraction
+    if not (isinstance(switch_fraction, (int, float)) and math.isfinite(switch_fraction)
+            and 0 <= switch_fraction < 1):
+        raise ConfigError(f"switch_fraction must be in [0, 1), got {switch_fraction!r}")
+    shared = SharedPlanner(base.frontier_planner)  # the env's: its targets channel shows these
+    rate = SelectionRule(BEST_CLASSIC_RULE.utility, BEST_CLASSIC_RULE.cost_per_m, switch_fraction)
+    return base, shared, rate

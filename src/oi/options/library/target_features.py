@@ -1,0 +1,214 @@
+"""What a planner option knows about its own next move: features of the frontier targets.
+
+The planner options of one environment share one :class:`oi.planning.targets.FrontierPlanner`;
+:func:`target_table` describes every candidate target of a moment at once (NumPy over the
+candidates, computed once per step however many options ask), and each option reads the row of
+the target it would choose (:meth:`TargetTable.row`), or, while it runs, describes its own route
+(:meth:`TargetTable.route_row`: the target it is heading for, not today's k-th candidate). The
+move options of a planner set say that they are moves, in which direction, and the context
+(:meth:`TargetTable.move_row`).
+
+The values are in natural units (metres, square metres, counts); the scored heads squash them
+(``sign(x) log(1 + |x|)``) before their first layer. :data:`PLANNER_FEATURES` names them:
+
+=====================  =========================================================================
+``planner``, ``move``  1 for a planner option (a move option)
+``running``            the option runs (it acted from the state just before and did not end)
+``route_m``            length of the route to its target (running: what is left of its own route)
+``gain_m2``            optimistic gain of its target now: unknown area a scan from there would see
+``gain_per_m``         ``gain_m2 / route_m`` (route at least one move)
+``rank``               rank of its target among the candidates by gain / distance (0: the best)
+``utility_ratio``      its gain / distance over the best candidate's
+``bearing_sin/cos``    direction from the robot to its target (x to the right, y up; 0, 0 there)
+``relative_sin/cos``   the same relative to the robot's heading (cos 1: straight ahead)
+``same_room``          its target's frontier lies in the robot's room
+``progress``           fraction of its own route taken (0 unless running)
+``progress_m``         metres of its own route taken
+``gain_left``          its target's gain now over its gain when chosen (1 unless running)
+``frontier_m``         length of its target's frontier cluster
+``nearest_other_m``    straight-line distance from its target to the nearest other candidate
+                       (0: none left; where the robot goes next after this one)
+``neighbours_3m``      other candidates within 3 m of its target
+``gain_near_m2``       their summed gain (does going there open a region, or finish one)
+``last_in_room``       its target is the only candidate in the robot's room (leave it now and
+                       the robot comes back for it: a dead end the classic rule ignores)
+``candidates``         candidate targets now (context, the same for every option)
+``total_gain_m2``      their summed gain (context)
+=====================  =========================================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from oi.options.library.moves import MOVE_BEARINGS
+from oi.planning.targets import Room, Route, Targets, gain_per_distance
+from oi.planning.view import RobotView
+
+#: The features of every option of a planner set, in order.
+PLANNER_FEATURES: tuple[str, ...] = (
+    "planner", "move", "running", "route_m", "gain_m2", "gain_per_m", "rank", "utility_ratio",
+    "bearing_sin", "bearing_cos", "relative_sin", "relative_cos", "same_room", "progress",
+    "progress_m", "gain_left", "frontier_m", "nearest_other_m", "neighbours_3m", "gain_near_m2",
+    "last_in_room", "candidates", "total_gain_m2",
+)
+_AT = {name: k for k, name in enumerate(PLANNER_FEATURES)}
+#: Radius of ``neighbours_3m`` and ``gain_near_m2``, metres.
+NEAR_M: float = 3.0
+
+
+def _relative(sin: np.ndarray, cos: np.ndarray, heading: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(sin, cos)`` of a bearing minus the heading's angle (heading: an action index)."""
+    h_sin, h_cos = (float(v) for v in MOVE_BEARINGS[heading])
+    return sin * h_cos - cos * h_sin, cos * h_cos + sin * h_sin
+
+
+def _bearings(cells: np.ndarray, robot: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(sin, cos, straight-line distance in pixels)`` from the robot to each of ``cells``."""
+    d_row = (cells[:, 0] - robot[0]).astype(np.float64)
+    d_col = (cells[:, 1] - robot[1]).astype(np.float64)
+    length = np.hypot(d_row, d_col)
+    safe = np.where(length > 0, length, 1.0)
+    return np.where(length > 0, -d_row / safe, 0.0), np.where(length > 0, d_col / safe, 0.0), length
+
+
+@dataclass(frozen=True)
+class TargetTable:
+    """The candidates of one moment, described (see the module docstring).
+
+    Attributes:
+        targets: The candidates.
+        rows: ``float64[k, d]``: each candidate's row as a planner option that does not run
+            would describe it.
+        utility: ``float64[k]``: gain / distance of each candidate (the rank's order).
+        best_utility: The best of them (0 without candidates).
+        context: ``float64[d]``: the context columns (zeros elsewhere), shared by every row.
+        room: The robot's room.
+        view: The moment's view.
+        heading: The robot's heading (an action index).
+    """
+
+    targets: Targets
+    rows: np.ndarray
+    utility: np.ndarray
+    best_utility: float
+    context: np.ndarray
+    room: Room
+    view: RobotView
+    heading: int
+
+    def row(self, index: int | None) -> np.ndarray:
+        """The row of candidate ``index`` (None: the context only, no target)."""
+        if index is None:
+            return self.context.copy()
+        return self.rows[index].copy()
+
+    def move_row(self, action: int, running: bool) -> np.ndarray:
+        """What a move option of a planner set says: a move, its direction, whether it runs."""
+        out = self.context.copy()
+        out[_AT["move"]] = 1.0
+        out[_AT["running"]] = float(running)
+        sin, cos = (np.array([v]) for v in MOVE_BEARINGS[action].astype(np.float64))
+        rel_sin, rel_cos = _relative(sin, cos, self.heading)
+        out[[_AT["bearing_sin"], _AT["bearing_cos"], _AT["relative_sin"], _AT["relative_cos"]]] = (
+            sin[0], cos[0], rel_sin[0], rel_cos[0])
+        return out
+
+    def route_row(self, route: Route, gain_pixels_now: int | None = None) -> np.ndarray:
+        """What a running planner option says about its own route: the rest of the route, its
+        target's gain now (``gain_pixels_now``, read from the candidates where its target is
+        one of them; required otherwise), how far it has got.
+
+        Raises:
+            ValueError: its target is no candidate and ``gain_pixels_now`` is None.
+        """
+        targets, view = self.targets, self.view
+        target = np.array([route.target], dtype=np.int64)
+        same = np.flatnonzero((targets.cells == target).all(axis=1)) if len(targets) else np.zeros(0, int)
+        own = int(same[0]) if same.size else None
+        if own is not None:
+            out = self.rows[own].copy()
+            gain_px = int(targets.gain_pixels[own])
+        else:
+            if gain_pixels_now is None:
+                raise ValueError(f"target {route.target} is no candidate: give its gain now")
+            out = self.context.copy()
+            gain_px = int(gain_pixels_now)
+            out[_AT["same_room"]] = float(self.room.contains(target)[0])
+            sin, cos, _ = _bearings(target, view.cell)
+            rel_sin, rel_cos = _relative(sin, cos, self.heading)
+            out[_AT["bearing_sin"]], out[_AT["bearing_cos"]] = sin[0], cos[0]
+            out[_AT["relative_sin"]], out[_AT["relative_cos"]] = rel_sin[0], rel_cos[0]
+            if len(targets):
+                apart = np.hypot(*(targets.cells - target).T.astype(np.float64)) / view.resolution
+                near = apart <= NEAR_M
+                out[_AT["nearest_other_m"]] = float(apart.min())
+                out[_AT["neighbours_3m"]] = float(near.sum())
+                out[_AT["gain_near_m2"]] = float(targets.gain[near].sum())
+        moves = len(route.moves)
+        left_m = (moves - route.taken) * view.move_m
+        gain_m2 = gain_px * view.pixel_area_m2
+        utility = gain_m2 / max(left_m, 1e-9)
+        others = self.utility if own is None else np.delete(self.utility, own)
+        out[_AT["planner"]] = 1.0
+        out[_AT["running"]] = 1.0
+        out[_AT["route_m"]] = left_m
+        out[_AT["gain_m2"]] = gain_m2
+        out[_AT["gain_per_m"]] = gain_m2 / max(left_m, view.move_m)
+        out[_AT["rank"]] = float((others > utility).sum())
+        out[_AT["utility_ratio"]] = utility / self.best_utility if self.best_utility > 0 else 1.0
+        out[_AT["progress"]] = route.taken / moves if moves else 1.0
+        out[_AT["progress_m"]] = route.taken * view.move_m
+        out[_AT["gain_left"]] = gain_px / max(route.gain_pixels, 1)
+        return out
+
+
+def target_table(view: RobotView, targets: Targets, order: np.ndarray, room: Room, heading: int
+                 ) -> TargetTable:
+    """Describe every candidate of a moment (vectorised over the candidates).
+
+    Args:
+        view: The moment's view (the planner's).
+        targets: Its candidates.
+        order: Their order by gain / distance (:meth:`FrontierPlanner.order` of the best
+            classic rule), for the rank.
+        room: The robot's room (:meth:`FrontierPlanner.room`).
+        heading: The robot's heading (an action index).
+    """
+    k, d = len(targets), len(PLANNER_FEATURES)
+    context = np.zeros(d)
+    context[_AT["candidates"]] = k
+    context[_AT["total_gain_m2"]] = float(targets.gain.sum())
+    rows = np.tile(context, (k, 1))
+    if k == 0:
+        return TargetTable(targets, rows, np.zeros(0), 0.0, context, room, view, heading)
+    utility = gain_per_distance(targets)
+    best = float(utility[order[0]])
+    rank = np.empty(k)
+    rank[order] = np.arange(k)
+    sin, cos, _ = _bearings(targets.cells, view.cell)
+    rel_sin, rel_cos = _relative(sin, cos, heading)
+    same_room = room.contains(targets.frontier.reshape(-1, 2))
+    cells = targets.cells.astype(np.float64)
+    apart = np.hypot(cells[:, None, 0] - cells[None, :, 0], cells[:, None, 1] - cells[None, :, 1])
+    apart /= view.resolution
+    np.fill_diagonal(apart, np.inf)
+    near = apart <= NEAR_M
+    rows[:, _AT["planner"]] = 1.0
+    rows[:, _AT["route_m"]] = targets.distance
+    rows[:, _AT["gain_m2"]] = targets.gain
+    rows[:, _AT["gain_per_m"]] = targets.gain / np.maximum(targets.distance, view.move_m)
+    rows[:, _AT["rank"]] = rank
+    rows[:, _AT["utility_ratio"]] = utility / best
+    rows[:, _AT["bearing_sin"]], rows[:, _AT["bearing_cos"]] = sin, cos
+    rows[:, _AT["relative_sin"]], rows[:, _AT["relative_cos"]] = rel_sin, rel_cos
+    rows[:, _AT["same_room"]] = same_room
+    rows[:, _AT["gain_left"]] = 1.0
+    rows[:, _AT["frontier_m"]] = targets.cluster_size / view.resolution
+    rows[:, _AT["nearest_other_m"]] = apart.min(axis=1) if k > 1 else 0.0
+    rows[:, _AT["neighbours_3m"]] = near.sum(axis=1)
+    rows[:, _AT["gain_near_m2"]] = near.astype(np.float64) @ targets.gain
+    rows[:, _AT["last_in_room"]] = same_room & (int(same_room.sum()) == 1)
+    return TargetTable(targets, rows, utility, best, context, room, view, heading)
