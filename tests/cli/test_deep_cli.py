@@ -245,3 +245,38 @@ def test_infinite_settings_exit_2(flag: str, tmp_path: Path, capsys: pytest.Capt
     err = capsys.readouterr().err
     assert "expected a finite" in err and err.count("\n") == 1
     assert not list(tmp_path.iterdir())
+
+
+def test_a_run_with_scored_heads_over_the_top_targets_trains_resumes_and_deploys(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "runs"
+    args = ["train", "exploration", "--workers", "2", "--frames", "100", "--options", "targets-4",
+            "--heads", "scored", "--checkpoint-every", "5"]
+    assert main([*args, *SMALL, "--out", str(out)]) == 0
+    run = only_run(out)
+    config = json.loads((run / "config.json").read_text())
+    assert config["agent"]["heads"] == "scored" and config["run"]["options"] == "targets-4"
+    config["run"]["total_frames"] = 160  # extend the run, as the guide says
+    (run / "config.json").write_text(json.dumps(config))
+    assert main(["train", "exploration", "--resume", str(run), "--no-progress"]) == 0
+    assert "160 frames" in capsys.readouterr().out
+    state = torch.load(run / "checkpoint.pt", weights_only=True)
+    assert any(k.startswith("meta_policy_scorer.") for k in state["model"])
+    assert main(["eval", str(run), "--episodes", "1", "--max-episode-steps", "30", "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["summary"]["episodes"] == 1 and result["summary"]["mean_collisions"] == 0
+    report = tmp_path / "explore.json"
+    assert main(["explore", "--policy", "oi", "--run", str(run), "--map", "studio", "--episodes", "1",
+                 "--max-steps", "30", "--out", str(report)]) == 0
+    assert json.loads(report.read_text())["episodes"][0]["steps"] <= 30
+
+
+def test_scored_heads_need_options_that_describe_themselves(capsys: pytest.CaptureFixture[str],
+                                                            tmp_path: Path) -> None:
+    args = ["train", "exploration", "--workers", "1", "--frames", "10", "--heads", "scored"]
+    assert main([*args, *SMALL, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "'moves' do not describe themselves" in err and "Traceback" not in err
+    assert not list(tmp_path.iterdir())  # refused before a run folder
+    assert main([*args, "--agent", "ac", *SMALL, "--out", str(tmp_path)]) == 2
+    assert "--heads is a setting of --agent oi" in capsys.readouterr().err

@@ -57,7 +57,7 @@ def test_a_feature_that_is_not_finite_is_named(bad: float) -> None:
 
 def test_a_feature_function_that_raises_is_named() -> None:
     options = _options(first=lambda s: [1.0 / 0.0, 1.0])
-    with pytest.raises(OptionError, match="option 'a' failed to describe itself in state 3: ZeroDivisionError"):
+    with pytest.raises(OptionError, match="option 'a' failed to describe itself in state 3: ZeroDivision"):
         options.features(3)
 
 

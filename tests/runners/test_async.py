@@ -184,3 +184,18 @@ def test_the_shared_network_starts_from_the_agents_priors(tmp_path, monkeypatch)
     beta0 = torch.sigmoid(master["termination.bias"])
     assert torch.allclose(beta0, torch.full_like(beta0, 0.1), atol=1e-6)
     assert torch.equal(master["meta_policy.bias"], torch.tensor(prior))
+
+
+def test_a3c_workers_train_scored_heads_over_the_top_targets(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """The workers ask their options for features and pass them to the network (acting and
+    re-evaluating); the run's checkpoint holds the scorers."""
+    agent = agent_config("oi", heads="scored")
+    run = small_run(mode="async", workers=2, total_frames=100, checkpoint_every=10, options="targets-4")
+    folder, counters = train(agent, run, tmp_path, show_progress=False, tensorboard=False)
+    assert counters["frames"] >= 100
+    state = load_checkpoint(folder.checkpoint, expected_agent="oi")
+    torch.manual_seed(0)
+    fresh = OptionInterruptionNet(8, (80, 80), heads="scored", n_features=23).state_dict()
+    assert set(state["model"]) == set(fresh)
+    assert not torch.equal(state["model"]["meta_policy_scorer.option.weight"],
+                           fresh["meta_policy_scorer.option.weight"])

@@ -275,3 +275,12 @@ def test_ray_a2c_averages_the_workers_gradients(cluster: Cluster, tmp_path: Path
     assert {int(r["worker"]) for r in _episodes(folder.path)} == {0, 1, 2, 3}
     state = load_checkpoint(folder.checkpoint, expected_agent="oi")
     assert state["counters"]["updates"] == 20
+
+
+def test_ray_a3c_trains_scored_heads(cluster: Cluster, tmp_path: Path) -> None:
+    run = small_run(mode="async", workers=2, total_frames=100, max_episode_steps=40, options="targets-4")
+    folder, counters = train(agent_config("oi", heads="scored"), run, tmp_path, show_progress=False,
+                             tensorboard=False, backend=Backend("ray", cluster.address))
+    assert counters["frames"] >= 100
+    state = load_checkpoint(folder.checkpoint, expected_agent="oi")
+    assert "termination_scorer.option.weight" in state["model"]

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import torch
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # deep_helpers, when run as a script
 
 from deep_helpers import small_run
 from oi.agents.deep.actor import Actor
