@@ -64,8 +64,7 @@ def test_a_feature_function_that_raises_is_named() -> None:
 def test_feature_names_and_features_go_together() -> None:
     described = Option("a", lambda s: True, lambda s: 0, features=lambda s: [1.0])
     silent = Option("b", lambda s: True, lambda s: 0)
-    with pytest.raises(ConfigError, match=r"option\(s\) \['a'\] describe themselves.*feature_names"):
-        OptionSet([described])
+    assert OptionSet([described]).n_features == 0  # a set without names does not describe its options
     with pytest.raises(ConfigError, match=r"option\(s\) \['b'\] have no features"):
         OptionSet([described, silent], feature_names=("x",))
     with pytest.raises(ConfigError, match="have no features"):

@@ -199,11 +199,7 @@ class Option:
 
 
 def _check_feature_names(options: tuple[Option, ...], names: Sequence[str] | None) -> tuple[str, ...]:
-    described = [o.name for o in options if o.features is not None]
-    if names is None:
-        if described:
-            raise ConfigError(f"option(s) {described} describe themselves (features); name the "
-                              "values with OptionSet(..., feature_names=[...])")
+    if names is None:  # the set does not describe its options (whether they could or not)
         return ()
     if isinstance(names, str) or not all(isinstance(n, str) and n for n in names):
         raise ConfigError(f"feature_names must be a list of non-empty strings, got {names!r}")
@@ -290,12 +286,12 @@ class OptionSet(Sequence[Option]):
             the options describe themselves (then every option must: an option without
             features would be described by zeros, the same vector for every such option, and
             weights shared across options could not tell them apart; give it a constant
-            description of its own instead, e.g. ``features=lambda s: [1.0, 0.0]``).
+            description of its own instead, e.g. ``features=lambda s: [1.0, 0.0]``). None: the
+            set does not describe its options, even those that have ``features``.
 
     Raises:
-        ConfigError: no options, a non-option, duplicate names; ``feature_names`` empty, not
-            unique, given for options without features, or missing where options have them;
-            some options of a described set without features (named).
+        ConfigError: no options, a non-option, duplicate names; ``feature_names`` empty or
+            not unique; options of a described set without features (named).
     """
 
     def __init__(self, options: Sequence[Option], *, vectorised: Any = None,
@@ -350,10 +346,23 @@ class OptionSet(Sequence[Option]):
         out = np.zeros((len(self._options), self.n_features), dtype=np.float32)
         if not self.n_features:
             return out
-        names = self.feature_names
+        d = self.n_features
         for w, option in enumerate(self._options):
-            if which is None or which[w]:
-                out[w] = option.checked_features(state, names)
+            if which is not None and not which[w]:
+                continue
+            try:
+                row = np.asarray(option.features(state), dtype=np.float32)  # type: ignore[misc]
+            except Exception:
+                row = None  # checked_features names what went wrong
+            if row is None or row.shape != (d,):
+                out[w] = option.checked_features(state, self.feature_names)
+            else:
+                out[w] = row
+        if not np.isfinite(out).all():  # the checks of checked_features, once for the stack
+            w = int(np.flatnonzero(~np.isfinite(out).all(axis=1))[0])
+            self._options[w].checked_features(state, self.feature_names)
+            raise OptionError(f"option {self._options[w].name!r} has a feature too large for float32 "
+                              f"in state {_describe(state)}: {out[w].tolist()}")
         return out
 
     def tabulate(

@@ -156,8 +156,9 @@ class OptionScorer(nn.Module):
     """A small network ``f([h, φ_ω]) -> R`` applied to every option with the same weights.
 
     One hidden layer of ``hidden`` ReLU units on the concatenation of the embedding ``h`` and
-    the option's (squashed, :func:`symlog`) features ``φ_ω``; the first layer is split in its
-    ``h`` and ``φ`` parts, so ``h``'s part is computed once per state, not once per option.
+    the option's features ``φ_ω`` (squashed by :func:`symlog` before they come here, once for
+    both scorers); the first layer is split in its ``h`` and ``φ`` parts, so ``h``'s part is
+    computed once per state, not once per option.
 
     Args:
         n_features: ``d``.
@@ -173,12 +174,9 @@ class OptionScorer(nn.Module):
         self.out = nn.Linear(hidden, 1)
 
     def forward(self, h: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
-        """``[B, n]``: the score of each option, from ``h`` ``[B, embedding]`` and ``features``
-        ``[B, n, d]``."""
-        if features.dim() != 3 or features.shape[0] != h.shape[0] or features.shape[2] != self.n_features:
-            raise ValueError(f"expected option features of shape [{h.shape[0]}, n, {self.n_features}], "
-                             f"got {tuple(features.shape)}")
-        hidden = torch.relu(self.state(h).unsqueeze(1) + self.option(symlog(features.float())))
+        """``[B, n]``: the score of each option, from ``h`` ``[B, embedding]`` and the squashed
+        ``features`` ``[B, n, d]``."""
+        hidden = torch.relu(self.state(h).unsqueeze(1) + self.option(features))
         return self.out(hidden).squeeze(-1)
 
 
@@ -263,14 +261,22 @@ class OptionInterruptionNet(nn.Module):
             features: ``float[B, n, d]``: the options' features (scored heads; not read by the
                 per-option heads).
         """
-        h = self.torso(observation)
+        return self.head_outputs(self.torso(observation), features)
+
+    def head_outputs(self, h: torch.Tensor, features: torch.Tensor | None = None) -> HeadsOutput:
+        """The heads on the torso's embedding ``h`` ``[B, 512]`` (see :meth:`forward`)."""
         if self.heads == "scored":
+            d = self.meta_policy_scorer.n_features
             if features is None:
                 raise ValueError("scored heads need the options' features: forward(observation, features)")
+            if features.dim() != 3 or features.shape[0] != h.shape[0] or features.shape[2] != d:
+                raise ValueError(f"expected option features of shape [{h.shape[0]}, n, {d}], "
+                                 f"got {tuple(features.shape)}")
+            x = symlog(features.float())
             return HeadsOutput(
-                self.meta_policy_scorer(h, features),
+                self.meta_policy_scorer(h, x),
                 self.value(h).squeeze(-1),
-                torch.sigmoid(self.termination_scorer(h, features)),
+                torch.sigmoid(self.termination_scorer(h, x)),
             )
         return HeadsOutput(
             self.meta_policy(h),

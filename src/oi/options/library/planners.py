@@ -127,6 +127,8 @@ class SharedPlanner:
         self._state: ExplorationState | None = None
         self._view: RobotView | None = None
         self._table: TargetTable | None = None
+        self.members: list[Any] = []
+        self._described: tuple[ExplorationState, int, np.ndarray] | None = None
 
     def view(self, state: ExplorationState) -> RobotView:
         """The robot's view of ``state``."""
@@ -151,6 +153,25 @@ class SharedPlanner:
             self._table = table
         return table
 
+    def register(self, member: Any) -> int:
+        """Add an option that describes itself with this planner's table (it has
+        ``describe(table, state) -> row``); returns its row in :meth:`described`."""
+        self.members.append(member)
+        self._described = None
+        return len(self.members) - 1
+
+    def described(self, state: ExplorationState) -> np.ndarray:
+        """``float64[members, d]``: every registered option's features in ``state``, computed
+        once per state (the wrapper asks each option in turn, with the same state object)."""
+        done = self._described
+        reached = len(self.planner.reached)
+        if done is not None and done[0] is state and done[1] == reached:
+            return done[2]
+        table = self.table(state)
+        rows = np.stack([member.describe(table, state) for member in self.members])
+        self._described = (state, reached, rows)
+        return rows
+
 
 class PlannerOption:
     """One planner option: a rule for choosing a target among a kind of targets, and its route.
@@ -161,6 +182,8 @@ class PlannerOption:
         rule: How the target is chosen and when its route ends early.
         kind: ``kind(shared, state, targets) -> bool[k]``: the targets of this option's kind
             (None: all).
+        rank: Where ``kind`` keeps only the ``rank``-th best target by gain / distance (the
+            ranked options), that rank: the target is then read off the ranking directly.
 
     Attributes:
         route: The route being followed (set by :meth:`begin`).
@@ -175,15 +198,18 @@ class PlannerOption:
         shared: SharedPlanner,
         rule: SelectionRule,
         kind: Callable[[SharedPlanner, ExplorationState, Targets], np.ndarray] | None = None,
+        rank: int | None = None,
     ) -> None:
         self.name = name
         self.shared = shared
         self.rule = rule
-        self.kind = kind
+        self.kind = kind if rank is None else _ranked(rank)
+        self.rank = rank
         self.route: Route | None = None
         self.plans = 0
         self.last_end: tuple[str, tuple[int, int] | None] | None = None
         self.acted_at: tuple[int, int] | None = None
+        self.slot = shared.register(self)
 
     def _keep(self, state: ExplorationState, targets: Targets) -> np.ndarray | None:
         return None if self.kind is None else self.kind(self.shared, state, targets)
@@ -218,13 +244,17 @@ class PlannerOption:
         route has not ended (an interrupted option's route is stale: it did not act)."""
         return self.route is not None and self.acted_at == (int(state.episode), int(state.steps) - 1)
 
-    def target_index(self, state: ExplorationState) -> int | None:
-        """The candidate :meth:`begin` would head for in ``state`` (None: none of its kind)."""
-        view = self.shared.view(state)
-        targets = self.shared.planner.targets(view)
+    def target_index(self, state: ExplorationState, table: TargetTable | None = None) -> int | None:
+        """The candidate :meth:`begin` would head for in ``state`` (None: none of its kind);
+        ``table``: the state's described candidates, where the caller has them."""
+        if table is None:
+            table = self.shared.table(state)
+        targets, view = table.targets, table.view
         if not len(targets):
             return None
-        order = self.shared.planner.order(view, self.rule)
+        if self.rank is not None:  # the ranking of ``_ranked``: the table's
+            return int(table.order[self.rank - 1]) if len(targets) >= self.rank else None
+        order = table.order if self.rule == BEST_CLASSIC_RULE else self.shared.planner.order(view, self.rule)
         keep = self._keep(state, targets)
         if keep is None:
             return int(order[0])
@@ -233,8 +263,12 @@ class PlannerOption:
 
     def features(self, state: ExplorationState) -> np.ndarray:
         """What this option knows about its next move (:data:`PLANNER_FEATURES`): its own
-        route while it runs, else the target it would choose."""
-        table = self.shared.table(state)
+        route while it runs, else the target it would choose (its row of
+        :meth:`SharedPlanner.described`)."""
+        return self.shared.described(state)[self.slot]  # type: ignore[no-any-return]
+
+    def describe(self, table: TargetTable, state: ExplorationState) -> np.ndarray:
+        """:meth:`features` computed on ``state``'s described candidates."""
         if self.running(state):
             route = self.route
             assert route is not None
@@ -243,7 +277,7 @@ class PlannerOption:
             known = len(table.targets) and bool((table.targets.cells == target).all(axis=1).any())
             gain = None if known else self.shared.planner.remaining_gain(table.view, route.target)
             return table.route_row(route, gain)
-        return table.row(self.target_index(state))
+        return table.row(self.target_index(state, table))
 
     def is_finished(self, state: ExplorationState) -> bool:
         """The natural end: target reached or seen, or no route (a reached target is remembered
@@ -272,13 +306,24 @@ def described_moves(base: ExplorationEnv, shared: SharedPlanner) -> list[Option]
     (:meth:`TargetTable.move_row`)."""
     options = []
     for action, option in enumerate(move_options(base, mode="straight")):
-        described = MoveDescription(action, "straight")
-
-        def features(state: ExplorationState, described: MoveDescription = described) -> np.ndarray:
-            return shared.table(state).move_row(described.action, described.running(state))
-
-        options.append(dataclasses.replace(option, policy=described.policy, features=features))
+        member = _DescribedMove(MoveDescription(action, "straight"), shared)
+        options.append(dataclasses.replace(option, policy=member.move.policy, features=member.features))
     return options
+
+
+class _DescribedMove:
+    """A move option of a planner set, described in the set's terms."""
+
+    def __init__(self, move: MoveDescription, shared: SharedPlanner) -> None:
+        self.move = move
+        self.shared = shared
+        self.slot = shared.register(self)
+
+    def describe(self, table: TargetTable, state: ExplorationState) -> np.ndarray:
+        return table.move_row(self.move.action, self.move.running(state))
+
+    def features(self, state: ExplorationState) -> np.ndarray:
+        return self.shared.described(state)[self.slot]  # type: ignore[no-any-return]
 
 
 def _in_room(shared: SharedPlanner, state: ExplorationState, targets: Targets) -> np.ndarray:
@@ -344,9 +389,10 @@ def planner_options(
         "frontier_down": (rate, _in_sector(1)),
         "frontier_left": (rate, _in_sector(2)),
         "frontier_right": (rate, _in_sector(3)),
-        **{name: (rate, _ranked(k)) for k, name in enumerate(RANKED_OPTIONS, start=2)},
     }
-    options = [PlannerOption(n, shared, *specs[n]).option() for n in chosen]
+    ranks = {name: k for k, name in enumerate(RANKED_OPTIONS, start=2)}
+    options = [PlannerOption(n, shared, rate, rank=ranks[n]).option() if n in ranks
+               else PlannerOption(n, shared, *specs[n]).option() for n in chosen]
     if moves:
         options.extend(described_moves(base, shared))
     return OptionSet(options, feature_names=PLANNER_FEATURES)
@@ -378,7 +424,7 @@ def target_options(
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_TARGET_OPTIONS:
         raise ConfigError(f"k must be an integer in [1, {MAX_TARGET_OPTIONS}], got {k!r}")
     base, shared, rate = _planner_parts(env, switch_fraction)
-    options = [PlannerOption(f"target_{i}", shared, rate, _ranked(i)).option() for i in range(1, k + 1)]
+    options = [PlannerOption(f"target_{i}", shared, rate, rank=i).option() for i in range(1, k + 1)]
     if moves:
         options.extend(described_moves(base, shared))
     return OptionSet(options, feature_names=PLANNER_FEATURES)

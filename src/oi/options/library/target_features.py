@@ -82,7 +82,8 @@ class TargetTable:
         targets: The candidates.
         rows: ``float64[k, d]``: each candidate's row as a planner option that does not run
             would describe it.
-        utility: ``float64[k]``: gain / distance of each candidate (the rank's order).
+        order: Candidates from best to worst by gain / distance (the rank's order).
+        utility: ``float64[k]``: gain / distance of each candidate.
         best_utility: The best of them (0 without candidates).
         context: ``float64[d]``: the context columns (zeros elsewhere), shared by every row.
         room: The robot's room.
@@ -92,6 +93,7 @@ class TargetTable:
 
     targets: Targets
     rows: np.ndarray
+    order: np.ndarray
     utility: np.ndarray
     best_utility: float
     context: np.ndarray
@@ -110,10 +112,11 @@ class TargetTable:
         out = self.context.copy()
         out[_AT["move"]] = 1.0
         out[_AT["running"]] = float(running)
-        sin, cos = (np.array([v]) for v in MOVE_BEARINGS[action].astype(np.float64))
-        rel_sin, rel_cos = _relative(sin, cos, self.heading)
-        out[[_AT["bearing_sin"], _AT["bearing_cos"], _AT["relative_sin"], _AT["relative_cos"]]] = (
-            sin[0], cos[0], rel_sin[0], rel_cos[0])
+        sin, cos = MOVE_BEARINGS[action]
+        h_sin, h_cos = MOVE_BEARINGS[self.heading]
+        out[_AT["bearing_sin"]], out[_AT["bearing_cos"]] = sin, cos
+        out[_AT["relative_sin"]] = sin * h_cos - cos * h_sin
+        out[_AT["relative_cos"]] = cos * h_cos + sin * h_sin
         return out
 
     def route_row(self, route: Route, gain_pixels_now: int | None = None) -> np.ndarray:
@@ -183,7 +186,7 @@ def target_table(view: RobotView, targets: Targets, order: np.ndarray, room: Roo
     context[_AT["total_gain_m2"]] = float(targets.gain.sum())
     rows = np.tile(context, (k, 1))
     if k == 0:
-        return TargetTable(targets, rows, np.zeros(0), 0.0, context, room, view, heading)
+        return TargetTable(targets, rows, order, np.zeros(0), 0.0, context, room, view, heading)
     utility = gain_per_distance(targets)
     best = float(utility[order[0]])
     rank = np.empty(k)
@@ -211,4 +214,4 @@ def target_table(view: RobotView, targets: Targets, order: np.ndarray, room: Roo
     rows[:, _AT["neighbours_3m"]] = near.sum(axis=1)
     rows[:, _AT["gain_near_m2"]] = near.astype(np.float64) @ targets.gain
     rows[:, _AT["last_in_room"]] = same_room & (int(same_room.sum()) == 1)
-    return TargetTable(targets, rows, utility, best, context, room, view, heading)
+    return TargetTable(targets, rows, order, utility, best, context, room, view, heading)
