@@ -71,3 +71,31 @@ def test_unknown_environment_and_options_are_named() -> None:
         EnvBatch(small(options="teleport"), [0], options=True)
     with pytest.raises(ConfigError, match="image"):
         EnvBatch(RunConfig(env_id="oi/FourRooms-v0", max_episode_steps=5), [0], options=False)
+
+
+def test_features_come_with_every_step_and_fresh_episode_where_asked_for() -> None:
+    from oi.options.library.target_features import PLANNER_FEATURES
+    from oi.runners.envs import network_spec
+
+    run = small(options="targets-2", max_episode_steps=6)
+    silent = EnvBatch(run, env_seeds(0, 2), options=True)
+    assert silent.n_features == 0 and silent.features is None
+    envs = EnvBatch(run, env_seeds(0, 2), options=True, features=True)
+    envs.reset()
+    d = len(PLANNER_FEATURES)
+    assert envs.n_features == d and envs.features is not None and envs.features.shape == (2, 6, d)
+    available = envs.available
+    for _ in range(6):
+        option = np.argmax(available, axis=1)
+        step = envs.step(Choice(option, np.ones(2, dtype=bool), np.zeros(2), available))
+        assert step.features is not None and step.features.shape == (2, 6, d)
+        np.testing.assert_array_equal(step.features, envs.features)
+        running = envs.options.running[:, None] == np.arange(6)  # type: ignore[union-attr]
+        asked = step.available | running
+        assert not step.features[~asked].any()  # options neither available nor running: zeros
+        assert (np.abs(step.features[asked]).sum(axis=-1) > 0).all()
+        available = step.available
+    assert step.finished  # the cap ended both episodes: their rows describe the fresh starts
+    assert (step.features[:, :2, 0] == step.available[:, :2]).all()  # target_k rows: planner = 1
+    assert network_spec(run, options=True, features=True) == (6, envs.observation_shape, d)
+    assert network_spec(run, options=True).n_features == 0

@@ -92,3 +92,13 @@ def test_thread_calibration_leaves_weights_and_global_rng_alone() -> None:
     assert all(p.grad is None for p in net.parameters())
     assert configure_threads(1, net, 8) == (1, {})
     assert torch.get_num_threads() == 1
+
+
+def test_scored_heads_same_seed_same_run(tmp_path: Path) -> None:
+    agent = agent_config("oi", heads="scored")
+    run = small_run(total_frames=200, workers=2, options="targets-4")
+    a, _ = train(agent, run, tmp_path / "a", show_progress=False, tensorboard=False)
+    b, _ = train(agent, run, tmp_path / "b", show_progress=False, tensorboard=False)
+    assert episode_lengths(a.path) == episode_lengths(b.path) and episode_lengths(a.path)
+    wa, wb = load_checkpoint(a.checkpoint)["model"], load_checkpoint(b.checkpoint)["model"]
+    assert "meta_policy_scorer.state.weight" in wa and all(torch.equal(wa[k], wb[k]) for k in wa)

@@ -365,7 +365,7 @@ def planner_options(
             that of :data:`oi.planning.targets.BEST_CLASSIC_RULE`, so that ``gain_rate`` is the
             ``frontier-gain`` explorer).
         moves: Append the paper's four move options (``up``, ``down``, ``left``, ``right``,
-            ``straight`` mode).
+            ``straight`` mode), described in the planner options' terms (:func:`described_moves`).
         names: The planner options to build, in this order (default: all,
             :data:`PLANNER_OPTIONS`).
 
