@@ -71,30 +71,34 @@ def _episode_steps(map_name: str, options: str, steps: int, seed: int, features:
     return {"step_s": total, "features_s": spent[0]}
 
 
-def _median_time(call: Callable[[], Any], repeats: int, inner: int) -> float:
-    """Median over ``repeats`` of the mean seconds of ``inner`` calls."""
-    call()
-    times = []
+def _interleaved_medians(calls: dict[str, tuple[Callable[[], Any], int]], repeats: int) -> dict[str, float]:
+    """Median over ``repeats`` of the mean seconds of ``inner`` calls of each ``(call, inner)``;
+    the calls take turns within each repeat, so that a change of load hits them alike."""
+    times: dict[str, list[float]] = {key: [] for key in calls}
+    for call, _ in calls.values():
+        call()
     for _ in range(repeats):
-        began = time.perf_counter()
-        for _ in range(inner):
-            call()
-        times.append((time.perf_counter() - began) / inner)
-    return float(np.median(times))
+        for key, (call, inner) in calls.items():
+            began = time.perf_counter()
+            for _ in range(inner):
+                call()
+            times[key].append((time.perf_counter() - began) / inner)
+    return {key: float(np.median(values)) for key, values in times.items()}
 
 
-def _net_costs(net: OptionInterruptionNet, shape: tuple[int, ...], n: int, d: int, repeats: int,
-               generator: torch.Generator) -> dict[str, float]:
-    """Microseconds of one network's forward passes, heads alone and update (see the module
-    docstring); ``d`` 0 for the per-option heads (no features)."""
-    row: dict[str, float] = {"parameters": float(sum(p.numel() for p in net.parameters()))}
+def _net_calls(net: OptionInterruptionNet, shape: tuple[int, ...], n: int, d: int,
+               generator: torch.Generator) -> dict[str, tuple[Callable[[], Any], int]]:
+    """One network's forward passes (no gradient) at B = 1 and 16, its heads alone on a given
+    embedding, and the update's forward and backward pass at B = 80; ``d`` 0 for the per-option
+    heads (no features)."""
+    calls: dict[str, tuple[Callable[[], Any], int]] = {}
     for B in (1, 16):
         obs = torch.randint(0, 256, (B, *shape), dtype=torch.uint8, generator=generator)
         phi = torch.randn(B, n, d, generator=generator) if d else None
         with torch.no_grad():
             h = net.torso(obs)
-            row[f"forward_B{B}_us"] = 1e6 * _median_time(partial(net, obs, phi), repeats, 20)
-            row[f"heads_only_B{B}_us"] = 1e6 * _median_time(partial(net.head_outputs, h, phi), repeats, 50)
+        calls[f"forward_B{B}_us"] = (torch.no_grad()(partial(net, obs, phi)), 20)
+        calls[f"heads_only_B{B}_us"] = (torch.no_grad()(partial(net.head_outputs, h, phi)), 50)
     obs = torch.randint(0, 256, (80, *shape), dtype=torch.uint8, generator=generator)
     phi = torch.randn(80, n, d, generator=generator) if d else None
 
@@ -104,8 +108,8 @@ def _net_costs(net: OptionInterruptionNet, shape: tuple[int, ...], n: int, d: in
         assert result.termination_prob is not None
         (result.logits.sum() + result.value.sum() + result.termination_prob.sum()).backward()
 
-    row["update_B80_us"] = 1e6 * _median_time(update, repeats, 3)
-    return {k: round(v, 1) for k, v in row.items()}
+    calls["update_B80_us"] = (update, 3)
+    return calls
 
 
 def _heads_costs(spec_env: OptionsWrapper, repeats: int, hidden: int) -> dict[str, Any]:
@@ -114,13 +118,19 @@ def _heads_costs(spec_env: OptionsWrapper, repeats: int, hidden: int) -> dict[st
     shape = tuple(int(s) for s in spec_env.observation_space.shape)  # type: ignore[union-attr]
     torch.manual_seed(0)
     generator = torch.Generator().manual_seed(0)
-    per_option = build_network(agent_config("oi"), n, shape)
-    scored = build_network(agent_config("oi", heads="scored", score_hidden=hidden), n, shape, d)
-    assert isinstance(per_option, OptionInterruptionNet) and isinstance(scored, OptionInterruptionNet)
+    nets = {"per_option": build_network(agent_config("oi"), n, shape),
+            "scored": build_network(agent_config("oi", heads="scored", score_hidden=hidden), n, shape, d)}
+    calls = {}
+    for kind, net in nets.items():
+        assert isinstance(net, OptionInterruptionNet)
+        for key, call in _net_calls(net, shape, n, d if kind == "scored" else 0, generator).items():
+            calls[(kind, key)] = call
+    flat = _interleaved_medians({f"{kind}/{key}": call for (kind, key), call in calls.items()}, repeats)
     out: dict[str, Any] = {"options": n, "features": d, "observation_shape": list(shape),
-                           "score_hidden": hidden,
-                           "per_option": _net_costs(per_option, shape, n, 0, repeats, generator),
-                           "scored": _net_costs(scored, shape, n, d, repeats, generator)}
+                           "score_hidden": hidden}
+    for kind, net in nets.items():
+        row = {key.split("/", 1)[1]: round(1e6 * t, 1) for key, t in flat.items() if key.startswith(kind)}
+        out[kind] = {**row, "parameters": float(sum(p.numel() for p in net.parameters()))}
     out["ratios"] = {k: round(out["scored"][k] / out["per_option"][k], 3)
                      for k in out["scored"] if k != "parameters"}
     return out

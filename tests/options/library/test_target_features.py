@@ -177,3 +177,39 @@ def test_move_options_of_a_planner_set_say_they_are_moves_and_where_they_go() ->
             assert rows[k, AT["relative_cos"]] == pytest.approx(np.dot(bearings[k], bearings[w]))
             assert rows[k, AT["running"]] == float(k == env.running_option)
     assert env.running_option == w
+
+
+def test_the_context_of_each_candidate_matches_a_hand_computation() -> None:
+    env = OptionsWrapper(ExplorationEnv(map_name="villa"), target_options)
+    planner = _planners(env)["target_1"]
+    _, info = env.reset(seed=4)
+    rng = np.random.default_rng(4)
+    checked = 0
+    for _ in range(60):
+        state = env.option_state
+        table = planner.shared.table(state)
+        targets, view = table.targets, table.view
+        k = len(targets)
+        if k > 2:
+            cells = targets.cells.astype(float)
+            apart = np.hypot(*(cells[:, None, :] - cells[None, :, :]).transpose(2, 0, 1)) / view.resolution
+            np.fill_diagonal(apart, np.inf)
+            near = apart <= 3.0
+            in_room = table.room.contains(targets.frontier)
+            heading = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])[state.heading]
+            rows = table.rows
+            np.testing.assert_allclose(rows[:, AT["nearest_other_m"]], apart.min(axis=1), rtol=1e-9)
+            np.testing.assert_array_equal(rows[:, AT["neighbours_3m"]], near.sum(axis=1))
+            np.testing.assert_allclose(rows[:, AT["gain_near_m2"]], near @ targets.gain, rtol=1e-9)
+            np.testing.assert_array_equal(rows[:, AT["same_room"]], in_room)
+            np.testing.assert_array_equal(rows[:, AT["last_in_room"]], in_room & (in_room.sum() == 1))
+            np.testing.assert_allclose(rows[:, AT["frontier_m"]], targets.cluster_size / view.resolution)
+            bearing = rows[:, [AT["bearing_sin"], AT["bearing_cos"]]]
+            np.testing.assert_allclose(rows[:, AT["relative_cos"]], bearing @ heading, atol=1e-12)
+            np.testing.assert_allclose(np.hypot(*bearing.T), 1.0)
+            checked += 1
+        choice = int(rng.choice(np.flatnonzero(info["option_available"])))
+        _, _, terminated, _, info = env.step((choice, True))
+        if terminated:
+            break
+    assert checked > 20

@@ -70,6 +70,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import gymnasium as gym
@@ -273,10 +274,7 @@ class PlannerOption:
             route = self.route
             assert route is not None
             route.sync(state.cell)
-            target = np.array([route.target], dtype=np.int64)
-            known = len(table.targets) and bool((table.targets.cells == target).all(axis=1).any())
-            gain = None if known else self.shared.planner.remaining_gain(table.view, route.target)
-            return table.route_row(route, gain)
+            return table.route_row(route, partial(self.shared.planner.remaining_gain, table.view))
         return table.row(self.target_index(state, table))
 
     def is_finished(self, state: ExplorationState) -> bool:

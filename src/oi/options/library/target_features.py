@@ -39,9 +39,12 @@ The values are in natural units (metres, square metres, counts); the scored head
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from oi.options.library.moves import MOVE_BEARINGS
 from oi.planning.targets import Room, Route, Targets, gain_per_distance
@@ -55,6 +58,10 @@ PLANNER_FEATURES: tuple[str, ...] = (
     "last_in_room", "candidates", "total_gain_m2",
 )
 _AT = {name: k for k, name in enumerate(PLANNER_FEATURES)}
+# The columns as constants, for the compiled kernel (the order of PLANNER_FEATURES).
+(PLANNER, MOVE, RUNNING, ROUTE_M, GAIN_M2, GAIN_PER_M, RANK, UTILITY_RATIO, BEARING_SIN, BEARING_COS,
+ RELATIVE_SIN, RELATIVE_COS, SAME_ROOM, PROGRESS, PROGRESS_M, GAIN_LEFT, FRONTIER_M, NEAREST_OTHER_M,
+ NEIGHBOURS_3M, GAIN_NEAR_M2, LAST_IN_ROOM, CANDIDATES, TOTAL_GAIN_M2) = range(len(PLANNER_FEATURES))
 #: Radius of ``neighbours_3m`` and ``gain_near_m2``, metres.
 NEAR_M: float = 3.0
 
@@ -119,14 +126,10 @@ class TargetTable:
         out[_AT["relative_cos"]] = cos * h_cos + sin * h_sin
         return out
 
-    def route_row(self, route: Route, gain_pixels_now: int | None = None) -> np.ndarray:
+    def route_row(self, route: Route, gain_now: Callable[[tuple[int, int]], int]) -> np.ndarray:
         """What a running planner option says about its own route: the rest of the route, its
-        target's gain now (``gain_pixels_now``, read from the candidates where its target is
-        one of them; required otherwise), how far it has got.
-
-        Raises:
-            ValueError: its target is no candidate and ``gain_pixels_now`` is None.
-        """
+        target's gain now (read from the candidates where its target is one of them, else
+        ``gain_now(target)``, optimistic gain pixels), how far it has got."""
         targets, view = self.targets, self.view
         target = np.array([route.target], dtype=np.int64)
         same = np.flatnonzero((targets.cells == target).all(axis=1)) if len(targets) else np.zeros(0, int)
@@ -135,10 +138,8 @@ class TargetTable:
             out = self.rows[own].copy()
             gain_px = int(targets.gain_pixels[own])
         else:
-            if gain_pixels_now is None:
-                raise ValueError(f"target {route.target} is no candidate: give its gain now")
             out = self.context.copy()
-            gain_px = int(gain_pixels_now)
+            gain_px = int(gain_now(route.target))
             out[_AT["same_room"]] = float(self.room.contains(target)[0])
             sin, cos, _ = _bearings(target, view.cell)
             rel_sin, rel_cos = _relative(sin, cos, self.heading)
@@ -170,7 +171,8 @@ class TargetTable:
 
 def target_table(view: RobotView, targets: Targets, order: np.ndarray, room: Room, heading: int
                  ) -> TargetTable:
-    """Describe every candidate of a moment (vectorised over the candidates).
+    """Describe every candidate of a moment (:func:`candidate_rows`, compiled, over the
+    candidates).
 
     Args:
         view: The moment's view (the planner's).
@@ -182,36 +184,67 @@ def target_table(view: RobotView, targets: Targets, order: np.ndarray, room: Roo
     """
     k, d = len(targets), len(PLANNER_FEATURES)
     context = np.zeros(d)
-    context[_AT["candidates"]] = k
-    context[_AT["total_gain_m2"]] = float(targets.gain.sum())
+    context[CANDIDATES] = k
+    context[TOTAL_GAIN_M2] = float(targets.gain.sum())
     rows = np.tile(context, (k, 1))
     if k == 0:
         return TargetTable(targets, rows, order, np.zeros(0), 0.0, context, room, view, heading)
     utility = gain_per_distance(targets)
-    best = float(utility[order[0]])
-    rank = np.empty(k)
-    rank[order] = np.arange(k)
-    sin, cos, _ = _bearings(targets.cells, view.cell)
-    rel_sin, rel_cos = _relative(sin, cos, heading)
     same_room = room.contains(targets.frontier.reshape(-1, 2))
-    cells = targets.cells.astype(np.float64)
-    apart = np.hypot(cells[:, None, 0] - cells[None, :, 0], cells[:, None, 1] - cells[None, :, 1])
-    apart /= view.resolution
-    np.fill_diagonal(apart, np.inf)
-    near = apart <= NEAR_M
-    rows[:, _AT["planner"]] = 1.0
-    rows[:, _AT["route_m"]] = targets.distance
-    rows[:, _AT["gain_m2"]] = targets.gain
-    rows[:, _AT["gain_per_m"]] = targets.gain / np.maximum(targets.distance, view.move_m)
-    rows[:, _AT["rank"]] = rank
-    rows[:, _AT["utility_ratio"]] = utility / best
-    rows[:, _AT["bearing_sin"]], rows[:, _AT["bearing_cos"]] = sin, cos
-    rows[:, _AT["relative_sin"]], rows[:, _AT["relative_cos"]] = rel_sin, rel_cos
-    rows[:, _AT["same_room"]] = same_room
-    rows[:, _AT["gain_left"]] = 1.0
-    rows[:, _AT["frontier_m"]] = targets.cluster_size / view.resolution
-    rows[:, _AT["nearest_other_m"]] = apart.min(axis=1) if k > 1 else 0.0
-    rows[:, _AT["neighbours_3m"]] = near.sum(axis=1)
-    rows[:, _AT["gain_near_m2"]] = near.astype(np.float64) @ targets.gain
-    rows[:, _AT["last_in_room"]] = same_room & (int(same_room.sum()) == 1)
-    return TargetTable(targets, rows, order, utility, best, context, room, view, heading)
+    h_sin, h_cos = (float(v) for v in MOVE_BEARINGS[heading])
+    candidate_rows(targets.cells, targets.distance, targets.gain, targets.cluster_size, same_room,
+                   np.ascontiguousarray(order, dtype=np.int64), view.cell[0], view.cell[1], h_sin, h_cos,
+                   float(view.resolution), float(view.move_m), NEAR_M, rows)
+    return TargetTable(targets, rows, order, utility, float(utility[order[0]]), context, room, view, heading)
+
+
+@njit(cache=True)
+def candidate_rows(cells: np.ndarray, distance: np.ndarray, gain: np.ndarray, cluster_size: np.ndarray,
+                   same_room: np.ndarray, order: np.ndarray, robot_row: int, robot_col: int,
+                   heading_sin: float, heading_cos: float, resolution: float, move_m: float,
+                   near_m: float, rows: np.ndarray) -> None:  # pragma: no cover - compiled
+    """Fill ``rows`` (``float64[k, d]``, the context columns set) with each candidate's row as a
+    planner option that does not run describes it (see the module docstring)."""
+    k = cells.shape[0]
+    best = gain[order[0]] / max(distance[order[0]], 1e-9)
+    in_room = 0
+    for i in range(k):
+        in_room += same_room[i]
+    for i in range(k):
+        row = rows[i]
+        d_row = float(cells[i, 0] - robot_row)
+        d_col = float(cells[i, 1] - robot_col)
+        length = math.sqrt(d_row * d_row + d_col * d_col)
+        sin = -d_row / length if length > 0 else 0.0
+        cos = d_col / length if length > 0 else 0.0
+        row[PLANNER] = 1.0
+        row[ROUTE_M] = distance[i]
+        row[GAIN_M2] = gain[i]
+        row[GAIN_PER_M] = gain[i] / max(distance[i], move_m)
+        row[UTILITY_RATIO] = (gain[i] / max(distance[i], 1e-9)) / best
+        row[BEARING_SIN] = sin
+        row[BEARING_COS] = cos
+        row[RELATIVE_SIN] = sin * heading_cos - cos * heading_sin
+        row[RELATIVE_COS] = cos * heading_cos + sin * heading_sin
+        row[SAME_ROOM] = 1.0 if same_room[i] else 0.0
+        row[GAIN_LEFT] = 1.0
+        row[FRONTIER_M] = cluster_size[i] / resolution
+        nearest = math.inf
+        neighbours = 0
+        gain_near = 0.0
+        for j in range(k):
+            if j == i:
+                continue
+            a = float(cells[j, 0] - cells[i, 0])
+            b = float(cells[j, 1] - cells[i, 1])
+            apart = math.sqrt(a * a + b * b) / resolution
+            nearest = min(nearest, apart)
+            if apart <= near_m:
+                neighbours += 1
+                gain_near += gain[j]
+        row[NEAREST_OTHER_M] = nearest if k > 1 else 0.0
+        row[NEIGHBOURS_3M] = neighbours
+        row[GAIN_NEAR_M2] = gain_near
+        row[LAST_IN_ROOM] = 1.0 if same_room[i] and in_room == 1 else 0.0
+    for r in range(k):
+        rows[order[r], RANK] = r
