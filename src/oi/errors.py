@@ -15,3 +15,8 @@ class MapError(OIError):
 
 class CheckpointError(OIError):
     """A checkpoint or saved agent cannot be loaded (missing, of another agent, or malformed)."""
+
+
+class UntrustedCodeError(ConfigError):
+    """A file someone else may have written (a run folder's config.json, a sweep file) names code
+    to import, and the user has not allowed it (``--trust-code``, ``trust_code=True``)."""

@@ -12,6 +12,7 @@ from typing import Any
 
 from oi.cli.backend import add_backend_arguments
 from oi.cli.common import add_run_arguments, check_output_dir, non_negative_int, positive_int
+from oi.cli.trust import add_trust_argument
 
 
 def _quiet_openmp() -> None:
@@ -131,13 +132,14 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--checkpoint-seconds", type=_positive_float, default=60.0,
                    help="also checkpoint whenever this many seconds have passed (60)")
     p.add_argument("--resume", metavar="RUN_DIR", default=None, help="continue a run folder")
+    add_trust_argument(p, "run folder of --resume")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_backend_arguments(p)
     # Flags that --resume would silently ignore (the run's config.json rules): refused with it.
     # Where the run goes on (--backend, --address) is not one of them.
     defaults = vars(p.parse_args([]))
     settings = {k: v for k, v in defaults.items()
-                if k not in ("resume", "no_progress", "backend", "address")}
+                if k not in ("resume", "no_progress", "backend", "address", "trust_code")}
     p.set_defaults(func=_train, resume_guard=settings)
 
 
@@ -176,8 +178,12 @@ def _train(args: argparse.Namespace) -> int:
                 f"--resume continues a run with the settings of its config.json; {flags} would be "
                 "ignored: drop them (or edit RUN_DIR/config.json)"
             )
-        folder, counters = resume(args.resume, show_progress=not args.no_progress)
+        folder, counters = resume(args.resume, show_progress=not args.no_progress,
+                                  trust_code=args.trust_code)
     else:
+        if args.trust_code:
+            raise ConfigError("--trust-code goes with --resume RUN_DIR (the names given with "
+                              "--options and --env are yours, and imported as given)")
         check_output_dir(args.out)
         if args.workers > MAX_WORKERS:
             raise ConfigError(f"--workers {args.workers} is more than one machine runs; expected at most "
@@ -246,6 +252,7 @@ def _eval_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
                    choices=("threshold", "sampled", "preferred", "never", "loop_free"),
                    help="oi only: how the greedy policy treats terminations (the run's)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
+    add_trust_argument(p)
     p.set_defaults(func=_eval)
 
 
@@ -273,6 +280,7 @@ def _eval(args: argparse.Namespace) -> int:
         map_file=args.map_file,
         maps_dir=args.maps_dir,
         greedy_termination=args.greedy_termination,
+        trust_code=args.trust_code,
     )
     if args.json:
         print(json.dumps(result, indent=2, sort_keys=True))

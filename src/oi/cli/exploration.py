@@ -9,6 +9,7 @@ import sys
 from typing import Any
 
 from oi.cli.common import check_output_dir, check_output_file, non_negative_int, positive_int
+from oi.cli.trust import add_trust_argument
 
 #: Policies the exploration commands can run (``oi.explorers.registry.EXPLORERS`` and
 #: ``VARIANTS``; written out here because building the parser must not import numpy).
@@ -133,6 +134,7 @@ def _add_episode_arguments(parser: argparse.ArgumentParser) -> None:
                         "`oi reproduce explorer`'s runs/)")
     parser.add_argument("--sample", action="store_true",
                         help="with --policy oi: sample the policy instead of deploying it greedily")
+    add_trust_argument(parser, "run folder of --run")
     parser.add_argument("--map", default=None, help=f"{MAP_HELP} (apartment)")
     parser.add_argument(
         "--maps", default=None, metavar="DIR|generated",
@@ -268,8 +270,8 @@ def _learned_run(args: argparse.Namespace) -> str:
 def _refuse_run_flags(args: argparse.Namespace) -> None:
     from oi.errors import ConfigError
 
-    if args.run or args.sample:
-        raise ConfigError("--run and --sample go with --policy oi")
+    if args.run or args.sample or args.trust_code:
+        raise ConfigError("--run, --sample and --trust-code go with --policy oi")
 
 
 def _explore_learned(args: argparse.Namespace) -> int:
@@ -280,7 +282,7 @@ def _explore_learned(args: argparse.Namespace) -> int:
     for k in range(args.episodes):
         seed = args.seed + k
         row = learned_episode_on(run_dir, args.map, seed, greedy=not args.sample,
-                                 max_steps=args.max_steps)
+                                 max_steps=args.max_steps, trust_code=args.trust_code)
         results.append({"seed": seed, **row, "map": args.map or "(the run's)"})
     report = {"map": args.map, "policy": "oi", "run": run_dir,
               "deployment": "sampled" if args.sample else "greedy", "episodes": results}
@@ -376,7 +378,7 @@ def _render_learned(args: argparse.Namespace) -> int:
         frames.append(env.frame(scale=1))
 
     row = learned_episode_on(run_dir, args.map, args.seed, greedy=not args.sample, render=True,
-                             max_steps=args.max_steps, on_step=grab)
+                             max_steps=args.max_steps, on_step=grab, trust_code=args.trust_code)
     write_animation(frames, args.out, fps=args.fps, scale=args.scale)
     print(f"wrote {args.out}: {len(frames)} frames, {row['steps']} steps, coverage {row['coverage']:.3f}")
     return 0

@@ -9,6 +9,7 @@ import sys
 
 from oi.cli.backend import add_backend_arguments, resumed_note
 from oi.cli.common import check_output_dir, positive_int
+from oi.cli.trust import add_trust_argument
 
 
 def _sweep_file(args: argparse.Namespace) -> int:
@@ -17,7 +18,7 @@ def _sweep_file(args: argparse.Namespace) -> int:
     from oi.runners.ray_cluster import current_backend
     from oi.utils.atomic import write_json, write_text
 
-    spec = read_sweep_file(args.sweep_file)
+    spec = read_sweep_file(args.sweep_file, trust_code=args.trust_code)
     check_output_dir(args.out)
     tune_dir = args.tune_dir or os.path.join(args.out, "tune")
     if current_backend().is_ray:
@@ -53,4 +54,5 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                    help="--backend local, fourrooms: worker processes per grid point (1)")
     p.add_argument("--top", type=positive_int, default=20, help="rows to print (20)")
     add_backend_arguments(p)
+    add_trust_argument(p, "sweep file")
     p.set_defaults(func=_sweep_file)

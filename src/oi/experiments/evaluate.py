@@ -26,14 +26,20 @@ from oi.runners.run_folder import load_weights, open_run_folder
 from oi.utils.atomic import write_json
 
 
-def load_policy(path: str | Path) -> tuple[Any, Any, Any]:
+def load_policy(path: str | Path, *, trust_code: bool = False) -> tuple[Any, Any, Any]:
     """The network of a run folder, its agent config and run config, weights from its checkpoint.
+
+    Args:
+        path: The run folder.
+        trust_code: Allow its config.json to name modules to import (its own options factory
+            or environment module; :mod:`oi.runners.trust`).
 
     Raises:
         CheckpointError: no run or checkpoint, a checkpoint of another agent than the run's
             config.json, or weights that do not fit the agent's network.
+        UntrustedCodeError: the folder names a module to import and ``trust_code`` is false.
     """
-    folder, agent, run = open_run_folder(path)
+    folder, agent, run = open_run_folder(path, trust_code=trust_code)
     state = load_checkpoint(folder.checkpoint, expected_agent=agent.agent)
     n_choices, shape = network_shape(run, options=agent.uses_options)
     model = build_network(agent.agent, n_choices, shape)
@@ -171,6 +177,7 @@ def evaluate_run(
     map_file: str | None = None,
     maps_dir: str | None = None,
     greedy_termination: str | None = None,
+    trust_code: bool = False,
 ) -> dict[str, Any]:
     """Evaluate a run folder and write ``eval.json`` into it.
 
@@ -185,12 +192,13 @@ def evaluate_run(
             run's own.
         maps_dir: Evaluate on every map file of this folder.
         greedy_termination: Deploy with this greedy rule instead of the run's own.
+        trust_code: See :func:`load_policy`.
 
     Returns:
         ``{"agent": ..., "episodes": [...], "summary": {...}, "frontier": {...} | None}``.
     """
     torch.set_num_threads(1)
-    model, agent, run = load_policy(path)
+    model, agent, run = load_policy(path, trust_code=trust_code)
     if greedy_termination is not None:
         if not agent.uses_options:
             raise ConfigError("greedy_termination is a setting of Option-Interruption runs, not of AC")
@@ -228,7 +236,8 @@ def evaluate_run(
 def learned_episode_on(path: str | Path, map_name: str | None, seed: int, *, greedy: bool = True,
                        greedy_termination: str | None = None, render: bool = False,
                        max_steps: int | None = None,
-                       on_step: Callable[[Any], None] | None = None) -> dict[str, Any]:
+                       on_step: Callable[[Any], None] | None = None,
+                       trust_code: bool = False) -> dict[str, Any]:
     """One episode of a trained run on a map of the user's choice (``oi explore --policy oi``,
     ``oi render exploration --policy oi``).
 
@@ -241,8 +250,9 @@ def learned_episode_on(path: str | Path, map_name: str | None, seed: int, *, gre
         render: Make the environment with ``render_mode="rgb_array"``.
         max_steps: Another step cap than the run's.
         on_step: See :func:`policy_episode`.
+        trust_code: See :func:`load_policy`.
     """
-    model, agent, run = load_policy(path)
+    model, agent, run = load_policy(path, trust_code=trust_code)
     if greedy_termination is not None:
         if not agent.uses_options:
             raise ConfigError("greedy_termination is a setting of Option-Interruption runs, not of AC")

@@ -111,12 +111,20 @@ class SweepSpec:
         return f"{self.name}-{self.fingerprint()}"
 
 
-def read_sweep_file(path: str | Path) -> SweepSpec:
+def read_sweep_file(path: str | Path, *, trust_code: bool = False) -> SweepSpec:
     """Read and validate a ``.yaml``/``.yml`` or ``.toml`` sweep file.
+
+    Args:
+        path: The file.
+        trust_code: Allow it to name modules to import (``options`` or ``env_id`` values of
+            the forms ``package.module:function`` and ``module:Name-v0``;
+            :mod:`oi.runners.trust`); built-in names need no permission.
 
     Raises:
         ConfigError: naming the file and the key: unreadable, not a mapping, an unknown key, an
             empty grid, a value of the wrong type, a field the learner's config lacks.
+        UntrustedCodeError: it names a module to import and ``trust_code`` is false (nothing
+            was imported).
     """
     target = Path(path)
     if not target.is_file():
@@ -141,7 +149,17 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
     except Exception as err:  # the parsers' own error classes
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
         raise ConfigError(f"sweep file {str(path)!r} cannot be parsed: {first}") from None
-    return sweep_from_dict(data, where=f"sweep file {str(path)!r}")
+    where = f"sweep file {str(path)!r}"
+    spec = sweep_from_dict(data, where=where)
+    if spec.experiment == "exploration":
+        from oi.runners.trust import check_trusted
+
+        def named(key: str) -> list[str]:
+            values = [spec.settings[key]] if key in spec.settings else []
+            return [v for v in [*values, *spec.grid.get(key, [])] if isinstance(v, str)]
+
+        check_trusted(where, options=named("options"), env_ids=named("env_id"), trust_code=trust_code)
+    return spec
 
 
 def sweep_from_dict(data: Any, *, where: str = "sweep") -> SweepSpec:

@@ -21,6 +21,7 @@ from oi.agents.deep.config import (
 )
 from oi.errors import CheckpointError, ConfigError
 from oi.runners.checkpoint import CHECKPOINT_NAME
+from oi.runners.trust import check_trusted
 from oi.utils.atomic import write_json
 
 #: Environment id of the runs, and its short name in folder names.
@@ -78,11 +79,22 @@ def create_run_folder(out: str | Path, agent: DeepActorCriticConfig, run: RunCon
     return folder
 
 
-def open_run_folder(path: str | Path) -> tuple[RunFolder, DeepActorCriticConfig, RunConfig]:
+def open_run_folder(path: str | Path, *, trust_code: bool = False
+                    ) -> tuple[RunFolder, DeepActorCriticConfig, RunConfig]:
     """An existing run folder with its configs.
+
+    A folder may come from someone else: its config.json's options and environment id are
+    imported later only if they are built-in names, or if ``trust_code`` (:mod:`oi.runners.trust`).
+
+    Args:
+        path: The run folder.
+        trust_code: Allow the folder to name modules to import (a ``package.module:function``
+            options factory, a ``module:Name-v0`` environment id).
 
     Raises:
         CheckpointError: no such folder (or a file instead), or no readable config.json in it.
+        UntrustedCodeError: the config names a module to import and ``trust_code`` is false
+            (nothing was imported).
     """
     folder = RunFolder(Path(path))
     if folder.path.is_file():
@@ -95,9 +107,12 @@ def open_run_folder(path: str | Path) -> tuple[RunFolder, DeepActorCriticConfig,
         raise CheckpointError(f"run folder {str(path)!r} has no config.json")
     try:
         doc = json.loads(folder.config.read_text())
-        return folder, agent_config_from_dict(doc["agent"]), run_config_from_dict(doc["run"])
+        agent, run = agent_config_from_dict(doc["agent"]), run_config_from_dict(doc["run"])
     except (json.JSONDecodeError, KeyError, TypeError, ConfigError) as err:
         raise CheckpointError(f"config.json of {str(path)!r} is malformed: {err}") from err
+    check_trusted(f"run folder {str(path)!r}", options=[run.options], env_ids=[run.env_id],
+                  trust_code=trust_code)
+    return folder, agent, run
 
 
 class CheckpointClock:

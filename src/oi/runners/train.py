@@ -79,7 +79,7 @@ def train(
 
 def resume(
     path: str | Path, *, expected_agent: str | None = None, backend: Backend | None = None,
-    **kwargs: Any,
+    trust_code: bool = False, **kwargs: Any,
 ) -> tuple[RunFolder, dict[str, Any]]:
     """Continue a run from its last checkpoint (what was done after it is lost and redone).
 
@@ -90,11 +90,14 @@ def resume(
         path: The run folder.
         expected_agent: If given, the agent the run must hold.
         backend: As for :func:`train`.
+        trust_code: Allow the folder's config.json to name modules to import (its own options
+            factory or environment module; :mod:`oi.runners.trust`).
 
     Raises:
         CheckpointError: no run or checkpoint there, or one of another agent.
+        UntrustedCodeError: the folder names a module to import and ``trust_code`` is false.
     """
-    folder, agent, run = open_run_folder(path)
+    folder, agent, run = open_run_folder(path, trust_code=trust_code)
     if expected_agent is not None and agent.agent != expected_agent:
         raise CheckpointError(f"run {str(path)!r} trains agent {agent.agent!r}; expected {expected_agent!r}")
     state = load_checkpoint(folder.checkpoint, expected_agent=agent.agent)

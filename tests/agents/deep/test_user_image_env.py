@@ -10,6 +10,7 @@ import pytest
 
 from oi.agents.deep.config import RunConfig, agent_config
 from oi.agents.deep.network import build_network
+from oi.errors import UntrustedCodeError
 from oi.experiments.evaluate import load_policy, policy_episode
 from oi.runners.train import train
 from user_image_env import register
@@ -31,7 +32,9 @@ def test_the_deep_agent_learns_over_a_users_options_on_a_users_image_env(run, tm
     before = [policy_episode(untrained, agent, run, 100 + k, greedy=False)["steps"] for k in range(10)]
     folder, counters = train(agent, run, tmp_path, show_progress=False, tensorboard=False)
     assert counters["frames"] >= 6000
-    model, _, _ = load_policy(folder.path)
+    with pytest.raises(UntrustedCodeError, match="would import module 'user_image_env'"):
+        load_policy(folder.path)  # the folder names the user's module: imported only when allowed
+    model, _, _ = load_policy(folder.path, trust_code=True)
     sampled = [policy_episode(model, agent, run, 100 + k, greedy=False) for k in range(10)]
     greedy = [policy_episode(model, agent, run, 100 + k, greedy=True) for k in range(10)]
     # Untrained it detours to the corner and waits; trained it walks door -> goal (measured
