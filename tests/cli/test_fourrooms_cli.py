@@ -206,6 +206,72 @@ def test_workers_die_quietly_when_the_parent_is_killed(tmp_path):
                 os.kill(w, signal.SIGKILL)
 
 
+_STALL_THIRD_WRITE = """
+import os, sys, time
+flag, calls, real = sys.argv[1], [], os.fsync
+def stall(fd):  # the third result file (curves.csv) stalls mid-write, its temporary on disk
+    calls.append(fd)
+    if len(calls) == 3:
+        open(flag, "w").close()
+        time.sleep(120)
+    real(fd)
+os.fsync = stall
+from oi.cli.main import main
+sys.exit(main(sys.argv[2:]))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_kill_mid_write_leaves_an_incomplete_folder_and_a_rerun_a_complete_one(tmp_path):
+    from oi.utils.atomic import TEMPORARY
+
+    out, flag = tmp_path / "out", tmp_path / "stalled"
+    args = ["reproduce", "fourrooms", "--methods", "oi", "--runs", "1", "--episodes", "5", "--jobs", "1",
+            "--quiet", "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-c", _STALL_THIRD_WRITE, str(flag), *args],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not flag.exists() and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        assert flag.exists(), proc.stderr.read() if proc.poll() is not None else "no stall"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    stale = [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+    assert len(stale) == 1 and TEMPORARY.match(stale[0])["pid"] == str(proc.pid), stale
+    assert TEMPORARY.match(stale[0])["name"] == "curves.csv"
+    assert (out / "table1.json").is_file() and not (out / "fig3.png").exists()
+    done = _oi("verify", str(out))
+    assert done.returncode == 2 and done.stdout == ""
+    (line,) = done.stderr.strip().splitlines()
+    assert line == (f"oi: error: results folder {str(out)!r} is incomplete: it has no complete.json "
+                    "(the command that writes it was interrupted or failed, or is still running); run "
+                    "the command again")
+    assert main(args) == 0
+    assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]  # the stale one is gone
+    manifest = json.loads((out / "complete.json").read_text())
+    assert manifest["command"] == "oi reproduce fourrooms" and manifest["arguments"]["runs"] == 1
+    assert {"table1.json", "table1.txt", "curves.csv", "fig3.png"} <= set(manifest["files"])
+    done = _oi("verify", str(out))
+    assert done.returncode == 0 and "is complete: " in done.stdout, done.stderr
+
+
+def test_every_reproduce_command_writes_its_manifest():
+    from oi.cli.main import build_parser
+
+    parser = build_parser()
+    top = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    reproduce = next(a for a in top.choices["reproduce"]._actions
+                     if isinstance(a, argparse._SubParsersAction))
+    assert len(reproduce.choices) >= 7
+    for name, sub in reproduce.choices.items():
+        assert sub.get_default("out"), name
+        assert sub.get_default("func").__qualname__.startswith("_completing."), name
+
+
 def _unwritable(folder):
     """Whether not even this process (root included) can create a file in ``folder``."""
     try:

@@ -67,3 +67,64 @@ def test_the_command_line_names_the_target(tmp_path, monkeypatch, capsys):
                  "--episodes", "2", "--jobs", "1", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert f"cannot use {str(out)!r}: Permission denied" in err and ".tmp" not in err
+
+
+def _dead_pid():
+    import subprocess
+    import sys
+
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    return child.pid  # reaped: no process has this number now (short of a wrap-around)
+
+
+def test_temporaries_name_their_process_and_a_killed_writers_are_removed_by_the_next_write(tmp_path):
+    import oi.utils.atomic as atomic
+
+    seen = []
+    real = atomic.tempfile.mkstemp
+
+    def spy(*args, **kwargs):
+        fd, name = real(*args, **kwargs)
+        seen.append(os.path.basename(name))
+        return fd, name
+
+    atomic.tempfile.mkstemp, before = spy, atomic.tempfile.mkstemp
+    try:
+        write_json(tmp_path / "table1.json", {"a": 1})
+    finally:
+        atomic.tempfile.mkstemp = before
+    assert atomic.TEMPORARY.match(seen[0])["pid"] == str(os.getpid())
+    assert atomic.TEMPORARY.match(seen[0])["name"] == "table1.json"
+
+    dead = tmp_path / f".table1.json.oi-{_dead_pid()}-abcd1234.tmp"
+    mine = tmp_path / f".table1.json.oi-{os.getpid()}-abcd1234.tmp"  # this process: in progress
+    parent = tmp_path / f".table1.json.oi-{os.getppid()}-abcd1234.tmp"  # a live writer
+    reused = tmp_path / f".table1.json.oi-{os.getppid()}-efgh5678.tmp"  # written before it started
+    legacy_old = tmp_path / ".table1.json.k2j4h6g8.tmp"  # an older oi's, from before this process
+    legacy_new = tmp_path / ".table1.json.z9y8x7w6.tmp"  # possibly being written now
+    other = tmp_path / f".fig3.png.oi-{_dead_pid()}-abcd1234.tmp"  # another file's: not this write's
+    strangers = [tmp_path / ".notes.tmp", tmp_path / "table1.json.tmp", tmp_path / ".table1.json.x.tmp"]
+    for p in (dead, mine, parent, reused, legacy_old, legacy_new, other, *strangers):
+        p.write_text("half")
+    for p in (reused, legacy_old):
+        os.utime(p, (0, 0))
+    write_json(tmp_path / "table1.json", {"a": 2})
+    left = {p.name for p in tmp_path.iterdir()}
+    assert dead.name not in left and reused.name not in left and legacy_old.name not in left
+    assert {mine.name, parent.name, legacy_new.name, other.name, *(s.name for s in strangers)} <= left
+    # a folder's stale temporaries of every name (what a reproduce command does when it starts)
+    removed = atomic.clean_stale_temporaries(tmp_path)
+    assert [p.name for p in removed] == [other.name]
+
+
+def test_process_start_time_is_that_of_the_process():
+    import time
+
+    from oi.utils.atomic import process_start_time
+
+    started = process_start_time(os.getpid())
+    if started is None:
+        pytest.skip("no /proc here")
+    assert time.time() - 3600 < started <= time.time() + 2
+    assert process_start_time(_dead_pid()) is None

@@ -23,7 +23,7 @@ from oi.errors import OIError
 
 #: Modules that add commands; each defines ``register(groups: dict[str, argparse._SubParsersAction])``.
 COMMAND_MODULES = ("oi.cli.fourrooms", "oi.cli.exploration", "oi.cli.deep", "oi.cli.agents",
-                   "oi.cli.explorer", "oi.cli.sweep")
+                   "oi.cli.explorer", "oi.cli.sweep", "oi.cli.results")
 
 #: Verbs under which concerns add named sub-commands.
 GROUPS = {
@@ -79,6 +79,9 @@ def build_parser() -> argparse.ArgumentParser:
         groups[verb] = inner
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(groups)
+    from oi.cli.results import complete_reproduce_commands
+
+    complete_reproduce_commands(groups)  # every reproduce command says when its --out is complete
     return parser
 
 

@@ -9,11 +9,16 @@ from __future__ import annotations
 
 import csv
 import io
+import struct
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from oi.runners.envs import EpisodeRecord
-from oi.utils.atomic import write_text
+from oi.utils.atomic import atomic_open, write_text
+
+#: TensorBoard's event files in a run folder.
+EVENT_FILES = "events.out.tfevents.*"
 
 EPISODE_COLUMNS = (
     "frames",
@@ -42,6 +47,62 @@ def _truncate_csv(path: Path, columns: tuple[str, ...], max_frames: int) -> None
     write_text(path, buffer.getvalue())
 
 
+def _event_records(data: bytes) -> Iterator[tuple[bytes, int]]:
+    """``(raw record, step)`` of each whole record of a TensorBoard event file (TFRecord framing:
+    length, its CRC, the ``Event`` proto, its CRC); a record torn by a kill ends the file."""
+    from tensorboard.compat.proto.event_pb2 import Event
+
+    offset = 0
+    while offset + 12 <= len(data):
+        (length,) = struct.unpack_from("<Q", data, offset)
+        end = offset + 12 + length + 4
+        if end > len(data):
+            return
+        try:
+            event = Event.FromString(data[offset + 12:offset + 12 + length])
+        except Exception:  # protobuf's DecodeError: a damaged record ends the readable part
+            return
+        yield data[offset:end], int(event.step)
+        offset = end
+
+
+def _truncate_events(folder: Path, max_frames: int) -> None:
+    """Drop, from every TensorBoard event file of ``folder``, the events of steps after
+    ``max_frames`` (and a torn last record), rewriting each file atomically under its own name:
+    every reader then sees what the truncated CSV files hold, not only TensorBoard's own purge."""
+    paths = sorted(folder.glob(EVENT_FILES))
+    if not paths:
+        return
+    try:
+        import tensorboard.compat.proto.event_pb2  # noqa: F401
+    except ImportError:  # pragma: no cover - the files were written with it
+        return
+    for path in paths:
+        data = path.read_bytes()
+        kept = [raw for raw, step in _event_records(data) if step <= max_frames]
+        text = b"".join(kept)
+        if len(text) != len(data):
+            with atomic_open(path, "wb") as handle:
+                handle.write(text)
+
+
+def read_events(folder: str | Path) -> list[tuple[str, int, float]]:
+    """``(tag, step, value)`` of every scalar in a run folder's event files, in file order (as a
+    plain reader sees them, without TensorBoard's purge of restarted runs)."""
+    from tensorboard.compat.proto.event_pb2 import Event
+
+    found = []
+    for path in sorted(Path(folder).glob(EVENT_FILES)):
+        for raw, step in _event_records(path.read_bytes()):
+            event = Event.FromString(raw[12:-4])
+            for value in event.summary.value:
+                if value.HasField("simple_value"):
+                    found.append((value.tag, step, float(value.simple_value)))
+                elif value.HasField("tensor") and value.tensor.float_val:
+                    found.append((value.tag, step, float(value.tensor.float_val[0])))
+    return found
+
+
 def read_episodes(path: str | Path) -> list[dict[str, float]]:
     """The rows of an ``episodes.csv`` as numbers."""
     with Path(path).open(newline="") as handle:
@@ -53,8 +114,9 @@ class RunLogger:
 
     Args:
         folder: The run folder.
-        resume_frames: When resuming, the checkpoint's frame count: rows logged after it are
-            dropped from the CSV files and purged from TensorBoard.
+        resume_frames: When resuming, the checkpoint's frame count: rows and events logged
+            after it are dropped from the CSV and TensorBoard files (and TensorBoard is told to
+            purge them too, ``purge_step``), so the resumed run's logs continue without overlap.
         tensorboard: Also write TensorBoard event files.
     """
 
@@ -64,6 +126,7 @@ class RunLogger:
         if resume_frames is not None:
             _truncate_csv(episodes, EPISODE_COLUMNS, resume_frames)
             _truncate_csv(scalars, SCALAR_COLUMNS, resume_frames)
+            _truncate_events(folder, resume_frames)
         self._episodes = self._open(episodes, EPISODE_COLUMNS)
         self._scalars = self._open(scalars, SCALAR_COLUMNS)
         self._writer: Any = None
@@ -71,7 +134,7 @@ class RunLogger:
             from torch.utils.tensorboard import SummaryWriter
 
             self._writer = SummaryWriter(
-                log_dir=str(folder), purge_step=resume_frames if resume_frames else None
+                log_dir=str(folder), purge_step=resume_frames + 1 if resume_frames is not None else None
             )
 
     @staticmethod
