@@ -94,7 +94,8 @@ def held_until_released(point: dict[str, Any]) -> dict[str, Any]:
     return {"per_seed": [float(point["x"])]}
 
 
-def run_grid_driver(address: str, points: list[dict[str, Any]], storage: str, name: str) -> None:
+def run_grid_driver(address: str, points: list[dict[str, Any]], storage: str, name: str,
+                    max_concurrent_trials: int = 1) -> None:
     """A driver process of its own: join the cluster, run the grid (see ``held_until_released``)."""
     import logging
     import sys
@@ -106,7 +107,8 @@ def run_grid_driver(address: str, points: list[dict[str, Any]], storage: str, na
     ray.init(address=address, _node_ip_address="127.0.0.1", logging_level=logging.WARNING)
     ray.cloudpickle.register_pickle_by_value(sys.modules[__name__])
     try:
-        run_grid(held_until_released, points, storage=Path(storage), name=name, max_concurrent_trials=1)
+        run_grid(held_until_released, points, storage=Path(storage), name=name,
+                 max_concurrent_trials=max_concurrent_trials)
     except SweepError as err:
         print(err, file=sys.stderr)
         sys.exit(2)

@@ -259,7 +259,7 @@ def test_a_kill_mid_write_leaves_an_incomplete_folder_and_a_rerun_a_complete_one
     assert done.returncode == 0 and "is complete: " in done.stdout, done.stderr
 
 
-def test_every_reproduce_command_writes_its_manifest():
+def test_every_reproduce_command_takes_backend_and_address_and_writes_its_manifest():
     from oi.cli.main import build_parser
 
     parser = build_parser()
@@ -270,6 +270,10 @@ def test_every_reproduce_command_writes_its_manifest():
     for name, sub in reproduce.choices.items():
         assert sub.get_default("out"), name
         assert sub.get_default("func").__qualname__.startswith("_completing."), name
+        flags = {flag for action in sub._actions for flag in action.option_strings}
+        assert {"--backend", "--address", "--out"} <= flags, (name, sorted(flags))
+        args = sub.parse_args(["--backend", "ray", "--address", "127.0.0.1:6379"])
+        assert (args.backend, args.address) == ("ray", "127.0.0.1:6379"), name
 
 
 def _unwritable(folder):

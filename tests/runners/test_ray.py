@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 import ray
 from ray.cluster_utils import Cluster
+from ray.util import placement_group_table
 
 import ray_helpers
 from deep_helpers import small_run
@@ -35,17 +36,25 @@ from oi.runners.ray_tune import run_grid
 from oi.runners.train import train
 
 TESTS = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "PYTHONPATH": str(TESTS)}
+ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
+       "PYTHONPATH": os.pathsep.join(p for p in (str(TESTS), os.environ.get("PYTHONPATH")) if p)}
+
+
+def documented_recipe() -> str:
+    """The one-machine cluster of docs/ray.md, up to where it waits for Enter."""
+    text = (TESTS.parent / "docs" / "ray.md").read_text()
+    block = text.split("<!-- local-cluster -->", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    return block.split("input(", 1)[0]
 
 
 @pytest.fixture(scope="module")
 def cluster() -> Iterator[Cluster]:
     """A head and two worker nodes, one CPU each (the machine has two cores), every one on
-    127.0.0.1; this process is a driver connected to it."""
-    node = {"num_cpus": 1, "node_ip_address": LOOPBACK}
-    local = Cluster(initialize_head=True, head_node_args={**node, "include_dashboard": False})
-    for _ in range(2):
-        local.add_node(**node)
+    127.0.0.1, started by the recipe of docs/ray.md; this process is a driver connected to it."""
+    scope: dict[str, Any] = {}
+    exec(documented_recipe(), scope)  # the recipe users follow, so it is tested with this Ray
+    local = scope["cluster"]
+    assert isinstance(local, Cluster) and len(local.list_all_nodes()) == 3
     ray.init(address=local.address, _node_ip_address=LOOPBACK, logging_level=logging.WARNING)
     try:
         yield local
@@ -204,9 +213,12 @@ def _episodes(run: Path) -> list[dict[str, float]]:
 
 
 def test_ray_a3c_survives_a_killed_worker(cluster: Cluster, tmp_path: Path) -> None:
+    """Four A3C workers on three 1-CPU nodes (an equal share of the CPUs, 0.74 each, fits once
+    per node: the fourth was never placed); a killed one is restarted; only oi's lines reach the
+    user's stdout (not Ray's multi-line "A worker died ...")."""
     out = tmp_path / "runs"
     argv = [sys.executable, "-m", "oi.cli.main", "train", "exploration", "--backend", "ray",
-            "--address", cluster.address, "--mode", "async", "--agent", "ac", "--workers", "3",
+            "--address", cluster.address, "--mode", "async", "--agent", "ac", "--workers", "4",
             "--episodes-per-worker", "4", "--map", "small", "--max-episode-steps", "30",
             "--no-progress", "--out", str(out)]
     process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
@@ -216,21 +228,24 @@ def test_ray_a3c_survives_a_killed_worker(cluster: Cluster, tmp_path: Path) -> N
         _wait_for(lambda: len(_episodes(run)) >= 3)
         before = _workers(run)
         os.kill(before[1]["pid"], signal.SIGKILL)
-        _, err = process.communicate(timeout=180)
+        stdout, err = process.communicate(timeout=180)
     finally:
         if process.poll() is None:
             process.kill()
     assert process.returncode == 0, err[-3000:]
+    lines = stdout.strip().splitlines()
+    assert len(lines) == 2 and lines[0].startswith("preparing ac") and lines[1].startswith("run "), stdout
+    assert json.loads((run / "workers.json").read_text())["cpus_per_actor"] == 0.49
     (line,) = [x for x in err.splitlines() if "was lost" in x]
     seed = restart_seeds(0, 1, 1, 1)[0]
     assert line.startswith("oi: Ray worker 1 was lost") and f"with seed {seed} (restart 1 of" in line
     after = _workers(run)
     assert after[1]["restarts"] == 1 and after[1]["seeds"] == [seed] and after[1]["pid"] != before[1]["pid"]
-    assert [w["restarts"] for w in after] == [0, 1, 0]
+    assert [w["restarts"] for w in after] == [0, 1, 0, 0]
     restarts = (run / "restarts.csv").read_text().splitlines()
     assert len(restarts) == 2 and restarts[1].split(",")[1:4] == ["1", "1", str(seed)]
     rows = _episodes(run)
-    for w in range(3):
+    for w in range(4):
         numbers = [int(r["episode"]) for r in rows if int(r["worker"]) == w]
         assert numbers == sorted(set(numbers)) and numbers[-1] >= 4, (w, numbers)
     assert min(load_checkpoint(run, expected_agent="ac")["counters"]["episodes"]) >= 4
@@ -275,3 +290,56 @@ def test_ray_a2c_averages_the_workers_gradients(cluster: Cluster, tmp_path: Path
     assert {int(r["worker"]) for r in _episodes(folder.path)} == {0, 1, 2, 3}
     state = load_checkpoint(folder.checkpoint, expected_agent="oi")
     assert state["counters"]["updates"] == 20
+
+
+def test_rollout_workers_that_cannot_be_placed_are_refused_in_one_line(
+        cluster: Cluster, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import oi.runners.ray_train as ray_train
+    from oi.errors import ConfigError
+
+    nodes = r"cannot be placed on this cluster's live nodes \(CPUs \[1\.0, 1\.0, 1\.0\]\)"
+    with pytest.raises(ConfigError, match=nodes):
+        ray_train.actor_cpus([1.0, 1.0, 1.0], 400)
+    start = time.monotonic()  # what no node can hold is refused after the timeout, not waited for
+    with pytest.raises(ConfigError, match=r"Ray could not place the 2 rollout workers \(2 CPU each\)"):
+        ray_train.reserve_workers(ray, 2, 2.0, timeout=1.0)
+    assert time.monotonic() - start < 30
+    monkeypatch.setattr(ray_train, "actor_cpus", lambda cpus, actors: 2.0)  # more than any node has
+    monkeypatch.setattr(ray_train, "PLACEMENT_TIMEOUT_S", 1.0)
+    with pytest.raises(ConfigError) as info:  # and a run asking for it stops, in one line
+        train(agent_config("ac"), small_run(mode="async", workers=2, total_frames=50), tmp_path,
+              show_progress=False, tensorboard=False, backend=Backend("ray", cluster.address))
+    assert str(info.value).startswith("Ray could not place the 2 rollout workers (2 CPU each) within 1 s")
+    assert "\n" not in str(info.value)
+    assert all(g["state"] == "REMOVED" for g in placement_group_table().values())  # nothing held
+
+
+def test_schedule_on_ray_is_byte_for_byte_the_local_one(cluster: Cluster, tmp_path: Path) -> None:
+    args = ["reproduce", "schedule", "--runs", "2", "--episodes", "20", "--after", "4", "--ramp", "4"]
+    assert main([*args, "--out", str(tmp_path / "local")]) == 0
+    assert main([*args, "--out", str(tmp_path / "ray"), "--backend", "ray",
+                 "--address", cluster.address]) == 0
+    local, remote = (tmp_path / "local" / "schedule.json"), (tmp_path / "ray" / "schedule.json")
+    assert local.read_bytes() == remote.read_bytes()
+    assert json.loads((tmp_path / "ray" / "complete.json").read_text())["arguments"]["backend"] == "ray"
+
+
+def test_ctrl_c_of_a_sweep_with_trials_pending_is_one_line(cluster: Cluster, tmp_path: Path) -> None:
+    """Ctrl-C while three trials run (one per CPU) and two wait for a CPU: a waiting trial has no
+    result and no config (Tune's ``KeyError: 'index'`` before); the sweep says how far it got."""
+    points = [{"x": x, "hold": x, "marks": str(tmp_path), "release": str(tmp_path / "never")}
+              for x in range(5)]
+    code = ("import json, sys, ray_helpers\n"
+            "ray_helpers.run_grid_driver(sys.argv[1], json.loads(sys.argv[2]), sys.argv[3], 'pending', 0)\n")
+    argv = [sys.executable, "-c", code, cluster.address, json.dumps(points), str(tmp_path / "tune")]
+    process = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=ENV)
+    try:
+        _wait_for(lambda: len(list(tmp_path.glob("x*-1"))) >= 3)  # every CPU holds a trial
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=90)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 2, err[-3000:]
+    assert "Traceback" not in err and "KeyError" not in err
+    assert "the sweep stopped with 0 of 5 trials done; start it again to resume" in err

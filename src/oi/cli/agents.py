@@ -8,6 +8,7 @@ import argparse
 import sys
 from typing import Any
 
+from oi.cli.backend import add_backend_arguments
 from oi.cli.common import check_output_dir, non_negative_int, positive_int
 from oi.utils.cores import default_jobs
 
@@ -35,6 +36,7 @@ def _deployment_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--jobs", type=positive_int, default=None, help="worker processes (all cores)")
     p.add_argument("--out", default="results/deployment", help="output folder (results/deployment)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_backend_arguments(p)
     p.set_defaults(func=_deployment)
 
 
@@ -85,6 +87,7 @@ def _schedule_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--ramp", type=non_negative_int, default=100, help="episodes of phase-in (100)")
     p.add_argument("--seed", type=non_negative_int, default=0, help="master seed (0)")
     p.add_argument("--out", default="results/schedule", help="output folder (results/schedule)")
+    add_backend_arguments(p)
     p.set_defaults(func=_schedule)
 
 

@@ -8,6 +8,7 @@ import dataclasses
 import os
 import sys
 
+from oi.cli.backend import add_backend_arguments
 from oi.cli.common import check_output_dir, non_negative_int, positive_int
 
 
@@ -40,6 +41,7 @@ def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--seed", type=non_negative_int, default=0, help="master seed of training (0)")
     p.add_argument("--out", default="results/explorer", help="output folder (results/explorer)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_backend_arguments(p)
     p.set_defaults(func=_reproduce)
 
 
@@ -85,6 +87,7 @@ def _observations_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--seed", type=non_negative_int, default=0, help="first training seed (0)")
     p.add_argument("--out", default="results/observations", help="output folder (results/observations)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    add_backend_arguments(p)
     p.set_defaults(func=_observations)
 
 

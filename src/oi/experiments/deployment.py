@@ -19,6 +19,8 @@ import numpy as np
 from oi.agents.config import OptionInterruptionConfig, preset
 from oi.agents.tabular import OptionInterruptionAgent
 from oi.experiments.gym_tasks import task
+from oi.experiments.runs import spread
+from oi.runners.ray_cluster import Backend
 from oi.runners.sequential import evaluate, train
 
 #: The greedy modes measured (``OptionInterruptionConfig.greedy_termination``).
@@ -87,10 +89,11 @@ def _one(task_seed: tuple[str, int, dict[str, Any], int]) -> dict[str, Any]:
 
 
 def reproduce_deployment(tasks: Sequence[str], seeds: Sequence[int], config: OptionInterruptionConfig,
-                         eval_episodes: int = 100, jobs: int = 1, progress: bool = True
-                         ) -> list[dict[str, Any]]:
-    """:func:`deployment_runs` for every task and seed, spread over ``jobs`` processes."""
-    import multiprocessing as mp
+                         eval_episodes: int = 100, jobs: int = 1, progress: bool = True,
+                         backend: Backend | None = None) -> list[dict[str, Any]]:
+    """:func:`deployment_runs` for every task and seed, spread over ``jobs`` processes or one Ray
+    task each (:func:`oi.experiments.runs.spread`; None: the current backend); rows in the order
+    (task, seed), the same on every backend."""
     import sys
 
     from tqdm import tqdm
@@ -98,20 +101,14 @@ def reproduce_deployment(tasks: Sequence[str], seeds: Sequence[int], config: Opt
     fields = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
     work = [(name, int(seed), fields, eval_episodes) for name in tasks for seed in seeds]
     bar = tqdm(total=len(work), desc="task x seed", unit="run", disable=not progress, file=sys.stderr)
-    rows: list[dict[str, Any]] = []
+    rows: list[dict[str, Any] | None] = [None] * len(work)
     try:
-        if jobs <= 1:
-            for row in map(_one, work):
-                rows.append(row)
-                bar.update(1)
-        else:
-            with mp.get_context("fork").Pool(jobs) as pool:
-                for row in pool.imap(_one, work):
-                    rows.append(row)
-                    bar.update(1)
+        for index, row in spread(_one, work, jobs=jobs, backend=backend):
+            rows[index] = row
+            bar.update(1)
     finally:
         bar.close()
-    return rows
+    return [row for row in rows if row is not None]
 
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:

@@ -13,8 +13,9 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -80,7 +81,9 @@ def _worker_problem(spec: tuple[str, int, tuple[tuple[str, Any], ...]]) -> Probl
     return _PROBLEM
 
 
-def _one_run(task: tuple[Any, ...]) -> tuple[str, int, np.ndarray, dict[str, np.ndarray]]:
+def one_run(task: tuple[Any, ...]) -> tuple[str, int, np.ndarray, dict[str, np.ndarray]]:
+    """One compiled run: ``task`` is ``(problem spec, label, config, run index, episodes, seed)``;
+    returns ``(label, run index, stats[episodes, 3], learned arrays)``."""
     spec, method, config, run, n_episodes, seed = task
     problem = _worker_problem(spec)
     stats, arrays = train_fast(config, problem.world, problem.n_states, problem.tables,
@@ -152,21 +155,46 @@ def run_methods(problem: Problem, configs: dict[str, AgentConfig], runs: int, ep
     bar = tqdm(total=len(tasks), desc="runs", unit="run", disable=not progress, file=sys.stderr,
                dynamic_ncols=True)
     try:
-        if backend.is_ray:
-            with ray_session(backend):
-                _collect((output for _, output in map_tasks(_one_run, tasks)), results, keep_arrays,
-                         runs, bar)
-        elif jobs <= 1:
-            outputs = map(_one_run, tasks)
-            _collect(outputs, results, keep_arrays, runs, bar)
-        else:
-            context = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-            with context.Pool(jobs, initializer=init_worker, initargs=(os.getpid(),)) as pool:
-                _collect(pool.imap_unordered(_one_run, tasks, chunksize=max(1, runs // (4 * jobs))),
-                         results, keep_arrays, runs, bar)
+        outputs = (output for _, output in spread(one_run, tasks, jobs=jobs, backend=backend,
+                                                   chunksize=max(1, runs // (4 * jobs))))
+        _collect(outputs, results, keep_arrays, runs, bar)
     finally:
         bar.close()
     return results
+
+
+def _indexed(fn: Callable[[Any], Any], pair: tuple[int, Any]) -> tuple[int, Any]:
+    index, item = pair
+    return index, fn(item)
+
+
+def spread(fn: Callable[[Any], Any], items: Sequence[Any], *, jobs: int = 1,
+           backend: Backend | None = None, chunksize: int = 1) -> Iterator[tuple[int, Any]]:
+    """``fn(item)`` for every item: in this process (``jobs`` 1), over ``jobs`` local worker
+    processes, or as one Ray task per item (retried if its worker is lost); yields
+    ``(index, result)`` as each finishes (in order only in this process). What every independent
+    run of the experiments goes through, so that they all take ``--backend``.
+
+    Args:
+        fn: A module-level function of one item (every seed in the item): it gives the same
+            result wherever it runs.
+        items: The work.
+        jobs: Local worker processes (not read by Ray).
+        backend: Where (None: :func:`oi.runners.ray_cluster.current_backend`).
+        chunksize: Items per hand-out to a local worker.
+    """
+    backend = current_backend() if backend is None else backend
+    if backend.is_ray:
+        with ray_session(backend):
+            yield from map_tasks(fn, items)
+    elif jobs <= 1 or len(items) <= 1:
+        for index, item in enumerate(items):
+            yield index, fn(item)
+    else:
+        context = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        with context.Pool(min(jobs, len(items)), initializer=init_worker,
+                          initargs=(os.getpid(),)) as pool:
+            yield from pool.imap_unordered(partial(_indexed, fn), enumerate(items), chunksize=chunksize)
 
 
 def _collect(outputs: Any, results: dict[str, MethodResult], keep: Sequence[str], runs: int,

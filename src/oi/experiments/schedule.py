@@ -20,9 +20,9 @@ import numpy as np
 from oi.agents.config import OptionInterruptionConfig, preset
 from oi.experiments.plots import save_curves_figure
 from oi.experiments.problems import make_problem
-from oi.experiments.runs import run_seed
+from oi.experiments.runs import one_run, run_seed, spread
 from oi.experiments.stats import bootstrap_indices, mean_estimate
-from oi.runners.compiled import train_fast
+from oi.runners.ray_cluster import Backend
 from oi.utils.atomic import write_json
 
 #: Windows of episodes reported (start, end).
@@ -42,17 +42,23 @@ def schedule_variants(after: int = 100, ramp: int = 100) -> dict[str, OptionInte
 
 
 def reproduce_schedule(out: str | Path, runs: int = 100, episodes: int = 600, seed: int = 0,
-                       after: int = 100, ramp: int = 100) -> dict[str, Any]:
-    """Train every variant ``runs`` times and write ``schedule.json`` and ``schedule.png``."""
+                       after: int = 100, ramp: int = 100, *, jobs: int = 1,
+                       backend: Backend | None = None) -> dict[str, Any]:
+    """Train every variant ``runs`` times and write ``schedule.json`` and ``schedule.png``.
+
+    Run ``r`` of every variant has seed ``run_seed(seed, "oi", r)``; the runs go through
+    :func:`oi.experiments.runs.spread` (``jobs`` local processes, or one Ray task each on the
+    ``ray`` backend; None: the current backend), with the same results everywhere.
+    """
     out = Path(out)
     problem = make_problem("oi/FourRoomsBlocked-v0", 1000)
-    curves: dict[str, np.ndarray] = {}
-    for name, config in schedule_variants(after, ramp).items():
-        curves[name] = np.array([
-            train_fast(config, problem.world, problem.n_states, problem.tables, episodes, 1000,
-                       run_seed(seed, "oi", r))[0][:, 0]
-            for r in range(runs)
-        ])
+    variants = schedule_variants(after, ramp)
+    spec = (problem.env_id, problem.max_steps, tuple(sorted(problem.env_kwargs.items())))
+    tasks = [(spec, name, config, r, episodes, run_seed(seed, "oi", r))
+             for name, config in variants.items() for r in range(runs)]
+    curves = {name: np.zeros((runs, episodes), dtype=np.int64) for name in variants}
+    for _, (name, r, stats, _) in spread(one_run, tasks, jobs=jobs, backend=backend):
+        curves[name][r] = stats[:, 0]
     indices = bootstrap_indices(runs, 1000, np.random.default_rng([seed, 7]))
     table: dict[str, dict[str, Any]] = {}
     for name, lengths in curves.items():

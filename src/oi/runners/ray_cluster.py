@@ -10,7 +10,9 @@ dashboard), so a ``--backend ray`` without ``--address`` never listens on the ma
 address; it runs its workers at nice 0 like the local runners' processes (Ray's default, 15,
 starves them on a busy machine). ``--address HOST:PORT`` joins a running cluster
 (``ray start --head``); the port is probed with a plain TCP connection first, because
-``ray.init`` itself waits for minutes on an address where nothing answers.
+``ray.init`` itself waits for minutes on an address where nothing answers. Ray's workers' output
+is not forwarded to the command's terminal (``log_to_driver=False``): it is in Ray's session
+logs, and the command reports what matters (a lost worker, a failed task) in one line.
 """
 
 from __future__ import annotations
@@ -178,6 +180,45 @@ def check_reachable(address: str, timeout: float = PROBE_TIMEOUT_S) -> None:
                           "--address / RAY_ADDRESS") from None
 
 
+#: Where the raylet's messages to a driver go instead of its stdout.
+RAYLET_LOGGER = "oi.ray.raylet"
+
+
+def quiet_raylet_messages() -> bool:
+    """Keep the raylet's messages to this driver ("A worker died or was killed while executing a
+    task ...", many lines) off its stdout: they go to the :data:`RAYLET_LOGGER` logger at INFO
+    (silent unless the caller configures logging; the raylet's own log has them too).
+
+    Ray's driver prints them from a thread of its own (``listen_error_messages``) straight to
+    ``sys.stdout``, whatever ``log_to_driver`` says; its printing function is replaced for
+    those messages only (every other message is printed as before). Where this Ray has no such
+    function (another version), nothing changes.
+
+    Returns:
+        Whether the messages are kept off stdout.
+    """
+    try:
+        from ray._private import worker as ray_worker
+    except ImportError:  # pragma: no cover - a Ray without that module
+        return False
+    original = getattr(ray_worker, "print_to_stdstream", None)
+    if original is None:
+        return False
+    if getattr(original, "oi_quiet", False):
+        return True
+
+    def routed(data: dict[str, object], *args: object, **kwargs: object) -> None:
+        if data.get("pid") == "raylet" and not data.get("is_err"):
+            for line in data.get("lines") or ():  # type: ignore[attr-defined]
+                logging.getLogger(RAYLET_LOGGER).info("%s", line)
+            return
+        original(data, *args, **kwargs)
+
+    routed.oi_quiet = True  # type: ignore[attr-defined]
+    ray_worker.print_to_stdstream = routed
+    return True
+
+
 @contextlib.contextmanager
 def ray_session(backend: Backend) -> Iterator[ModuleType]:
     """Connect to the backend's cluster, or start a loopback-only instance, for the block.
@@ -190,10 +231,14 @@ def ray_session(backend: Backend) -> Iterator[ModuleType]:
         ConfigError: Ray is missing, or ``backend.address`` is unreachable.
     """
     ray = require_ray()
+    quiet_raylet_messages()
     if ray.is_initialized():
         yield ray
         return
-    kwargs: dict[str, object] = {"logging_level": logging.WARNING, "log_to_driver": True}
+    # Ray's workers' output (their prints, tracebacks of Tune's trial processes) would be printed
+    # on this process's stdout and stderr, among the command's results: it stays in Ray's session
+    # logs (/tmp/ray/session_latest/logs); what a user needs, the command says in one line.
+    kwargs: dict[str, object] = {"logging_level": logging.WARNING, "log_to_driver": False}
     if backend.address is not None:
         check_reachable(backend.address)
         host, _ = parse_address(backend.address)

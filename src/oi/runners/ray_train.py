@@ -26,9 +26,11 @@ a checkpoint. The learner writes the same checkpoints as the local runners (ever
 
 from __future__ import annotations
 
+import math
 import os
 import socket
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -59,6 +61,10 @@ from oi.utils.atomic import write_json
 WAIT_S = 0.5
 #: Seconds a lost worker may take to be restarted by Ray before the run stops.
 RESTART_TIMEOUT_S = 300.0
+#: Seconds Ray may take to reserve the CPUs of every rollout worker before the run is refused.
+PLACEMENT_TIMEOUT_S = 60.0
+#: The smallest share of a CPU a rollout worker is given.
+MIN_ACTOR_CPUS = 0.01
 
 
 def flat_parameters(model: nn.Module) -> np.ndarray:
@@ -142,11 +148,64 @@ class RolloutWorker:
         return grads.numpy(), parts, finished, frames, interruptions
 
 
-def _cpus_per_actor(ray: Any, actors: int) -> float:
-    """One CPU per actor where the cluster has them; else an equal share (oversubscribed, as the
-    local A3C runs 16 processes on 2 cores)."""
-    cpus = float(ray.cluster_resources().get("CPU", 1.0))
-    return 1.0 if cpus >= actors else max(0.01, round(cpus / actors, 2) - 0.01)
+def actor_cpus(node_cpus: Sequence[float], actors: int) -> float:
+    """CPUs to reserve for each of ``actors`` rollout workers so that all of them can be placed,
+    each on one node, on nodes of ``node_cpus`` CPUs: one each where the nodes have room for
+    that, else the largest share that fits (rounded down to 0.01, oversubscribed as the local
+    A3C runs 16 processes on 2 cores). Three 1-CPU nodes and 4 workers: 0.49 each (two fit on a
+    node), where an equal share of the total (0.74) fits once per node and leaves one unplaced.
+
+    Raises:
+        ConfigError: not even :data:`MIN_ACTOR_CPUS` each fits (one line, naming the nodes).
+    """
+    def room(share: float) -> int:
+        return sum(math.floor(c / share + 1e-9) for c in node_cpus if c > 0)
+
+    if room(1.0) >= actors:
+        return 1.0
+    candidates = sorted({c / k for c in node_cpus if c > 0 for k in range(1, actors + 1)}, reverse=True)
+    best = next((share for share in candidates if room(share) >= actors), 0.0)
+    share = math.floor(best * 100 - 1e-6) / 100
+    if share < MIN_ACTOR_CPUS or room(share) < actors:
+        raise ConfigError(
+            f"{actors} Ray rollout workers cannot be placed on this cluster's live nodes (CPUs "
+            f"{[round(c, 2) for c in node_cpus]}), even at {MIN_ACTOR_CPUS:g} CPU each; lower "
+            "--workers or add nodes")
+    return share
+
+
+def _node_cpus(ray: Any) -> list[float]:
+    """CPUs of each live node of the cluster."""
+    return [float(n["Resources"].get("CPU", 0.0)) for n in ray.nodes() if n.get("Alive")]
+
+
+def reserve_workers(ray: Any, actors: int, share: float, timeout: float | None = None) -> Any:
+    """A placement group of ``actors`` bundles of ``share`` CPUs, spread over the nodes, once Ray
+    has placed all of it: the rollout workers are created in its bundles, so a run either gets
+    every worker placed or learns at once that it cannot.
+
+    Args:
+        ray: The ``ray`` module, connected.
+        actors: Rollout workers.
+        share: CPUs of each (:func:`actor_cpus`).
+        timeout: Seconds to wait (None: :data:`PLACEMENT_TIMEOUT_S`).
+
+    Raises:
+        ConfigError: not placed within ``timeout`` seconds (other work holds the CPUs, or nodes
+            went away); the group is removed.
+    """
+    from ray.util.placement_group import placement_group, remove_placement_group
+
+    timeout = PLACEMENT_TIMEOUT_S if timeout is None else timeout
+    group = placement_group([{"CPU": share}] * actors, strategy="SPREAD")
+    ready, _ = ray.wait([group.ready()], timeout=timeout)
+    if not ready:
+        remove_placement_group(group)
+        raise ConfigError(
+            f"Ray could not place the {actors} rollout workers ({share:g} CPU each) within "
+            f"{timeout:g} s: the cluster's live nodes have CPUs {[round(c, 2) for c in _node_cpus(ray)]} "
+            "and other work may hold some; lower --workers, free the cluster or add nodes")
+    return group
 
 
 def train_ray(
@@ -206,15 +265,22 @@ def train_ray(
     cluster_cpus = int(ray.cluster_resources().get("CPU", 1))
     n_actors = (min(run.workers, actors or max(1, cluster_cpus))) if synchronous else run.workers
     groups = split_environments(run.workers, n_actors) if synchronous else [[i] for i in range(run.workers)]
-    remote_class = ray.remote(RolloutWorker).options(
-        num_cpus=_cpus_per_actor(ray, n_actors), max_restarts=max_restarts, max_task_retries=0)
+    share = actor_cpus(_node_cpus(ray), n_actors)  # before any actor: refused in one line
+    reservation = reserve_workers(ray, n_actors, share)
+    from ray.util.placement_group import remove_placement_group
+    from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
+
+    remote_class = ray.remote(RolloutWorker)
     seeds = env_seeds(run.seed, run.workers, frames)
-    workers = [remote_class.remote(agent.to_dict(), run.to_dict(), group) for group in groups]
+    workers = [remote_class.options(
+        num_cpus=share, max_restarts=max_restarts, max_task_retries=0,
+        scheduling_strategy=PlacementGroupSchedulingStrategy(reservation, placement_group_bundle_index=k),
+    ).remote(agent.to_dict(), run.to_dict(), group) for k, group in enumerate(groups)]
     placement: list[dict[str, Any]] = [{} for _ in groups]
     restart_count = [0] * n_actors
     where = {"backend": "ray", "address": backend.address if backend else None,
              "mode": "A2C, remote environment workers" if synchronous else "A3C",
-             "actors": n_actors, "ray_version": ray.__version__}
+             "actors": n_actors, "cpus_per_actor": share, "ray_version": ray.__version__}
 
     def write_placement() -> None:
         write_json(folder.path / "workers.json", {**where, "workers": [
@@ -224,13 +290,22 @@ def train_ray(
     def start(k: int, worker_seeds: list[int], episodes: list[int]) -> Any:
         return workers[k].start.remote(worker_seeds, [episodes[e] for e in groups[k]])
 
-    # Workers start (import torch, build environments) before the clock of frames/s starts.
-    starting = {k: start(k, [seeds[e] for e in groups[k]], episodes0) for k in range(n_actors)}
-    for k, ref in starting.items():
-        placement[k] = {**ray.get(ref), "seeds": [seeds[e] for e in groups[k]]}
-    write_placement()
-    logger = RunLogger(folder.path, resume_frames=frames if resume is not None else None,
-                       tensorboard=tensorboard)
+    def release() -> None:
+        for worker in workers:
+            ray.kill(worker, no_restart=True)
+        remove_placement_group(reservation)
+
+    try:
+        # Workers start (import torch, build environments) before the clock of frames/s starts.
+        starting = {k: start(k, [seeds[e] for e in groups[k]], episodes0) for k in range(n_actors)}
+        for k, ref in starting.items():
+            placement[k] = {**ray.get(ref), "seeds": [seeds[e] for e in groups[k]]}
+        write_placement()
+        logger = RunLogger(folder.path, resume_frames=frames if resume is not None else None,
+                           tensorboard=tensorboard)
+    except BaseException:
+        release()
+        raise
     progress = Progress(run, frames, episodes0, show=show_progress)
     restarts = RestartLog(folder, progress)
     document = config_document(agent, run)
@@ -362,8 +437,7 @@ def train_ray(
                         break
         checkpoint()
     finally:
-        for worker in workers:
-            ray.kill(worker, no_restart=True)
+        release()
         progress.close()
         logger.close()
     elapsed = time.perf_counter() - started

@@ -9,8 +9,10 @@ trial process: this module only owns where and how often it runs.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -27,6 +29,17 @@ class SweepError(OIError):
 TRIAL_DIR = "point_{index:05d}"
 #: Key under which a trial reports its result (as JSON text, so any plain structure fits).
 RESULT_KEY = "oi_result"
+
+
+def trial_index(result: Any) -> int | None:
+    """The grid point of a Tune ``Result``: its config's ``index``, else its folder's name
+    (:data:`TRIAL_DIR`); None for a trial that left neither (one still pending when Ctrl-C
+    stopped the grid has no config)."""
+    index = (result.config or {}).get("index")
+    if isinstance(index, int):
+        return index
+    match = re.fullmatch(r"point_(\d+)", Path(str(getattr(result, "path", "") or "")).name)
+    return int(match[1]) if match else None
 
 
 def finished_trials(experiment: Path) -> int:
@@ -102,10 +115,18 @@ def run_grid(trial: Callable[[dict[str, Any]], dict[str, Any]], points: list[dic
             ),
             run_config=run_config,
         )
-    grid = tuner.fit()
+    tune_logger = logging.getLogger("ray.tune")
+    level = tune_logger.level
+    tune_logger.setLevel(logging.ERROR)  # Tune's multi-line notes on Ctrl-C; the command says one
+    try:
+        grid = tuner.fit()
+    finally:
+        tune_logger.setLevel(level)
     results: list[dict[str, Any] | None] = [None] * len(points)
     for result in (grid[i] for i in range(len(grid))):
-        index = int((result.config or {})["index"])
+        index = trial_index(result)
+        if index is None or not 0 <= index < len(points):
+            continue  # a trial that never reported (pending or running when the grid stopped)
         if result.error is not None:
             last = (str(result.error).strip().splitlines() or [type(result.error).__name__])[-1]
             raise SweepError(f"trial {index} (setting {points[index]}) failed after {max_failures} "
