@@ -15,6 +15,11 @@ and sends them back. The learner owns the network and Adam, and applies the grad
   gradients (weighted by environments), so the update is the local A2C's over the same
   ``T x B`` segment, with the backward pass spread over the actors.
 
+Placement: each worker asks for one CPU where the nodes have room, else for the largest share
+that places them all, each on one node (:func:`actor_cpus`); Ray reserves every worker's share at
+once (a placement group, spread over the nodes) before any is created, and a reservation that is
+not placed within :data:`PLACEMENT_TIMEOUT_S` stops the run in one line instead of waiting.
+
 Failures: a worker whose process or node dies is restarted by Ray (``max_restarts``); the learner
 reseeds it from the master seed, its index and its restart count
 (:func:`oi.runners.async_.restart_seeds`), logs the restart (one line, ``restarts.csv``) and goes
