@@ -22,6 +22,8 @@ POLICIES = (
     "nearest-switch",
     "gain-minus-distance",
     "gain-per-distance",
+    "frontier-gain-clusters",
+    "frontier-gain-nodes",
 )
 
 #: The map names the help texts list (``oi.envs.exploration.world.map_names_help``).
@@ -72,6 +74,10 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
         "--eval-set", type=positive_int, default=None, metavar="N",
         help="write the first N evaluation houses as HouseExpo JSON files into the folder --out",
     )
+    generate.add_argument(
+        "--large-set", type=positive_int, default=None, metavar="N",
+        help="write the first N large houses (irregular, 10-24 rooms) as HouseExpo JSON files into --out",
+    )
     generate.set_defaults(func=_generate)
 
     bench = groups["bench"].add_parser(
@@ -105,6 +111,13 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
         "--lookahead-episodes", type=non_negative_int, default=10,
         help="episodes the lookahead planner runs on (the first ones; 10)",
     )
+    explorers.add_argument("--large-houses", type=non_negative_int, default=10,
+                           help="large houses (10+ rooms, 330-1,100 m2; 0: none) (10)")
+    explorers.add_argument("--large-starts", type=positive_int, default=1, help="starts per large house (1)")
+    explorers.add_argument("--large-lookahead-episodes", type=non_negative_int, default=1,
+                           help="large-house episodes the lookahead runs on (1; minutes each)")
+    explorers.add_argument("--maps", default=None, metavar="DIR",
+                           help="also run on this folder of map files (e.g. HouseExpo JSON), one start each")
     explorers.add_argument("--seed", type=non_negative_int, default=0, help="bootstrap seed (0)")
     explorers.add_argument("--json", action="store_true", help="print JSON")
     explorers.add_argument("--out", default=None, help="also write the report to this JSON file")
@@ -159,8 +172,12 @@ def _metres(text: str) -> float:
 def _generate(args: argparse.Namespace) -> int:
     from oi.errors import ConfigError
 
+    if args.eval_set is not None and args.large_set is not None:
+        raise ConfigError("give --eval-set or --large-set, not both")
     if args.eval_set is not None:
         return _write_eval_set(args)
+    if args.large_set is not None:
+        return _write_large_set(args)
     import numpy as np
     from PIL import Image
 
@@ -206,6 +223,17 @@ def _write_eval_set(args: argparse.Namespace) -> int:
     paths = write_evaluation_set(args.out, args.eval_set)
     seeds = evaluation_seeds(args.eval_set)
     print(f"wrote {len(paths)} evaluation houses (house-{seeds[0]} to house-{seeds[-1]}) to {args.out}")
+    return 0
+
+
+def _write_large_set(args: argparse.Namespace) -> int:
+    from oi.envs.exploration.generator import large_house_seeds
+    from oi.experiments.explorers import write_large_houses
+
+    seeds = large_house_seeds(args.large_set)  # checks the size before anything is written
+    check_output_dir(args.out)
+    paths = write_large_houses(args.out, args.large_set)
+    print(f"wrote {len(paths)} large houses (large-{seeds[0]} to large-{seeds[-1]}) to {args.out}")
     return 0
 
 
@@ -322,6 +350,8 @@ def _bench_explorers(args: argparse.Namespace) -> int:
     report = compare_explorers(
         houses=args.houses, starts=args.starts, max_steps=args.max_steps,
         lookahead_episodes=args.lookahead_episodes, seed=args.seed, progress=progress,
+        large_houses=args.large_houses, large_starts=args.large_starts,
+        large_lookahead_episodes=args.large_lookahead_episodes, maps=args.maps,
     )
     if args.out:
         write_json(args.out, report)

@@ -76,7 +76,7 @@ class LookaheadExplorer(UtilityExplorer):
 
     def choose(self, view: RobotView) -> Route | None:
         """The route to the candidate whose simulated rest of the episode is shortest."""
-        targets = self.planner.targets(view)
+        targets = self.planner.targets(view, self.rule.candidates)
         if len(targets) == 0:
             return None
         self.decisions += 1
@@ -104,11 +104,7 @@ class LookaheadExplorer(UtilityExplorer):
         route = plan_route(view, pick[:2], pick[2])
         if route is None:  # pragma: no cover - the targets are reachable by construction
             return np.inf
-        planner = FrontierPlanner(
-            cluster_length_m=self.planner.cluster_length_m,
-            goal_radius_m=self.planner.goal_radius_m,
-            min_gain_pixels=self.planner.min_gain_pixels,
-        )
+        planner = FrontierPlanner(**self.planner.settings())  # type: ignore[arg-type]
         start = planner.prepare(view)
         for cell in self.planner.reached:
             planner.note_reached(start, cell)

@@ -13,6 +13,7 @@ from oi.explorers.episode import Policy
 from oi.explorers.frontier import FrontierExplorer
 from oi.explorers.lookahead import LookaheadExplorer
 from oi.explorers.utility import RULES, UtilityExplorer
+from oi.planning.targets import BEST_CLASSIC_RULE
 
 #: Policy name -> what it is. ``frontier`` is the stronger classic explorer, ``frontier-gain``.
 EXPLORERS: dict[str, str] = {
@@ -22,12 +23,21 @@ EXPLORERS: dict[str, str] = {
     "lookahead": "simulates the 4 best targets to the end of the episode at each decision (slow)",
     "random": "a random collision-free move",
 }
-#: The variants measured against nearest frontier by ``oi bench explorers``.
+#: The other classic rules measured by ``oi bench explorers``.
 VARIANTS: dict[str, str] = {
     "nearest-switch": "nearest target with the early switch once it is seen",
     "gain-minus-distance": "gain - 0.5 m²/m x distance",
     "gain-per-distance": "gain / distance, every route followed to its target",
+    "frontier-gain-clusters": "gain / distance + early switch, a target per 1 m piece of frontier "
+    "(first shipped)",
+    "frontier-gain-nodes": "gain / distance + early switch (also below 16 px), every lattice pose within "
+    "1 m of a frontier pixel a target",
 }
+#: The ``frontier-gain-*`` rule that ``frontier-gain`` (and ``frontier``) is: the strongest
+#: measured (``oi bench explorers``), :data:`oi.planning.targets.BEST_CLASSIC_RULE`.
+BEST_CLASSIC: str = next(
+    name for name in ("frontier-gain-clusters", "frontier-gain-nodes") if RULES[name] == BEST_CLASSIC_RULE
+)
 
 
 def make_explorer(name: str, env: gym.Env[Any, Any] | ExplorationEnv, *, seed: int = 0) -> Policy:
@@ -44,7 +54,7 @@ def make_explorer(name: str, env: gym.Env[Any, Any] | ExplorationEnv, *, seed: i
     if name == "frontier-nearest":
         return FrontierExplorer(env)
     if name in ("frontier", "frontier-gain"):
-        return UtilityExplorer(env, RULES["frontier-gain"])
+        return UtilityExplorer(env, BEST_CLASSIC_RULE)
     if name in VARIANTS:
         return UtilityExplorer(env, RULES[name])
     if name == "lookahead":

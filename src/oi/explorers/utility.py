@@ -31,11 +31,24 @@ from oi.explorers.episode import exploration_env
 from oi.planning.targets import BEST_CLASSIC_RULE, FrontierPlanner, Route, SelectionRule
 from oi.planning.view import RobotView
 
-#: The classic rules measured by ``oi bench explorers`` (name -> rule).
+#: Gain / distance with the early switch on the candidate set ``"frontier_nodes"``: every
+#: reachable lattice pose within 1 m of a frontier pixel is a target, and a route also ends once
+#: its target's remaining gain is below 16 pixels (the "careful implementation" of issue 13).
+FRONTIER_NODES_RULE: SelectionRule = SelectionRule(
+    "gain_per_distance", switch_fraction=0.5, switch_below_pixels=16, candidates="frontier_nodes"
+)
+#: Gain / distance with the early switch on the candidate set ``"clusters"`` (a target per 1 m
+#: piece of frontier), as first shipped.
+CLUSTER_RULE: SelectionRule = SelectionRule("gain_per_distance", switch_fraction=0.5, candidates="clusters")
+
+#: The classic rules measured by ``oi bench explorers`` (name -> rule). ``frontier-gain`` is
+#: :data:`oi.planning.targets.BEST_CLASSIC_RULE`, one of the two ``frontier-gain-*`` rules.
 RULES: dict[str, SelectionRule] = {
     "nearest-switch": SelectionRule(utility="nearest", switch_fraction=0.0),
     "gain-minus-distance": SelectionRule(utility="gain_minus_distance", cost_per_m=0.5, switch_fraction=None),
     "gain-per-distance": SelectionRule(utility="gain_per_distance", switch_fraction=None),
+    "frontier-gain-clusters": CLUSTER_RULE,
+    "frontier-gain-nodes": FRONTIER_NODES_RULE,
     "frontier-gain": BEST_CLASSIC_RULE,
 }
 
@@ -103,7 +116,7 @@ class UtilityExplorer:
     def route_ended(self, view: RobotView) -> bool:
         """Whether the route has reached its natural end (a reached target is remembered)."""
         assert self.route is not None
-        end = self.planner.route_end(view, self.route, self.rule.switch_fraction)
+        end = self.planner.end_of(view, self.route, self.rule)
         if end == "reached":
             self.planner.note_reached(view, self.route.target)
         return end is not None

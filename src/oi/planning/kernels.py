@@ -669,3 +669,71 @@ def sync_window(known, known_copy, trail, trail_copy, row_lo, row_hi, col_lo, co
     if r0 >= r1:
         return 0, 0, 0, 0
     return r0, r1, c0, c1
+
+
+@njit(cache=True)
+def nodes_near_frontier(dist, r0, c0, step, frontier, radius, skip_i, skip_j):  # type: ignore[no-untyped-def]
+    """Reachable lattice nodes with a frontier pixel within ``radius`` pixels (Euclidean).
+
+    Every frontier pixel marks the nodes of the disc of ``radius`` around it; a node is kept
+    when it is reachable (``dist >= 0``) and is not node ``(skip_i, skip_j)`` (the robot's own).
+
+    Args:
+        dist: ``int64[h, w]`` from :func:`lattice_distances` (``-1``: unreachable).
+        r0, c0: Pixel of node ``(0, 0)``.
+        step: Pixels per move.
+        frontier: ``bool[H, W]`` frontier mask (:func:`update_frontier`).
+        radius: Pixels; a node qualifies when ``dr² + dc² <= radius²`` for some frontier pixel.
+        skip_i, skip_j: A node never kept.
+
+    Returns:
+        ``(nodes int64[k, 2], nearest int64[k, 2], count int64[k])``: the nodes in row-major
+        order, for each the frontier pixel nearest to it (the first in row-major order among
+        equals) and the number of frontier pixels within ``radius``.
+    """
+    nh, nw = dist.shape
+    h, w = frontier.shape
+    count = np.zeros((nh, nw), dtype=np.int64)
+    best = np.full((nh, nw), 1 << 60, dtype=np.int64)
+    near_r = np.zeros((nh, nw), dtype=np.int64)
+    near_c = np.zeros((nh, nw), dtype=np.int64)
+    r2 = radius * radius
+    for pr in range(h):
+        for pc in range(w):
+            if not frontier[pr, pc]:
+                continue
+            i_lo = max(0, (pr - radius - r0 + step - 1) // step)
+            i_hi = min(nh - 1, (pr + radius - r0) // step)
+            j_lo = max(0, (pc - radius - c0 + step - 1) // step)
+            j_hi = min(nw - 1, (pc + radius - c0) // step)
+            for i in range(i_lo, i_hi + 1):
+                dr = r0 + i * step - pr
+                for j in range(j_lo, j_hi + 1):
+                    if dist[i, j] < 0:
+                        continue
+                    dc = c0 + j * step - pc
+                    d = dr * dr + dc * dc
+                    if d > r2:
+                        continue
+                    count[i, j] += 1
+                    if d < best[i, j]:
+                        best[i, j] = d
+                        near_r[i, j] = pr
+                        near_c[i, j] = pc
+    k = 0
+    for i in range(nh):
+        for j in range(nw):
+            if count[i, j] > 0 and not (i == skip_i and j == skip_j):
+                k += 1
+    nodes = np.empty((k, 2), dtype=np.int64)
+    nearest = np.empty((k, 2), dtype=np.int64)
+    counts = np.empty(k, dtype=np.int64)
+    q = 0
+    for i in range(nh):
+        for j in range(nw):
+            if count[i, j] > 0 and not (i == skip_i and j == skip_j):
+                nodes[q, 0], nodes[q, 1] = i, j
+                nearest[q, 0], nearest[q, 1] = near_r[i, j], near_c[i, j]
+                counts[q] = count[i, j]
+                q += 1
+    return nodes, nearest, counts

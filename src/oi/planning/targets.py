@@ -37,6 +37,7 @@ from oi.planning.kernels import (
     lattice_astar,
     lattice_distances,
     nearest_reachable_nodes,
+    nodes_near_frontier,
     optimistic_gain,
     pose_unsafe,
     room_at,
@@ -178,6 +179,68 @@ def frontier_candidates(
     return Candidates(cells, reps, np.asarray(total, dtype=np.int64), moves)
 
 
+#: The candidate sets of :func:`frontier_targets` (name -> what a target is).
+CANDIDATE_SETS: dict[str, str] = {
+    "clusters": "one target per frontier cluster (1 m pieces): the reachable lattice pose nearest to "
+    "the cluster's representative pixel, within 2 m (Chebyshev)",
+    "frontier_nodes": "every reachable lattice pose within 1 m (Euclidean) of a frontier pixel",
+}
+
+
+def check_candidates(candidates: str) -> str:
+    """``candidates`` if it names a candidate set (:data:`CANDIDATE_SETS`).
+
+    Raises:
+        ValueError: an unknown name.
+    """
+    if candidates not in CANDIDATE_SETS:
+        raise ValueError(f"unknown candidate set {candidates!r}; expected one of {sorted(CANDIDATE_SETS)}")
+    return candidates
+
+
+def frontier_node_candidates(
+    view: RobotView,
+    *,
+    frontier_radius_m: float = 1.0,
+    exclude: frozenset[tuple[int, int]] | set[tuple[int, int]] = frozenset(),
+    frontier: np.ndarray | None = None,
+) -> Candidates:
+    """Every reachable pose of the robot's lattice within ``frontier_radius_m`` of a frontier pixel
+    (the candidate set ``"frontier_nodes"``; no gain yet).
+
+    Reachable is what :func:`oi.planning.kernels.lattice_distances` reaches (the known map with
+    the robot's clearance); the robot's own pose and the poses of ``exclude`` are left out. Each
+    candidate's ``frontier`` is the frontier pixel nearest to it and its ``cluster_size`` the
+    number of frontier pixels within the radius.
+
+    Args:
+        view: The robot's view.
+        frontier_radius_m: Metres (Euclidean) from the pose to its nearest frontier pixel, at most.
+        exclude: Poses (pixels) to leave out, e.g. targets already reached.
+        frontier: ``bool[H, W]`` the frontier mask when the caller keeps it (computed otherwise).
+
+    Returns:
+        The candidates in row-major order of their poses.
+    """
+    step = view.step
+    row, col = view.cell
+    r0, c0 = row % step, col % step
+    dist = lattice_distances(view.unsafe, row, col, step, view.action_mask)
+    if frontier is None:
+        h, w = view.known.shape
+        frontier = np.zeros((h, w), dtype=np.bool_)
+        update_frontier(frontier, view.known, view.free_value, view.unknown_value, 0, h, 0, w)
+    radius = max(1, round(frontier_radius_m * view.resolution))
+    here = ((row - r0) // step, (col - c0) // step)
+    nodes, nearest, counts = nodes_near_frontier(dist, r0, c0, step, frontier, radius, *here)
+    cells = np.stack([r0 + nodes[:, 0] * step, c0 + nodes[:, 1] * step], axis=1).astype(np.int64)
+    if exclude:
+        keep = np.array([(int(r), int(c)) not in exclude for r, c in cells.tolist()], dtype=bool)
+        cells, nodes, nearest, counts = cells[keep], nodes[keep], nearest[keep], counts[keep]
+    moves = dist[nodes[:, 0], nodes[:, 1]].astype(np.int64)
+    return Candidates(cells.reshape(-1, 2), nearest.reshape(-1, 2), counts, moves)
+
+
 def cluster_pixels(view: RobotView, cluster_length_m: float) -> int:
     """Most pixels of a frontier cluster: ``cluster_length_m`` metres of frontier."""
     return max(1, round(cluster_length_m * view.resolution))
@@ -191,6 +254,8 @@ def frontier_targets(
     min_gain_pixels: int = 1,
     exclude: frozenset[tuple[int, int]] | set[tuple[int, int]] = frozenset(),
     scratch: GainScratch | None = None,
+    candidates: str = "clusters",
+    frontier_radius_m: float = 1.0,
 ) -> Targets:
     """The frontier targets the robot can reach now (see the module docstring).
 
@@ -208,13 +273,21 @@ def frontier_targets(
         exclude: Target poses (pixels) to leave out, e.g. targets already reached (a cluster
             whose nearest pose is excluded gets its nearest other pose).
         scratch: Reused marking array (allocated if None).
+        candidates: The candidate set (:data:`CANDIDATE_SETS`): ``"clusters"``, a target per
+            frontier cluster (:func:`frontier_candidates`; ``cluster_length_m`` and
+            ``goal_radius_m`` apply), or ``"frontier_nodes"``, every reachable pose within
+            ``frontier_radius_m`` of a frontier pixel (:func:`frontier_node_candidates`).
+        frontier_radius_m: See :func:`frontier_node_candidates`.
 
     Returns:
-        The targets, distinct poses, in the order of their clusters (row-major by the first
-        pixel of each frontier).
+        The targets, distinct poses: with ``"clusters"`` in the order of their clusters
+        (row-major by the first pixel of each frontier), with ``"frontier_nodes"`` row-major.
     """
-    found = frontier_candidates(view, cluster_length_m=cluster_length_m, goal_radius_m=goal_radius_m,
-                                exclude=exclude)
+    if check_candidates(candidates) == "frontier_nodes":
+        found = frontier_node_candidates(view, frontier_radius_m=frontier_radius_m, exclude=exclude)
+    else:
+        found = frontier_candidates(view, cluster_length_m=cluster_length_m, goal_radius_m=goal_radius_m,
+                                    exclude=exclude)
     gain_px = _gains(view, found.cells, scratch if scratch is not None else GainScratch())
     return with_gains(view, found, gain_px, min_gain_pixels)
 
@@ -496,6 +569,7 @@ def route_end(
     *,
     switch_fraction: float | None,
     scratch: GainScratch | None = None,
+    switch_below_pixels: int = 0,
 ) -> RouteEnd | None:
     """Why following ``route`` should stop now, or ``None`` to go on.
 
@@ -507,7 +581,8 @@ def route_end(
       space);
     * ``"seen"`` (the early switch, only when ``switch_fraction`` is not None): the target's
       remaining gain is at most ``switch_fraction`` times its gain when it was chosen (with 0:
-      when nothing is left to see there).
+      when nothing is left to see there), or below ``switch_below_pixels`` (an absolute floor:
+      a target with a few unknown pixels left is not worth the rest of the route).
     """
     route.sync(view.cell)
     if route.finished:
@@ -516,7 +591,7 @@ def route_end(
         return "blocked"
     if switch_fraction is not None:
         left = remaining_gain(view, route.target, scratch)
-        if left <= switch_fraction * route.gain_pixels:
+        if left <= switch_fraction * route.gain_pixels or left < switch_below_pixels:
             return "seen"
     return None
 
@@ -534,15 +609,23 @@ class SelectionRule:
         switch_fraction: The early switch: stop following a target once its remaining gain is
             at most this fraction of its gain when it was chosen (:func:`route_end`); ``None``:
             follow every route to its target.
+        switch_below_pixels: With the early switch, also stop once the remaining gain is below
+            this many pixels (0: no absolute floor).
+        candidates: The candidate set the targets are drawn from (:data:`CANDIDATE_SETS`).
     """
 
     utility: str = "gain_per_distance"
     cost_per_m: float = 0.5
     switch_fraction: float | None = 0.5
+    switch_below_pixels: int = 0
+    candidates: str = "clusters"
 
     def __post_init__(self) -> None:
         if self.utility not in UTILITIES:
             raise ValueError(f"unknown utility {self.utility!r}; expected one of {sorted(UTILITIES)}")
+        check_candidates(self.candidates)
+        if not (isinstance(self.switch_below_pixels, int) and self.switch_below_pixels >= 0):
+            raise ValueError(f"switch_below_pixels must be an integer >= 0, got {self.switch_below_pixels!r}")
         if not (math.isfinite(self.cost_per_m) and self.cost_per_m >= 0):
             raise ValueError(f"cost_per_m must be finite and >= 0, got {self.cost_per_m!r}")
         if self.switch_fraction is not None and not 0 <= self.switch_fraction < 1:
@@ -550,8 +633,14 @@ class SelectionRule:
 
 
 #: The best classic rule measured (``oi bench explorers``): gain / distance with the early switch at
-#: half the gain. The ``frontier-gain`` explorer and the ``gain_rate`` planner option both use it.
-BEST_CLASSIC_RULE: SelectionRule = SelectionRule("gain_per_distance", switch_fraction=0.5)
+#: half the gain, on the cluster targets. The ``frontier-gain`` explorer and the ``gain_rate``
+#: planner option both use it, and :class:`FrontierPlanner`'s default candidate set is its. The
+#: candidate set ``"frontier_nodes"`` with the 16-pixel floor (issue 13's careful reference) was
+#: measured against it and not found shorter beyond the noise on the large houses (see
+#: docs/exploration.md), so it did not replace it.
+BEST_CLASSIC_RULE: SelectionRule = SelectionRule(
+    "gain_per_distance", switch_fraction=0.5, candidates="clusters"
+)
 
 
 def rule_order(targets: Targets, rule: SelectionRule) -> np.ndarray:
@@ -587,29 +676,45 @@ class FrontierPlanner:
     What :func:`frontier_targets` computes from scratch, the planner updates: between two calls
     only the known map near the robot changes, so it keeps a copy of the known map and the trail,
     finds the box of pixels that changed (:func:`oi.planning.kernels.sync_changes`), recomputes
-    the pose map only there (:func:`oi.planning.kernels.update_unsafe`), reclusters the frontier
-    only when something changed, and recomputes a target's gain only when a change lies within
-    the scan's reach of it. The targets are the same as :func:`frontier_targets` gives (a test
-    checks it); they are computed at most once per moment, however many options ask.
+    the pose map and the frontier mask only there (:func:`oi.planning.kernels.update_unsafe`,
+    :func:`oi.planning.kernels.update_frontier`), reclusters the frontier only when something
+    changed, and recomputes a pose's gain only when a change lies within the scan's reach of it
+    (the gains are kept per pixel, shared by both candidate sets). The targets are the same as
+    :func:`frontier_targets` gives (a test checks it); they are computed at most once per moment
+    and candidate set, however many options ask.
 
     It also remembers, per episode, the targets already reached (:meth:`note_reached`), which
     are left out of later targets: a target is never chosen twice (with a narrow field of view
     an optimistic gain can stay above zero where the robot has stood).
 
     Args:
-        cluster_length_m, goal_radius_m, min_gain_pixels: See :func:`frontier_targets`.
+        cluster_length_m, goal_radius_m, min_gain_pixels, frontier_radius_m: See
+            :func:`frontier_targets`.
+        candidates: The candidate set of :meth:`targets` when none is named (the one the
+            planner options and the ``targets`` channel use): that of
+            :data:`BEST_CLASSIC_RULE` by default.
     """
 
     def __init__(
-        self, *, cluster_length_m: float = 1.0, goal_radius_m: float = 2.0, min_gain_pixels: int = 1
+        self,
+        *,
+        cluster_length_m: float = 1.0,
+        goal_radius_m: float = 2.0,
+        min_gain_pixels: int = 1,
+        candidates: str | None = None,
+        frontier_radius_m: float = 1.0,
     ) -> None:
         if not (cluster_length_m > 0 and math.isfinite(cluster_length_m)):
             raise ValueError(f"cluster_length_m must be > 0, got {cluster_length_m!r}")
         if not (goal_radius_m > 0 and math.isfinite(goal_radius_m)):
             raise ValueError(f"goal_radius_m must be > 0, got {goal_radius_m!r}")
+        if not (frontier_radius_m > 0 and math.isfinite(frontier_radius_m)):
+            raise ValueError(f"frontier_radius_m must be > 0, got {frontier_radius_m!r}")
         self.cluster_length_m = cluster_length_m
         self.goal_radius_m = goal_radius_m
+        self.frontier_radius_m = frontier_radius_m
         self.min_gain_pixels = int(min_gain_pixels)
+        self.candidates = check_candidates(BEST_CLASSIC_RULE.candidates if candidates is None else candidates)
         self.scratch = GainScratch()
         self.room_scratch = RoomScratch()
         self._episode: int | None = None
@@ -620,11 +725,17 @@ class FrontierPlanner:
         self._frontier = np.zeros((0, 0), dtype=bool)
         self._widths = np.zeros(0, dtype=np.int64)
         self._clusters: tuple[np.ndarray, np.ndarray] | None = None
-        self._gains: dict[tuple[int, int], int] = {}
+        self._gain_map = np.zeros((0, 0), dtype=np.int64)  # -1: not computed since the last change
         self._view: RobotView | None = None
-        self._targets: tuple[tuple[int, int], int, Targets] | None = None
+        self._targets: dict[str, tuple[int, Targets]] = {}
         self._orders: dict[SelectionRule, np.ndarray] = {}
         self._room: Room | None = None
+
+    def settings(self) -> dict[str, object]:
+        """The keyword arguments that build a planner computing the same targets."""
+        return {"cluster_length_m": self.cluster_length_m, "goal_radius_m": self.goal_radius_m,
+                "min_gain_pixels": self.min_gain_pixels, "candidates": self.candidates,
+                "frontier_radius_m": self.frontier_radius_m}
 
     def prepare(self, view: RobotView) -> RobotView:
         """``view`` with the planner's up-to-date pose map (the view every method works on).
@@ -650,7 +761,7 @@ class FrontierPlanner:
                 self._frontier, view.known, view.free_value, view.unknown_value, 0, shape[0], 0, shape[1]
             )
             self._clusters = None
-            self._gains = {}
+            self._gain_map = np.full(shape, -1, dtype=np.int64)
         else:
             last = self._view
             if last is not None and view.moment[1] == last.moment[1] + 1:
@@ -670,43 +781,50 @@ class FrontierPlanner:
                 update_frontier(self._frontier, view.known, view.free_value, view.unknown_value,
                                 r0 - 1, r1 + 1, c0 - 1, c1 + 1)
                 self._clusters = None
-                # a target's scan reads only pixels within the ray tree's reach of it
-                self._gains = {
-                    cell: g for cell, g in self._gains.items()
-                    if not (r0 - reach <= cell[0] < r1 + reach and c0 - reach <= cell[1] < c1 + reach)
-                }
+                # a pose's scan reads only pixels within the ray tree's reach of it
+                rows = slice(max(r0 - reach, 0), max(r1 + reach, 0))
+                self._gain_map[rows, max(c0 - reach, 0): max(c1 + reach, 0)] = -1
         self._view = replace(view, unsafe_map=self._unsafe)
-        self._targets = None
+        self._targets = {}
         self._orders = {}
         self._room = None
         return self._view
 
-    def targets(self, view: RobotView) -> Targets:
-        """The targets of ``view``'s moment (computed at most once per moment)."""
+    def targets(self, view: RobotView, candidates: str | None = None) -> Targets:
+        """The targets of ``view``'s moment from the candidate set ``candidates`` (default: the
+        planner's), computed at most once per moment and set."""
         view = self.prepare(view)
-        if self._targets is not None and self._targets[1] == len(self._reached):
-            return self._targets[2]
-        if self._clusters is None:
-            self._clusters = cluster_frontier(self._frontier, cluster_pixels(view, self.cluster_length_m))[2:]
-        found = frontier_candidates(
-            view, cluster_length_m=self.cluster_length_m, goal_radius_m=self.goal_radius_m,
-            exclude=self._reached, clusters=self._clusters,
-        )
-        cells = [(int(r), int(c)) for r, c in found.cells]
-        todo = [q for q, cell in enumerate(cells) if cell not in self._gains]
-        if todo:
+        kind = self.candidates if candidates is None else check_candidates(candidates)
+        cached = self._targets.get(kind)
+        if cached is not None and cached[0] == len(self._reached):
+            return cached[1]
+        if kind == "frontier_nodes":
+            found = frontier_node_candidates(view, frontier_radius_m=self.frontier_radius_m,
+                                             exclude=self._reached, frontier=self._frontier)
+        else:
+            if self._clusters is None:
+                most = cluster_pixels(view, self.cluster_length_m)
+                self._clusters = cluster_frontier(self._frontier, most)[2:]
+            found = frontier_candidates(
+                view, cluster_length_m=self.cluster_length_m, goal_radius_m=self.goal_radius_m,
+                exclude=self._reached, clusters=self._clusters,
+            )
+        rows, cols = found.cells[:, 0], found.cells[:, 1]
+        gain_px = self._gain_map[rows, cols]
+        todo = np.flatnonzero(gain_px < 0)
+        if todo.size:
             fresh = _gains(view, found.cells[todo], self.scratch)
-            for q, g in zip(todo, fresh.tolist(), strict=True):
-                self._gains[cells[q]] = int(g)
-        gain_px = np.array([self._gains[cell] for cell in cells], dtype=np.int64)
+            self._gain_map[rows[todo], cols[todo]] = fresh
+            gain_px[todo] = fresh
         targets = with_gains(view, found, gain_px, self.min_gain_pixels)
-        self._targets = (view.moment, len(self._reached), targets)
+        self._targets[kind] = (len(self._reached), targets)
         self._orders = {}
         return targets
 
     def order(self, view: RobotView, rule: SelectionRule = BEST_CLASSIC_RULE) -> np.ndarray:
-        """:func:`rule_order` of this moment's targets (computed at most once per moment and rule)."""
-        targets = self.targets(view)
+        """:func:`rule_order` of this moment's targets of ``rule``'s candidate set (computed at
+        most once per moment and rule)."""
+        targets = self.targets(view, rule.candidates)
         if rule not in self._orders:
             self._orders[rule] = rule_order(targets, rule)
         return self._orders[rule]
@@ -732,14 +850,22 @@ class FrontierPlanner:
         """:func:`remaining_gain` with this planner's scratch array."""
         return remaining_gain(view, cell, self.scratch)
 
-    def route_end(self, view: RobotView, route: Route, switch_fraction: float | None) -> RouteEnd | None:
+    def route_end(
+        self, view: RobotView, route: Route, switch_fraction: float | None, switch_below_pixels: int = 0
+    ) -> RouteEnd | None:
         """:func:`route_end` with this planner's scratch array."""
-        return route_end(view, route, switch_fraction=switch_fraction, scratch=self.scratch)
+        return route_end(view, route, switch_fraction=switch_fraction, scratch=self.scratch,
+                         switch_below_pixels=switch_below_pixels)
+
+    def end_of(self, view: RobotView, route: Route, rule: SelectionRule) -> RouteEnd | None:
+        """:func:`route_end` of ``route`` under ``rule``'s early switch."""
+        return self.route_end(view, route, rule.switch_fraction, rule.switch_below_pixels)
 
     def choose(self, view: RobotView, rule: SelectionRule, keep: np.ndarray | None = None) -> Route | None:
-        """:func:`choose_route` on this moment's targets (``keep`` selects among them)."""
+        """:func:`choose_route` on this moment's targets of ``rule``'s candidate set (``keep``
+        selects among them)."""
         view = self.prepare(view)
-        return choose_route(view, self.targets(view), rule, keep)
+        return choose_route(view, self.targets(view, rule.candidates), rule, keep)
 
 
 def pose_unsafe_of(view: RobotView) -> np.ndarray:

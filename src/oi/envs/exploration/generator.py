@@ -5,6 +5,15 @@ first, along the long side), walls of ``wall`` metres separate neighbouring room
 cut through the walls along a random spanning tree of the room adjacency graph: every room is
 reachable, and because the doors form a tree the free space has no hole, so its boundary is one
 closed contour, exactly what the HouseExpo format stores.
+
+Two styles (:data:`STYLES`): ``"rectangular"``, the houses above (every built-in map, the
+training and evaluation houses); and ``"irregular"``, closer to real floor plans where it matters
+for exploration: a corridor that branches (a second corridor across one side of the first), an
+outline that is not a rectangle (rooms on the outer wall left out: L, T and U shapes), doors of
+different widths, and open-plan rooms (some doors widened to the whole shared wall, which joins
+two rooms into one L-shaped or long space). :data:`LARGE_HOUSES` and :func:`large_house` give the
+large houses of that style (10 to 24 rooms, about 330 to 1,100 m² free, up to 50 m across), on
+seeds of their own (:data:`LARGE_SEED_START` on), disjoint from the training and evaluation seeds.
 """
 
 from __future__ import annotations
@@ -25,6 +34,16 @@ CELL: float = 0.1
 #: (:mod:`oi.envs.exploration.maps`).
 EVAL_SEED_START: int = 1_000_000
 
+#: Seeds of the large houses (:func:`large_house`) start here, past the evaluation set's.
+LARGE_SEED_START: int = 2_000_000
+
+#: Generator styles (name -> what it draws).
+STYLES: dict[str, str] = {
+    "rectangular": "a rectangle cut into rooms, one corridor along the long side, 1 m doors",
+    "irregular": "a branching corridor, an outline with rooms left out, doors 0.9 to 1.3 m wide, "
+    "some rooms open to each other along their whole shared wall",
+}
+
 #: Room types written to ``room_category``, from the HouseExpo vocabulary.
 _ROOM_TYPES = ("bedroom", "kitchen", "bathroom", "dining_room", "office", "bedroom", "bathroom")
 
@@ -42,6 +61,8 @@ class HouseSpec:
         wall: Thickness of interior walls, metres.
         min_room: Smallest side of a room, metres.
         corridor_width: Width of the corridor strip, metres.
+        style: ``"rectangular"`` or ``"irregular"`` (:data:`STYLES`); with ``"irregular"`` the
+            doors are ``door_width`` -0.1 to +0.3 m wide.
     """
 
     width: float = 12.0
@@ -52,9 +73,12 @@ class HouseSpec:
     wall: float = 0.2
     min_room: float = 2.4
     corridor_width: float = 1.4
+    style: str = "rectangular"
 
     def validate(self) -> None:
         """Raise :class:`ConfigError` on a value outside what the generator accepts."""
+        if self.style not in STYLES:
+            raise ConfigError(f"unknown house style {self.style!r}; expected one of {sorted(STYLES)}")
         if self.n_rooms < 1:
             raise ConfigError(f"n_rooms must be >= 1, got {self.n_rooms}")
         if not (self.wall > 0 and self.door_width > 0 and self.min_room > 0):
@@ -90,6 +114,9 @@ class HouseDistribution:
         aspect: ``(lowest, highest)`` ratio of the long side to the short one.
         corridor_probability: Probability of a corridor strip.
         door_width: Width of every door, metres.
+        style: The generator's style (:data:`STYLES`; it draws nothing more from the seed's
+            generator, so the houses of the default style are those of the first release).
+        wall: Thickness of interior walls, metres.
     """
 
     rooms: tuple[int, int] = (4, 8)
@@ -97,8 +124,12 @@ class HouseDistribution:
     aspect: tuple[float, float] = (1.0, 1.6)
     corridor_probability: float = 0.6
     door_width: float = 1.0
+    style: str = "rectangular"
+    wall: float = 0.2
 
     def __post_init__(self) -> None:
+        if self.style not in STYLES:
+            raise ConfigError(f"unknown house style {self.style!r}; expected one of {sorted(STYLES)}")
         lo, hi = self.rooms
         if not (isinstance(lo, int) and isinstance(hi, int) and 1 <= lo <= hi <= 40):
             raise ConfigError(
@@ -116,6 +147,8 @@ class HouseDistribution:
             raise ConfigError(f"corridor_probability must be in [0, 1], got {self.corridor_probability!r}")
         if not 0.5 <= self.door_width <= 2.0:
             raise ConfigError(f"door_width must be in [0.5, 2] m, got {self.door_width!r}")
+        if not 0.05 <= self.wall <= 0.5:
+            raise ConfigError(f"wall must be in [0.05, 0.5] m, got {self.wall!r}")
 
     def spec(self, rng: np.random.Generator) -> HouseSpec:
         """A house specification drawn from the distribution."""
@@ -129,8 +162,33 @@ class HouseDistribution:
         width, height = (long_side, short_side) if wide else (short_side, long_side)
         return HouseSpec(
             width=round(width, 1), height=round(height, 1), n_rooms=rooms, corridor=corridor,
-            door_width=self.door_width,
+            door_width=self.door_width, style=self.style, wall=self.wall,
         )
+
+
+#: The large houses (:func:`large_house`): irregular, 10 to 24 rooms, 450 to 1,300 m² outside
+#: (about 330 to 1,100 m² free once rooms are left out of the outline and walls drawn), aspect
+#: ratio up to 2 (up to about 50 m across), always a corridor.
+LARGE_HOUSES: HouseDistribution = HouseDistribution(
+    rooms=(10, 24), area_m2=(450.0, 1300.0), aspect=(1.0, 2.0), corridor_probability=1.0, style="irregular"
+)
+
+
+def large_house_seeds(count: int) -> list[int]:
+    """The seeds of the first ``count`` large houses (``LARGE_SEED_START`` on).
+
+    Raises:
+        ConfigError: ``count`` outside ``1 .. 10000``.
+    """
+    if not 1 <= count <= 10_000:
+        raise ConfigError(f"large house set size must be in 1..10000, got {count}")
+    return [LARGE_SEED_START + i for i in range(count)]
+
+
+def large_house(seed: int) -> HouseLayout:
+    """The large house of ``seed`` (:data:`LARGE_HOUSES`), named ``large-SEED``."""
+    layout = house_for_seed(seed, LARGE_HOUSES)
+    return HouseLayout(layout.verts, f"large-{seed}", layout.room_num, layout.bbox, layout.room_category)
 
 
 def house_for_seed(seed: int, distribution: HouseDistribution | None = None) -> HouseLayout:
@@ -160,10 +218,15 @@ def generate_house(spec: HouseSpec, seed: int, *, name: str | None = None) -> Ho
     """
     spec.validate()
     rng = np.random.default_rng(seed)
+    irregular = spec.style == "irregular"
     best: tuple[list[Rect], list[str], list[Rect]] | None = None
     for _ in range(50):  # random cuts can leave rooms too small to cut again: try other cuts
-        rooms, kinds = _partition(spec, rng)
-        doors = _doors(rooms, kinds, spec, rng)
+        if irregular:
+            rooms, kinds = _partition_irregular(spec, rng)
+            doors = _doors(rooms, kinds, spec, rng, irregular=True)
+        else:
+            rooms, kinds = _partition(spec, rng)
+            doors = _doors(rooms, kinds, spec, rng)
         if doors is None:
             continue
         if best is None or len(rooms) > len(best[0]):
@@ -175,16 +238,22 @@ def generate_house(spec: HouseSpec, seed: int, *, name: str | None = None) -> Ho
     rooms, kinds, doors = best
     free = _free_cells(rooms, doors, spec)
     verts = _trace_contour(free) * CELL
+    if irregular:  # the outline may not fill the rectangle: the contour's own box
+        lo, hi = verts.min(axis=0), verts.max(axis=0)
+        box = {"min": [round(float(lo[0]), 6), round(float(lo[1]), 6)],
+               "max": [round(float(hi[0]), 6), round(float(hi[1]), 6)]}
     categories: dict[str, list[list[float]]] = {}
     for rect, kind in zip(rooms, kinds, strict=True):
         category = "hallway" if kind == "corridor" else kind  # HouseExpo's name for it
         categories.setdefault(category, []).append([round(v * CELL, 6) for v in rect])
     w, h = _cells(spec.width), _cells(spec.height)
+    if not irregular:
+        box = {"min": [0.0, 0.0], "max": [round(w * CELL, 6), round(h * CELL, 6)]}
     return HouseLayout(
         verts=verts,
         id=name or f"generated-{seed}",
         room_num=len(rooms),
-        bbox={"min": [0.0, 0.0], "max": [round(w * CELL, 6), round(h * CELL, 6)]},
+        bbox=box,
         room_category=categories,
     )
 
@@ -258,6 +327,96 @@ def _partition(spec: HouseSpec, rng: np.random.Generator) -> tuple[list[Rect], l
     return rooms, labels
 
 
+def _partition_irregular(spec: HouseSpec, rng: np.random.Generator) -> tuple[list[Rect], list[str]]:
+    """Rooms of the ``"irregular"`` style: a main corridor along the long side, a branch across
+    the larger side (when it fits), rooms cut as in :func:`_partition`, then up to a quarter of
+    the rooms on the outer wall left out (the outline), keeping the rooms connected."""
+    w, h = _cells(spec.width), _cells(spec.height)
+    min_side = _cells(spec.min_room)
+    cw = _cells(spec.corridor_width)
+    rooms: list[Rect] = [(0, 0, w, h)]
+    kinds = ["room"]
+    drop = int(rng.integers(0, max(1, spec.n_rooms // 5) + 1)) if spec.n_rooms >= 6 else 0
+    target = spec.n_rooms + drop
+    if spec.corridor and spec.n_rooms >= 3:
+        long_x = w >= h
+        span = h if long_x else w
+        if span >= 2 * min_side + cw:
+            at = int(rng.integers(min_side, span - min_side - cw + 1))
+            if long_x:
+                rooms = [(0, 0, w, at), (0, at, w, at + cw), (0, at + cw, w, h)]
+            else:
+                rooms = [(0, 0, at, h), (at, 0, at + cw, h), (at + cw, 0, w, h)]
+            kinds = ["room", "corridor", "room"]
+            side = 0 if _area(rooms[0]) >= _area(rooms[2]) else 2
+            x0, y0, x1, y1 = rooms[side]
+            length = x1 - x0 if long_x else y1 - y0  # along the main corridor
+            if target >= 8 and length >= 2 * min_side + cw:
+                cut = int(rng.integers(min_side, length - min_side - cw + 1))
+                a, b = cut, cut + cw
+                if long_x:
+                    parts = [(x0, y0, x0 + a, y1), (x0 + a, y0, x0 + b, y1), (x0 + b, y0, x1, y1)]
+                else:
+                    parts = [(x0, y0, x1, y0 + a), (x0, y0 + a, x1, y0 + b), (x0, y0 + b, x1, y1)]
+                rooms[side : side + 1] = parts
+                kinds[side : side + 1] = ["room", "corridor", "room"]
+    while len(rooms) < target:
+        order = sorted((i for i, k in enumerate(kinds) if k != "corridor"), key=lambda i: -_area(rooms[i]))
+        for i in order:
+            halves = _split(rooms[i], min_side, rng)
+            if halves is not None:
+                rooms[i : i + 1] = list(halves)
+                kinds[i : i + 1] = ["room", "room"]
+                break
+        else:
+            break
+    for _ in range(drop):
+        outer = [i for i, k in enumerate(kinds) if k != "corridor" and _on_outline(rooms[i], w, h)]
+        for i in rng.permutation(len(outer)).tolist():
+            rest = rooms[: outer[i]] + rooms[outer[i] + 1 :]
+            if len(rest) > spec.n_rooms - 1 and _connected(rest):
+                del rooms[outer[i]]
+                del kinds[outer[i]]
+                break
+    names = iter(_ROOM_TYPES[int(j) % len(_ROOM_TYPES)] for j in rng.permutation(64))
+    labels = list(kinds)
+    first = True
+    for i in sorted(range(len(rooms)), key=lambda i: -_area(rooms[i])):
+        if labels[i] != "corridor":
+            labels[i] = "living_room" if first else next(names)
+            first = False
+    return rooms, labels
+
+
+def _area(rect: Rect) -> int:
+    return (rect[2] - rect[0]) * (rect[3] - rect[1])
+
+
+def _on_outline(rect: Rect, w: int, h: int) -> bool:
+    return rect[0] == 0 or rect[1] == 0 or rect[2] == w or rect[3] == h
+
+
+def _touch(a: Rect, b: Rect) -> bool:
+    """Whether two rooms share a stretch of wall (not just a corner)."""
+    if a[2] == b[0] or b[2] == a[0]:
+        return min(a[3], b[3]) - max(a[1], b[1]) > 0
+    if a[3] == b[1] or b[3] == a[1]:
+        return min(a[2], b[2]) - max(a[0], b[0]) > 0
+    return False
+
+
+def _connected(rooms: list[Rect]) -> bool:
+    seen = {0}
+    todo = [0]
+    while todo:
+        a = todo.pop()
+        for b in range(len(rooms)):
+            if b not in seen and _touch(rooms[a], rooms[b]):
+                seen.add(b)
+                todo.append(b)
+    return len(seen) == len(rooms)
+
+
 def _split(rect: Rect, min_side: int, rng: np.random.Generator) -> tuple[Rect, Rect] | None:
     x0, y0, x1, y1 = rect
     w, h = x1 - x0, y1 - y0
@@ -272,15 +431,26 @@ def _split(rect: Rect, min_side: int, rng: np.random.Generator) -> tuple[Rect, R
 
 
 def _doors(
-    rooms: list[Rect], kinds: list[str], spec: HouseSpec, rng: np.random.Generator
+    rooms: list[Rect], kinds: list[str], spec: HouseSpec, rng: np.random.Generator, *, irregular: bool = False
 ) -> list[Rect] | None:
-    """Doors along a random spanning tree of the adjacency graph (corridor links first)."""
+    """Doors along a random spanning tree of the adjacency graph (corridor links first).
+
+    With ``irregular``, each door's width is drawn from ``door_width - 0.1 .. door_width + 0.3`` m,
+    and a door between two rooms (one between a room and a corridor) is widened to the whole
+    shared wall with probability 0.3 (0.1): an open-plan opening.
+    """
     door = _cells(spec.door_width)
-    half = max(1, _cells(spec.wall) // 2)
+    sides = _wall_sides(spec)
     candidates: list[tuple[int, int, int, Rect]] = []
     for a in range(len(rooms)):
         for b in range(a + 1, len(rooms)):
-            cut = _door_between(rooms[a], rooms[b], door, half, rng)
+            if irregular:
+                corridor = "corridor" in (kinds[a], kinds[b])
+                width = door + int(rng.integers(-1, 4))
+                opening = bool(rng.random() < (0.1 if corridor else 0.3))
+                cut = _door_between(rooms[a], rooms[b], width, sides, rng, whole_wall=opening)
+            else:
+                cut = _door_between(rooms[a], rooms[b], door, sides, rng)
             if cut is not None:
                 corridor = "corridor" in (kinds[a], kinds[b])
                 candidates.append((0 if corridor else 1, a, b, cut))
@@ -303,29 +473,45 @@ def _doors(
     return doors if len(doors) == len(rooms) - 1 else None
 
 
-def _door_between(a: Rect, b: Rect, door: int, half: int, rng: np.random.Generator) -> Rect | None:
+def _door_between(
+    a: Rect, b: Rect, door: int, sides: tuple[int, int], rng: np.random.Generator, *, whole_wall: bool = False
+) -> Rect | None:
     ax0, ay0, ax1, ay1 = a
     bx0, by0, bx1, by1 = b
-    margin = half + 1
+    below, above = sides
+    margin = max(below, above) + 1
     for shared, lo, hi, vertical in (
         (ax1 if ax1 == bx0 else bx1 if bx1 == ax0 else None, max(ay0, by0), min(ay1, by1), True),
         (ay1 if ay1 == by0 else by1 if by1 == ay0 else None, max(ax0, bx0), min(ax1, bx1), False),
     ):
         if shared is None or hi - lo < door + 2 * margin:
             continue
+        if whole_wall:  # the whole shared wall but its ends (the walls that meet it stay whole)
+            door = hi - lo - 2 * margin
         at = int(rng.integers(lo + margin, hi - margin - door + 1))
         if vertical:
-            return (shared - half, at, shared + half, at + door)
-        return (at, shared - half, at + door, shared + half)
+            return (shared - above, at, shared + below, at + door)
+        return (at, shared - above, at + door, shared + below)
     return None
+
+
+def _wall_sides(spec: HouseSpec) -> tuple[int, int]:
+    """Cells of a wall on the high and low side of the line it is drawn on: ``(lo, hi)``, a wall
+    along ``x = s`` covering cells ``s - hi .. s + lo - 1``. ``"rectangular"``: ``wall / 2`` each
+    side (at least one cell); ``"irregular"``: ``wall`` in all, at least one cell (0.1 m)."""
+    if spec.style == "irregular":
+        cells = max(1, _cells(spec.wall))
+        return cells // 2, (cells + 1) // 2
+    half = max(1, _cells(spec.wall) // 2)
+    return half, half
 
 
 def _free_cells(rooms: list[Rect], doors: list[Rect], spec: HouseSpec) -> np.ndarray:
     w, h = _cells(spec.width), _cells(spec.height)
-    half = max(1, _cells(spec.wall) // 2)
+    lo, hi = _wall_sides(spec)
     free = np.zeros((h, w), dtype=bool)
     for x0, y0, x1, y1 in rooms:
-        free[y0 + half : y1 - half, x0 + half : x1 - half] = True
+        free[y0 + lo : y1 - hi, x0 + lo : x1 - hi] = True
     for x0, y0, x1, y1 in doors:
         free[y0:y1, x0:x1] = True
     return free

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import gymnasium as gym
@@ -104,8 +105,11 @@ class SharedPlanner:
     kept up to date incrementally (:class:`FrontierPlanner`).
     """
 
-    def __init__(self, planner: FrontierPlanner | None = None) -> None:
+    def __init__(
+        self, planner: FrontierPlanner | None = None, rule: SelectionRule = BEST_CLASSIC_RULE
+    ) -> None:
         self.planner = planner if planner is not None else FrontierPlanner()
+        self.rule = rule  # its candidate set is the options' targets, its order the ranked options'
         self._state: ExplorationState | None = None
         self._view: RobotView | None = None
 
@@ -117,8 +121,8 @@ class SharedPlanner:
         return self._view
 
     def targets(self, state: ExplorationState) -> Targets:
-        """The frontier targets of ``state``."""
-        return self.planner.targets(self.view(state))
+        """The frontier targets of ``state`` (from the rule's candidate set)."""
+        return self.planner.targets(self.view(state), self.rule.candidates)
 
 
 class PlannerOption:
@@ -165,7 +169,7 @@ class PlannerOption:
     def begin(self, state: ExplorationState) -> None:
         """Choose the target and plan the route to it (A* on the known map with clearance)."""
         view = self.shared.view(state)
-        targets = self.shared.planner.targets(view)
+        targets = self.shared.targets(state)
         self.route = self.shared.planner.choose(view, self.rule, self._keep(state, targets))
         self.plans += 1
 
@@ -188,7 +192,7 @@ class PlannerOption:
             self.last_end = ("no route", None)
             return True
         view = self.shared.view(state)
-        end = self.shared.planner.route_end(view, route, self.rule.switch_fraction)
+        end = self.shared.planner.end_of(view, route, self.rule)
         if end == "reached":
             self.shared.planner.note_reached(view, route.target)
         if end is not None:
@@ -217,7 +221,7 @@ def _ranked(rank: int) -> Callable[[SharedPlanner, ExplorationState, Targets], n
     def kind(shared: SharedPlanner, state: ExplorationState, targets: Targets) -> np.ndarray:
         keep = np.zeros(len(targets), dtype=bool)
         if len(targets) >= rank:
-            keep[shared.planner.order(shared.view(state))[rank - 1]] = True
+            keep[shared.planner.order(shared.view(state), shared.rule)[rank - 1]] = True
         return keep
 
     return kind
@@ -229,6 +233,7 @@ def planner_options(
     switch_fraction: float | None = None,
     moves: bool = True,
     names: tuple[str, ...] | None = None,
+    rule: SelectionRule | None = None,
 ) -> OptionSet:
     """The planner options of one exploration environment (see the module docstring).
 
@@ -243,6 +248,10 @@ def planner_options(
             ``straight`` mode).
         names: The planner options to build, in this order (default: all,
             :data:`PLANNER_OPTIONS`).
+        rule: The rule of ``gain_rate`` (default :data:`oi.planning.targets.BEST_CLASSIC_RULE`,
+            with ``switch_fraction`` when given): every planner option draws its targets from
+            the rule's candidate set and shares its switch floor; the others differ from it in
+            their utility or their kind of target.
 
     Raises:
         ConfigError: not an exploration environment, an unknown option name, or a bad
@@ -251,8 +260,9 @@ def planner_options(
     base = env.unwrapped if isinstance(env, gym.Env) else env
     if not isinstance(base, ExplorationEnv):
         raise ConfigError(f"planner_options needs an ExplorationEnv, got {type(base).__name__}")
+    base_rule = BEST_CLASSIC_RULE if rule is None else rule
     if switch_fraction is None:
-        switch_fraction = BEST_CLASSIC_RULE.switch_fraction
+        switch_fraction = base_rule.switch_fraction
     if not (isinstance(switch_fraction, (int, float)) and math.isfinite(switch_fraction)
             and 0 <= switch_fraction < 1):
         raise ConfigError(f"switch_fraction must be in [0, 1), got {switch_fraction!r}")
@@ -261,12 +271,12 @@ def planner_options(
     unknown = [n for n in chosen if n not in known]
     if unknown or not chosen:
         raise ConfigError(f"unknown planner option(s) {unknown}; expected some of {list(known)}")
-    shared = SharedPlanner(base.frontier_planner)  # the env's: its targets channel shows these
-    rate = SelectionRule(BEST_CLASSIC_RULE.utility, BEST_CLASSIC_RULE.cost_per_m, switch_fraction)
+    rate = replace(base_rule, switch_fraction=switch_fraction)
+    shared = SharedPlanner(base.frontier_planner, rate)  # the env's: its targets channel shows these
     specs: dict[str, tuple[SelectionRule, Any]] = {
         "gain_rate": (rate, None),
-        "nearest": (SelectionRule("nearest", switch_fraction=switch_fraction), None),
-        "largest": (SelectionRule("largest", switch_fraction=switch_fraction), None),
+        "nearest": (replace(rate, utility="nearest"), None),
+        "largest": (replace(rate, utility="largest"), None),
         "finish_room": (rate, _in_room),
         "frontier_up": (rate, _in_sector(0)),
         "frontier_down": (rate, _in_sector(1)),
