@@ -113,3 +113,35 @@ def test_the_lookahead_records_which_candidate_it_took_and_what_that_saved() -> 
         "mean_saved_steps_when_departing": 4.0}
     lookahead.reset()
     assert lookahead.choices == []
+
+
+@pytest.mark.parametrize("map_name", BUILTIN_MAPS)
+def test_the_frontier_nodes_explorer_reaches_the_threshold_on_every_builtin_map(map_name: str) -> None:
+    from oi.explorers.utility import FRONTIER_NODES_RULE
+
+    env = ExplorationEnv(map_name=map_name)
+    explorer = make_explorer("frontier-gain-nodes", env)
+    assert isinstance(explorer, UtilityExplorer) and explorer.rule == FRONTIER_NODES_RULE
+    result = run_episode(env, explorer, seed=0)
+    assert result.success and result.coverage >= 0.95 and result.collisions == 0
+    again = run_episode(env, make_explorer("frontier-gain-nodes", env), seed=0)
+    assert again == result  # same seed, same episode
+
+
+def test_frontier_gain_is_the_best_classic_rule_under_its_own_name() -> None:
+    from oi.explorers.registry import BEST_CLASSIC
+
+    assert RULES["frontier-gain"] == BEST_CLASSIC_RULE == RULES[BEST_CLASSIC]
+    env = ExplorationEnv(map_name="apartment")
+    a = run_episode(env, make_explorer("frontier-gain", env), seed=3)
+    b = run_episode(env, make_explorer(BEST_CLASSIC, env), seed=3)
+    assert a == b
+
+
+def test_the_lookahead_simulates_the_rule_it_is_given_on_its_candidate_set() -> None:
+    from oi.explorers.utility import FRONTIER_NODES_RULE
+
+    env = ExplorationEnv(map_name="apartment")
+    classic = run_episode(env, UtilityExplorer(env, FRONTIER_NODES_RULE), seed=1)
+    result = run_episode(env, LookaheadExplorer(env, rule=FRONTIER_NODES_RULE), seed=1)
+    assert result.success and result.collisions == 0 and result.steps <= classic.steps

@@ -4,6 +4,7 @@ incremental planner against the from-scratch computation along real episodes."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -201,17 +202,19 @@ def test_targets_are_reachable_poses_with_gain_and_route_length() -> None:
     assert route is not None and len(route.moves) == targets.moves[best]
 
 
-@pytest.mark.parametrize("config", [{}, {"laser_fov": 90.0, "laser_range": 3.0}])
-def test_incremental_planner_gives_the_targets_computed_from_scratch(config: dict) -> None:
+@pytest.mark.parametrize(("config", "candidates"), [
+    ({}, "clusters"), ({"laser_fov": 90.0, "laser_range": 3.0}, "clusters"), ({}, "frontier_nodes"),
+])
+def test_incremental_planner_gives_the_targets_computed_from_scratch(config: dict, candidates: str) -> None:
     env = ExplorationEnv(map_name="office", **config)
-    planner = FrontierPlanner()
+    planner = FrontierPlanner(candidates=candidates)
     _, info = env.reset(seed=2)
     rng = np.random.default_rng(2)
     for step in range(80):
         view = env.option_state().view()
         if step % 3 != 1:  # also skip moments: the planner must catch up over several steps
             incremental = planner.targets(view)
-            scratch = frontier_targets(view)
+            scratch = frontier_targets(view, candidates=candidates)
             for name in ("cells", "gain_pixels", "moves", "frontier", "cluster_size"):
                 np.testing.assert_array_equal(getattr(incremental, name), getattr(scratch, name),
                                               err_msg=name)
@@ -224,7 +227,65 @@ def test_incremental_planner_gives_the_targets_computed_from_scratch(config: dic
     planner.targets(env.option_state().view())
     env.restore(snapshot)
     view = env.option_state().view()
-    np.testing.assert_array_equal(planner.targets(view).cells, frontier_targets(view).cells)
+    scratch = frontier_targets(view, candidates=candidates)
+    np.testing.assert_array_equal(planner.targets(view).cells, scratch.cells)
+
+
+def test_one_planner_serves_both_candidate_sets_at_one_moment() -> None:
+    _, view = _env_view("house", moves=20)
+    planner = FrontierPlanner(candidates="clusters")
+    nodes = planner.targets(view, "frontier_nodes")
+    clusters = planner.targets(view)
+    np.testing.assert_array_equal(nodes.cells, frontier_targets(view, candidates="frontier_nodes").cells)
+    np.testing.assert_array_equal(clusters.cells, frontier_targets(view).cells)
+    assert len(nodes) > len(clusters) > 0
+    with pytest.raises(ValueError, match="candidate set"):
+        planner.targets(view, "everything")
+
+
+def _small_view(known: np.ndarray, cell: tuple[int, int], step: int = 3) -> RobotView:
+    """A robot view of a hand-made map: a one-pixel robot, the test laser (6 px, 4° beams)."""
+    return RobotView(
+        known=known, free_value=FREE, unknown_value=UNKNOWN, cell=cell, action_mask=np.ones(4, dtype=bool),
+        trail=np.zeros(known.shape, dtype=bool), step=step, footprint=np.zeros((1, 2), dtype=np.int64),
+        resolution=4.0, scan=(TREE.d_row, TREE.d_col, TREE.skip), moment=(0, 0),
+    )
+
+
+def test_frontier_nodes_are_the_reachable_lattice_poses_near_the_frontier_with_brute_force_gains() -> None:
+    rng = np.random.default_rng(11)
+    for trial in range(4):
+        known = _random_known(rng, (26, 31), p_obstacle=0.03)
+        known[6:20, 5:25] = np.where(rng.random((14, 20)) < 0.08, OBSTACLE, FREE)  # a known room with clutter
+        known[12, 14] = FREE
+        view = _small_view(known, (12, 14))
+        action_mask = np.array([view.unsafe[12 + 3 * dr, 14 + 3 * dc] == 0 and
+                                not view.unsafe[12 + dr * np.arange(4), 14 + dc * np.arange(4)].any()
+                                for dr, dc in MOVES])
+        view = replace(view, action_mask=action_mask)
+        targets = frontier_targets(view, candidates="frontier_nodes", frontier_radius_m=1.0)
+        # brute force: the reference lattice's breadth-first search, every frontier pixel, every pose
+        lattice = pose_lattice(known != FREE, np.zeros((1, 2), dtype=np.int64), view.cell, view.step)
+        start = lattice.node_of(view.cell)
+        moves = lattice.moves.copy()
+        for m in range(len(MOVES)):
+            moves[m, start[0], start[1]] = bool(view.action_mask[m])
+        dist = move_distance_field(moves, [start])
+        frontier = np.argwhere(frontier_cells(known == FREE, known == UNKNOWN))
+        expected = {}
+        for i, j in np.argwhere(dist > 0):
+            r, c = lattice.cell_of((int(i), int(j)))
+            near = ((frontier - (r, c)) ** 2).sum(axis=1)
+            gain = _slow_gain(known, r, c)
+            if near.size and near.min() <= 4 * 4 and gain >= 1:  # 1 m at 4 px/m, Euclidean
+                expected[(r, c)] = (int(dist[i, j]), gain, int((near <= 16).sum()))
+        got = {(int(r), int(c)): (int(m), int(g), int(n)) for (r, c), m, g, n in
+               zip(targets.cells, targets.moves, targets.gain_pixels, targets.cluster_size, strict=True)}
+        assert got == expected, trial
+        assert len(got) > 5, trial
+        for (r, c), f in zip(targets.cells.tolist(), targets.frontier.tolist(), strict=True):
+            assert frontier_cells(known == FREE, known == UNKNOWN)[f[0], f[1]]
+            assert (r - f[0]) ** 2 + (c - f[1]) ** 2 == min(((frontier - (r, c)) ** 2).sum(axis=1))
 
 
 def test_room_search_matches_the_component_of_non_doorway_pixels() -> None:
@@ -291,3 +352,22 @@ def test_selection_rule_and_planner_check_their_settings() -> None:
         SelectionRule(switch_fraction=1.0)
     with pytest.raises(ValueError, match="cluster_length_m"):
         FrontierPlanner(cluster_length_m=math.nan)
+    with pytest.raises(ValueError, match="frontier_radius_m"):
+        FrontierPlanner(frontier_radius_m=0.0)
+    with pytest.raises(ValueError, match="candidate set 'all'"):
+        SelectionRule(candidates="all")
+    with pytest.raises(ValueError, match="switch_below_pixels"):
+        SelectionRule(switch_below_pixels=-1)
+
+
+def test_the_switch_floor_ends_a_route_whose_gain_left_is_small() -> None:
+    _, view = _env_view("apartment", moves=4)
+    targets = frontier_targets(view)
+    k = best_target(targets, gain_per_distance(targets))
+    route = plan_route(view, tuple(targets.cells[k]), int(targets.gain_pixels[k]))
+    assert route is not None
+    left = remaining_gain(view, route.target)
+    assert left > 0
+    assert route_end(view, route, switch_fraction=0.5, switch_below_pixels=left) is None
+    assert route_end(view, route, switch_fraction=0.5, switch_below_pixels=left + 1) == "seen"
+    assert route_end(view, route, switch_fraction=None, switch_below_pixels=left + 1) is None

@@ -270,3 +270,52 @@ def test_the_built_in_maps_are_the_ones_first_shipped() -> None:
     for name, digest in BUILTIN_RASTERS.items():
         raster = rasterise(builtin_layout(name)).occupied
         assert hashlib.sha1(np.packbits(raster).tobytes()).hexdigest() == digest, name
+
+
+def test_the_irregular_style_is_seeded_one_contour_and_leaves_the_default_style_alone() -> None:
+    from dataclasses import replace
+
+    spec = HouseSpec(width=24, height=16, n_rooms=12, style="irregular")
+    a, b = generate_house(spec, 3), generate_house(spec, 3)
+    np.testing.assert_array_equal(a.verts, b.verts)
+    assert a.room_num >= 12
+    plan = rasterise(a)
+    _, sizes = label_components(~plan.occupied)
+    assert sizes.size == 1
+    rectangular = generate_house(replace(spec, style="rectangular"), 3)
+    assert not np.array_equal(a.verts, rectangular.verts)
+    default = generate_house(HouseSpec(width=24, height=16, n_rooms=12), 3)
+    np.testing.assert_array_equal(rectangular.verts, default.verts)
+    # the default distribution's houses are unchanged by the new fields
+    explicit = house_for_seed(5, HouseDistribution(style="rectangular", wall=0.2))
+    np.testing.assert_array_equal(house_for_seed(5).verts, explicit.verts)
+    thin = generate_house(replace(spec, wall=0.1), 3)
+    assert rasterise(thin).free_area_m2 > plan.free_area_m2  # thinner walls, more floor
+    with pytest.raises(ConfigError, match="style"):
+        HouseSpec(style="gothic").validate()
+    with pytest.raises(ConfigError, match="style"):
+        HouseDistribution(style="gothic")
+    with pytest.raises(ConfigError, match="wall"):
+        HouseDistribution(wall=0.01)
+
+
+def test_large_houses_have_many_rooms_a_large_area_and_seeds_of_their_own(tmp_path: Path) -> None:
+    from oi.envs.exploration.generator import LARGE_SEED_START, large_house, large_house_seeds
+    from oi.experiments.explorers import write_large_houses
+
+    seeds = large_house_seeds(4)
+    assert seeds[0] == LARGE_SEED_START > EVAL_SEED_START + 10_000  # past the evaluation set
+    for seed in seeds:
+        layout = large_house(seed)
+        plan = rasterise(layout)
+        _, sizes = label_components(~plan.occupied)
+        assert layout.room_num >= 10 and plan.free_area_m2 >= 300 and sizes.size == 1, seed
+        assert layout.id == f"large-{seed}"
+    paths = write_large_houses(tmp_path, 2)
+    assert [p.name for p in paths] == [f"large-{s}.json" for s in seeds[:2]]
+    np.testing.assert_array_equal(read_houseexpo(paths[0]).verts, large_house(seeds[0]).verts)
+    env = ExplorationEnv(maps=str(tmp_path))
+    env.reset(seed=0)
+    assert env.map_name in {"large-2000000", "large-2000001"}
+    with pytest.raises(ConfigError, match="large house set size"):
+        large_house_seeds(0)

@@ -10,7 +10,7 @@ import pytest
 import oi  # noqa: F401  (registers the environments)
 from oi.envs.exploration.env import ExplorationEnv
 from oi.errors import ConfigError
-from oi.explorers.utility import UtilityExplorer
+from oi.explorers.utility import FRONTIER_NODES_RULE, UtilityExplorer
 from oi.options import OptionError, OptionSet, OptionsWrapper
 from oi.options.library.planners import (
     PLANNER_OPTIONS,
@@ -18,11 +18,13 @@ from oi.options.library.planners import (
     PlannerOption,
     planner_options,
 )
-from oi.planning.targets import in_direction
+from oi.planning.targets import SelectionRule, in_direction
 
 
-def _explorer_cells(env: ExplorationEnv, seed: int) -> list[tuple[int, int]]:
-    explorer = UtilityExplorer(env)
+def _explorer_cells(
+    env: ExplorationEnv, seed: int, rule: SelectionRule | None = None
+) -> list[tuple[int, int]]:
+    explorer = UtilityExplorer(env, rule)
     obs, info = env.reset(seed=seed)
     cells = [env.robot_cell]
     while True:
@@ -35,10 +37,15 @@ def _explorer_cells(env: ExplorationEnv, seed: int) -> list[tuple[int, int]]:
             return cells
 
 
-@pytest.mark.parametrize(("map_name", "seed"), [("apartment", 0), ("house-1000003", 1), ("villa", 2)])
-def test_always_gain_rate_never_interrupted_is_the_frontier_gain_explorer(map_name: str, seed: int) -> None:
-    expected = _explorer_cells(ExplorationEnv(map_name=map_name), seed)
-    env = OptionsWrapper(ExplorationEnv(map_name=map_name), planner_options)
+@pytest.mark.parametrize(("map_name", "seed", "rule"), [
+    ("apartment", 0, None), ("house-1000003", 1, None), ("villa", 2, None),
+    ("house-1000003", 1, FRONTIER_NODES_RULE),  # the property holds for the other candidate set too
+])
+def test_always_gain_rate_never_interrupted_is_the_frontier_gain_explorer(
+    map_name: str, seed: int, rule: SelectionRule | None
+) -> None:
+    expected = _explorer_cells(ExplorationEnv(map_name=map_name), seed, rule)
+    env = OptionsWrapper(ExplorationEnv(map_name=map_name), lambda e: planner_options(e, rule=rule))
     assert env.options.names[0] == "gain_rate"
     _, info = env.reset(seed=seed)
     cells = [env.unwrapped.robot_cell]
