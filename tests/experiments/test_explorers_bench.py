@@ -78,3 +78,22 @@ def test_the_commands_refuse_a_bad_folder_and_write_the_large_set(
     written = sorted(p.name for p in (tmp_path / "large").iterdir())
     assert written == ["large-2000000.json", "large-2000001.json"]
     assert main(["generate-map", "--large-set", "2", "--eval-set", "2", "--out", str(tmp_path / "x")]) == 2
+
+
+def test_the_recorder_counts_idle_steps_and_backtracks() -> None:
+    from oi.experiments.explorers import BACKTRACK_STEPS, NewAreaRecorder
+
+    class Done:
+        done = True
+
+        def __call__(self, observation: object, info: dict) -> int:
+            return 2
+
+    recorder = NewAreaRecorder(Done())
+    assert recorder.done
+    pattern = [50, *[0] * 3, 7, *[0] * BACKTRACK_STEPS, 9, *[0] * (BACKTRACK_STEPS + 2)]
+    for area in [123, *pattern]:  # the first call carries the reset's scan
+        assert recorder(None, {"new_area": area}) == 2
+    assert recorder.new_area == pattern
+    assert recorder.breakdown() == {"idle_steps": 3 + 2 * BACKTRACK_STEPS + 2,
+                                    "backtrack_steps": 2 * BACKTRACK_STEPS + 2, "backtracks": 2}

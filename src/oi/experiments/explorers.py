@@ -259,10 +259,11 @@ def _run_set(
             for name in policies:
                 began = time.perf_counter()
                 explorer = make_explorer(name, env, seed=seed)
-                result = run_episode(env, explorer, seed=start)
+                recorder = NewAreaRecorder(explorer)
+                result = run_episode(env, recorder, seed=start)
                 elapsed = time.perf_counter() - began
                 rows.append({"policy": name, "map": plan, "start": start, "episode": episode,
-                             "seconds": round(elapsed, 4), **result.to_dict()})
+                             "seconds": round(elapsed, 4), **result.to_dict(), **recorder.breakdown()})
                 if isinstance(explorer, LookaheadExplorer):
                     choices += explorer.choices
                 if speed is not None:
@@ -277,6 +278,53 @@ def _run_set(
         if speed is not None:
             _speed_of_env_and_options(env, starts, speed_steps, seed, speed)
     return rows
+
+
+#: A run of at least this many consecutive steps that reveal nothing is a *backtrack* (5 m at the
+#: default 0.5 m step): the robot crossing known space to reach a target left behind.
+BACKTRACK_STEPS: int = 10
+
+
+class NewAreaRecorder:
+    """A policy that passes every call to ``policy`` and records the free area each step revealed
+    (``info["new_area"]``), to tell where a path's length goes (see :meth:`breakdown`).
+
+    Attributes:
+        policy: The wrapped policy; ``new_area``: free pixels revealed by each step so far.
+    """
+
+    def __init__(self, policy: Callable[[Any, dict[str, Any]], int]) -> None:
+        self.policy = policy
+        self.new_area: list[int] = []
+        self._calls = 0
+
+    @property
+    def done(self) -> bool:
+        """The wrapped policy's ``done`` (False when it has none)."""
+        return bool(getattr(self.policy, "done", False))
+
+    def __call__(self, observation: Any, info: dict[str, Any]) -> int:
+        if self._calls:  # the first call sees the reset's scan, not a step's
+            self.new_area.append(int(info["new_area"]))
+        self._calls += 1
+        return self.policy(observation, info)
+
+    def breakdown(self) -> dict[str, int]:
+        """``idle_steps``: steps that revealed no free pixel; ``backtrack_steps``: those of them in
+        runs of at least :data:`BACKTRACK_STEPS`; ``backtracks``: the number of such runs (the
+        last step's info is not seen by the policy, so it is not counted)."""
+        idle = np.array(self.new_area, dtype=np.int64) == 0
+        runs: list[int] = []
+        length = 0
+        for blank in [*idle.tolist(), False]:
+            if blank:
+                length += 1
+            elif length:
+                runs.append(length)
+                length = 0
+        long_runs = [n for n in runs if n >= BACKTRACK_STEPS]
+        return {"idle_steps": int(idle.sum()), "backtrack_steps": int(sum(long_runs)),
+                "backtracks": len(long_runs)}
 
 
 def _analyse(rows: list[dict[str, Any]], names: list[str], rng: np.random.Generator) -> dict[str, Any]:
@@ -295,6 +343,12 @@ def _analyse(rows: list[dict[str, Any]], names: list[str], rng: np.random.Genera
                 "mean_steps": round(float(np.mean([r["steps"] for r in mine])), 1),
                 "seconds_per_episode": round(float(np.mean([r["seconds"] for r in mine])), 4),
             }
+            if all("idle_steps" in r for r in mine):
+                steps = max(sum(r["steps"] for r in mine), 1)
+                summary[name]["idle_share"] = round(sum(r["idle_steps"] for r in mine) / steps, 4)
+                summary[name]["backtrack_share"] = round(sum(r["backtrack_steps"] for r in mine) / steps, 4)
+                backtracks = float(np.mean([r["backtracks"] for r in mine]))
+                summary[name]["backtracks_per_episode"] = round(backtracks, 2)
     full = [n for n in names if summary[n]["success"] == summary[n]["episodes"]] or names
     strongest = min(full, key=lambda n: (summary[n]["mean_path_m"], names.index(n)))
 
@@ -389,7 +443,8 @@ def format_report(report: dict[str, Any]) -> str:
         lines.append(f"{_SET_TITLES[key]}: {len(block['maps'])} maps x {block['starts']} starts "
                      f"({episodes} episodes), step cap {s['max_steps']}; path length to 95% coverage")
         lines.append(f"{'policy':50s} {'success':>8s} {'collisions':>10s} {'mean path (m)':>13s} "
-                     f"{'s/episode':>9s}  longer than the strongest per episode [95% CI]; in total [95% CI]")
+                     f"{'s/episode':>9s} {'idle':>5s} {'back':>5s}  "
+                     "longer than the strongest per episode [95% CI]; in total [95% CI]")
         for name, row in block["summary"].items():
             label = CLASSIC.get(name, "lookahead (subset)")
             if name == best:
@@ -404,8 +459,12 @@ def format_report(report: dict[str, Any]) -> str:
                         f"{100 * diff['ci95_high']:+.1f}]; {100 * diff['total']:+.1f}% "
                         f"[{100 * diff['total_ci95_low']:+.1f}, {100 * diff['total_ci95_high']:+.1f}] "
                         f"(n={diff['episodes']})")
+            shares = (f"{100 * row['idle_share']:>4.0f}% {100 * row['backtrack_share']:>4.0f}%"
+                      if "idle_share" in row else f"{'':>5s} {'':>5s}")
             lines.append(f"{label:50s} {row['success']:>4d}/{row['episodes']:<3d} {row['collisions']:>10d} "
-                         f"{row['mean_path_m']:>13.1f} {row['seconds_per_episode']:>9.2f}  {text}")
+                         f"{row['mean_path_m']:>13.1f} {row['seconds_per_episode']:>9.2f} {shares}  {text}")
+        lines.append(f"idle: share of the steps that revealed nothing; back: share in runs of at least "
+                     f"{BACKTRACK_STEPS} such steps (backtracks)")
         lines.append("")
     picks = report.get("lookahead_choices", {})
     if picks.get("decisions"):

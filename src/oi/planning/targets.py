@@ -235,7 +235,9 @@ def frontier_node_candidates(
     nodes, nearest, counts = nodes_near_frontier(dist, r0, c0, step, frontier, radius, *here)
     cells = np.stack([r0 + nodes[:, 0] * step, c0 + nodes[:, 1] * step], axis=1).astype(np.int64)
     if exclude:
-        keep = np.array([(int(r), int(c)) not in exclude for r, c in cells.tolist()], dtype=bool)
+        width = view.known.shape[1]
+        left_out = np.array([r * width + c for r, c in exclude], dtype=np.int64)
+        keep = ~np.isin(cells[:, 0] * width + cells[:, 1], left_out)
         cells, nodes, nearest, counts = cells[keep], nodes[keep], nearest[keep], counts[keep]
     moves = dist[nodes[:, 0], nodes[:, 1]].astype(np.int64)
     return Candidates(cells.reshape(-1, 2), nearest.reshape(-1, 2), counts, moves)
