@@ -97,14 +97,17 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
 
     explorers = groups["bench"].add_parser(
         "explorers",
-        help="path length to 95% coverage of the classic explorers against nearest frontier",
+        help="path length to 95% coverage of the classic explorers against the strongest",
         description="Run the classic explorers (nearest frontier, nearest + early switch, "
-        "gain - 0.5 distance, gain / distance, gain / distance + early switch) and the lookahead "
-        "planner on the evaluation houses from the same starts; print the per-episode path "
-        "reduction against nearest frontier with paired bootstrap 95% intervals, and the "
-        "steps per second of each explorer, of the environment alone and under planner options.",
+        "gain - 0.5 distance, gain / distance, gain / distance + early switch on cluster targets and "
+        "on frontier nodes) and the lookahead planner (on a subset) on the evaluation houses, the "
+        "large houses and a folder of maps, from the same starts; print, per set, each rule's path "
+        "against the strongest rule's (paired, per episode and in total, bootstrap 95% intervals), "
+        "success, collisions and wall time per episode, and the steps per second of each explorer, "
+        "of the environment alone and under planner options.",
     )
-    explorers.add_argument("--houses", type=positive_int, default=20, help="evaluation houses (20)")
+    explorers.add_argument("--houses", type=non_negative_int, default=20,
+                           help="evaluation houses (20; 0: none)")
     explorers.add_argument("--starts", type=positive_int, default=3, help="starts per house (3)")
     explorers.add_argument("--max-steps", type=positive_int, default=10000, help="step cap (10000)")
     explorers.add_argument(
@@ -112,7 +115,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
         help="episodes the lookahead planner runs on (the first ones; 10)",
     )
     explorers.add_argument("--large-houses", type=non_negative_int, default=10,
-                           help="large houses (10+ rooms, 330-1,100 m2; 0: none) (10)")
+                           help="large houses (10-24 rooms, 420-1,160 m2; 0: none) (10)")
     explorers.add_argument("--large-starts", type=positive_int, default=1, help="starts per large house (1)")
     explorers.add_argument("--large-lookahead-episodes", type=non_negative_int, default=1,
                            help="large-house episodes the lookahead runs on (1; minutes each)")

@@ -7,7 +7,7 @@ sets of maps:
 * the *evaluation houses* (:func:`oi.envs.exploration.maps.evaluation_houses`, seeds disjoint
   from the training houses the explorers' settings were chosen on);
 * the *large houses* (:func:`oi.envs.exploration.generator.large_house`: irregular outlines, a
-  branching corridor, open-plan rooms, 10 to 24 rooms, about 330 to 1,100 m² free), written to
+  branching corridor, open-plan rooms, 10 to 24 rooms, about 420 to 1,160 m² free), written to
   a temporary folder as HouseExpo JSON and read back, as a user's plans would be;
 * a folder of map files (``maps``), e.g. real HouseExpo plans.
 

@@ -12,7 +12,7 @@ for exploration: a corridor that branches (a second corridor across one side of 
 outline that is not a rectangle (rooms on the outer wall left out: L, T and U shapes), doors of
 different widths, and open-plan rooms (some doors widened to the whole shared wall, which joins
 two rooms into one L-shaped or long space). :data:`LARGE_HOUSES` and :func:`large_house` give the
-large houses of that style (10 to 24 rooms, about 330 to 1,100 m² free, up to 50 m across), on
+large houses of that style (10 to 24 rooms, about 420 to 1,160 m² free, up to 50 m across), on
 seeds of their own (:data:`LARGE_SEED_START` on), disjoint from the training and evaluation seeds.
 """
 
@@ -167,7 +167,7 @@ class HouseDistribution:
 
 
 #: The large houses (:func:`large_house`): irregular, 10 to 24 rooms, 450 to 1,300 m² outside
-#: (about 330 to 1,100 m² free once rooms are left out of the outline and walls drawn), aspect
+#: (about 420 to 1,160 m² free once rooms are left out of the outline and walls drawn), aspect
 #: ratio up to 2 (up to about 50 m across), always a corridor.
 LARGE_HOUSES: HouseDistribution = HouseDistribution(
     rooms=(10, 24), area_m2=(450.0, 1300.0), aspect=(1.0, 2.0), corridor_probability=1.0, style="irregular"
