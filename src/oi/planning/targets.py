@@ -3,9 +3,12 @@
 One implementation serves the classic explorers (:mod:`oi.explorers`) and the planner options
 (:mod:`oi.options.library.planners`):
 
-1. :func:`frontier_targets`: the frontier pixels are grouped into clusters
-   (:func:`oi.planning.kernels.frontier_clusters`); each cluster's target is the reachable pose
-   of the robot's lattice nearest to the cluster's representative pixel. For each target: its
+1. :func:`frontier_targets`: the candidate poses, from one of two sets (:data:`CANDIDATE_SETS`):
+   ``"clusters"``, the frontier pixels grouped into clusters
+   (:func:`oi.planning.kernels.frontier_clusters`), each cluster's target the reachable pose of
+   the robot's lattice nearest to the cluster's representative pixel; or ``"frontier_nodes"``,
+   every reachable lattice pose within 1 m of a frontier pixel
+   (:func:`oi.planning.kernels.nodes_near_frontier`). For each target: its
    *gain*, the unknown area an optimistic all-round scan from it would see on the known map
    (unknown space treated as free, known obstacles block), and its *distance*, the length of a
    shortest route there on the known map with the robot's clearance (one breadth-first search
