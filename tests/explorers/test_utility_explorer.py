@@ -141,7 +141,9 @@ def test_frontier_gain_is_the_best_classic_rule_under_its_own_name() -> None:
 def test_the_lookahead_simulates_the_rule_it_is_given_on_its_candidate_set() -> None:
     from oi.explorers.utility import FRONTIER_NODES_RULE
 
-    env = ExplorationEnv(map_name="apartment")
+    env = ExplorationEnv(map_name="studio")
     classic = run_episode(env, UtilityExplorer(env, FRONTIER_NODES_RULE), seed=1)
-    result = run_episode(env, LookaheadExplorer(env, rule=FRONTIER_NODES_RULE), seed=1)
+    lookahead = LookaheadExplorer(env, rule=FRONTIER_NODES_RULE)
+    result = run_episode(env, lookahead, seed=1)
     assert result.success and result.collisions == 0 and result.steps <= classic.steps
+    assert lookahead.decisions > 1 and lookahead.simulated_steps > result.steps
