@@ -22,6 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from oi.envs.exploration.env import ExplorationEnv
+from oi.explorers.rollout import RolloutStart
 from oi.explorers.utility import UtilityExplorer
 from oi.planning.targets import (
     BEST_CLASSIC_RULE,
@@ -67,6 +68,7 @@ class LookaheadExplorer(UtilityExplorer):
         self.candidates = int(candidates)
         self.simulated_steps = 0
         self.choices: list[tuple[int, float]] = []
+        self._start: RolloutStart | None = None
 
     def reset(self) -> None:
         """Forget the route and the counts (called on its own when a new episode starts)."""
@@ -85,11 +87,10 @@ class LookaheadExplorer(UtilityExplorer):
                  for i in order[: self.candidates].tolist()]
         if len(picks) == 1:
             return plan_route(view, picks[0][:2], picks[0][2])
-        snapshot = self.env.snapshot()
+        self._start = RolloutStart(self.env, self.planner, self.rule, view)
         best, best_cost, rank, first_cost = picks[0], np.inf, 0, np.inf
         for k, pick in enumerate(picks):
             cost = self._simulate(view, pick, best_cost)
-            self.env.restore(snapshot)
             if k == 0:
                 first_cost = cost
             if cost < best_cost:
@@ -100,10 +101,30 @@ class LookaheadExplorer(UtilityExplorer):
 
     def _simulate(self, view: RobotView, pick: tuple[int, int, int], bound: float) -> float:
         """Steps of the rest of the episode after choosing ``pick`` (inf past ``bound`` or when
-        the episode ends without reaching the coverage threshold)."""
+        the episode ends without reaching the coverage threshold).
+
+        The rest is simulated by :class:`oi.explorers.rollout.RolloutStart` (compiled, on
+        copies: the environment is not stepped), which takes the steps the classic explorer
+        would take on the environment (:meth:`simulate_in_python`, a test compares them).
+        """
         route = plan_route(view, pick[:2], pick[2])
         if route is None:  # pragma: no cover - the targets are reachable by construction
             return np.inf
+        start = self._start
+        if start is None or start.view.moment != view.moment or start.env is not self.env:
+            start = self._start = RolloutStart(self.env, self.planner, self.rule, view)
+        result = start.simulate(route, bound)
+        self.simulated_steps += result.steps
+        return result.cost
+
+    def simulate_in_python(self, view: RobotView, pick: tuple[int, int, int], bound: float) -> float:
+        """:meth:`_simulate` the first way: the classic explorer stepping the environment itself
+        (from a snapshot, restored afterwards); slow, kept as the reference the compiled rollout
+        is checked against."""
+        route = plan_route(view, pick[:2], pick[2])
+        if route is None:  # pragma: no cover - the targets are reachable by construction
+            return np.inf
+        snapshot = self.env.snapshot()
         planner = FrontierPlanner(**self.planner.settings())  # type: ignore[arg-type]
         start = planner.prepare(view)
         for cell in self.planner.reached:
@@ -111,15 +132,17 @@ class LookaheadExplorer(UtilityExplorer):
         follower = UtilityExplorer(self.env, self.rule, planner)
         follower.follow(route)
         steps = 0
-        while steps < bound:
-            action = follower.act(None, {})
-            if follower.done:
-                return np.inf
-            _, _, terminated, truncated, _ = self.env.step(action)
-            steps += 1
-            self.simulated_steps += 1
-            if terminated:
-                return float(steps)
-            if truncated:
-                return np.inf
-        return np.inf
+        try:
+            while steps < bound:
+                action = follower.act(None, {})
+                if follower.done:
+                    return np.inf
+                _, _, terminated, truncated, _ = self.env.step(action)
+                steps += 1
+                if terminated:
+                    return float(steps)
+                if truncated:
+                    return np.inf
+            return np.inf
+        finally:
+            self.env.restore(snapshot)

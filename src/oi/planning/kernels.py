@@ -266,8 +266,13 @@ def update_frontier(frontier, known, free_value, unknown_value, row_lo, row_hi, 
 
 
 @njit(cache=True)
-def cluster_frontier(frontier, max_size):  # type: ignore[no-untyped-def]
-    """:func:`frontier_clusters` from a frontier mask: the same clusters and representatives."""
+def cluster_frontier(frontier, max_size, origin_row=0, origin_col=0):  # type: ignore[no-untyped-def]
+    """:func:`frontier_clusters` from a frontier mask: the same clusters and representatives.
+
+    ``origin_row``, ``origin_col``: the pixel of the mask that is the map's ``(0, 0)`` (on a
+    padded frame); the centroids are computed in map coordinates, so that the representatives
+    (nearest to the centroid, a floating-point comparison) are those of the bare map.
+    """
     h, w = frontier.shape
     count = 0
     for r in range(h):
@@ -309,12 +314,12 @@ def cluster_frontier(frontier, max_size):  # type: ignore[no-untyped-def]
                 sc = 0.0
                 for q in range(lo, hi):
                     cluster[q] = k
-                    sr += pixels[q, 0]
-                    sc += pixels[q, 1]
+                    sr += pixels[q, 0] - origin_row
+                    sc += pixels[q, 1] - origin_col
                 mr, mc = sr / (hi - lo), sc / (hi - lo)
                 best = 1e300
                 for q in range(lo, hi):
-                    d = (pixels[q, 0] - mr) ** 2 + (pixels[q, 1] - mc) ** 2
+                    d = (pixels[q, 0] - origin_row - mr) ** 2 + (pixels[q, 1] - origin_col - mc) ** 2
                     if d < best:
                         best = d
                         reps[k, 0], reps[k, 1] = pixels[q, 0], pixels[q, 1]
@@ -555,29 +560,35 @@ def update_unsafe(unsafe, known, free_value, trail, half_widths, row_lo, row_hi,
     # blocked counts per row over the columns the window's disks can touch
     a, b = col_lo - reach, col_hi + reach
     span = b - a
-    prefix = np.zeros((row_hi - row_lo + 2 * k, span + 1), dtype=np.int64)
+    prefix = np.empty((row_hi - row_lo + 2 * k, span + 1), dtype=np.int32)
     for q in range(row_hi - row_lo + 2 * k):
         r = row_lo - k + q
+        inside = 0 <= r < h
+        acc = 0
+        prefix[q, 0] = 0
         for t in range(span):
             c = a + t
-            blocked = r < 0 or r >= h or c < 0 or c >= w or known[r, c] != free_value
-            prefix[q, t + 1] = prefix[q, t] + (1 if blocked else 0)
+            if not inside or c < 0 or c >= w or known[r, c] != free_value:
+                acc += 1
+            prefix[q, t + 1] = acc
+    # row by row, the blocked pixels under the disk summed over its rows (branch-free over the
+    # columns, so that the compiler vectorises it): a pose is unsafe where the sum is positive
+    width = col_hi - col_lo
+    blocked = np.empty(width, dtype=np.int32)
     for r in range(row_lo, row_hi):
-        for c in range(col_lo, col_hi):
-            if trail[r, c]:
-                unsafe[r, c] = False
+        for t in range(width):
+            blocked[t] = 0
+        for i in range(2 * k + 1):
+            half = half_widths[i]
+            if half < 0:
                 continue
-            bad = False
-            for i in range(2 * k + 1):
-                half = half_widths[i]
-                if half < 0:
-                    continue
-                q = r - row_lo + i
-                lo, hi = c - half - a, c + half + 1 - a
-                if prefix[q, hi] - prefix[q, lo] > 0:
-                    bad = True
-                    break
-            unsafe[r, c] = bad
+            row = prefix[r - row_lo + i]
+            upper = row[col_lo + half + 1 - a: col_lo + half + 1 - a + width]
+            lower = row[col_lo - half - a: col_lo - half - a + width]
+            for t in range(width):
+                blocked[t] += upper[t] - lower[t]
+        for t in range(width):
+            unsafe[r, col_lo + t] = (blocked[t] > 0) & (not trail[r, col_lo + t])
 
 
 @njit(cache=True)

@@ -28,11 +28,22 @@ already reached, so that several options of one environment share one computatio
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
-from typing import Literal
+from dataclasses import dataclass, field
+from typing import Literal, NamedTuple
 
 import numpy as np
 
+from oi.planning.frame import (
+    block_value,
+    cached_gain,
+    candidate_gains,
+    cluster_candidates,
+    flat_tree,
+    keep_gains,
+    node_candidates,
+    refresh,
+    sync_into,
+)
 from oi.planning.kernels import (
     cluster_frontier,
     frontier_clusters,
@@ -44,10 +55,7 @@ from oi.planning.kernels import (
     optimistic_gain,
     pose_unsafe,
     room_at,
-    sync_changes,
-    sync_window,
     update_frontier,
-    update_unsafe,
 )
 from oi.planning.view import RobotView, disk_half_widths
 
@@ -675,18 +683,50 @@ def choose_route(
 # ---------------------------------------------------------------------------- shared cache
 
 
+class PlannerFrame(NamedTuple):
+    """A :class:`FrontierPlanner`'s state at one moment, on its padded frame (see
+    :mod:`oi.planning.frame`); the arrays are the planner's own (copy before changing them).
+
+    Attributes:
+        pad: Pixels of padding on every side (frame pixel ``(r + pad, c + pad)`` is map pixel
+            ``(r, c)``).
+        known: ``uint8[H + 2p, W + 2p]`` the known map, the pad a blocking value.
+        trail: ``bool[...]`` the trail.
+        unsafe: ``bool[...]`` the pose map (:attr:`RobotView.unsafe`).
+        frontier: ``bool[...]`` the frontier mask.
+        gain_map: ``int64[...]`` optimistic gains computed since the last change within reach
+            (``-1``: not known).
+        reached: ``bool[...]`` the targets reached this episode.
+        half_widths: The robot's disk per row (:func:`oi.planning.view.disk_half_widths`).
+        tree: ``(offset, local, skip, side)`` of :func:`oi.planning.frame.flat_tree` for this
+            frame's width (the optimistic all-round scan).
+        reach: Pixels within which a change can alter a pose's optimistic gain.
+    """
+
+    pad: int
+    known: np.ndarray
+    trail: np.ndarray
+    unsafe: np.ndarray
+    frontier: np.ndarray
+    gain_map: np.ndarray
+    reached: np.ndarray
+    half_widths: np.ndarray
+    tree: tuple[np.ndarray, np.ndarray, np.ndarray, int]
+    reach: int
+
+
 class FrontierPlanner:
     """Frontier targets of the current moment, kept up to date incrementally (one per environment).
 
     What :func:`frontier_targets` computes from scratch, the planner updates: between two calls
-    only the known map near the robot changes, so it keeps a copy of the known map and the trail,
-    finds the box of pixels that changed (:func:`oi.planning.kernels.sync_changes`), recomputes
-    the pose map and the frontier mask only there (:func:`oi.planning.kernels.update_unsafe`,
-    :func:`oi.planning.kernels.update_frontier`), reclusters the frontier only when something
+    only the known map near the robot changes, so it keeps a copy of the known map and the trail
+    (on a padded frame, :mod:`oi.planning.frame`), finds the box of pixels that changed
+    (:func:`oi.planning.frame.sync_into`), recomputes the pose map and the frontier mask only
+    there (:func:`oi.planning.frame.refresh`), reclusters the frontier only when something
     changed, and recomputes a pose's gain only when a change lies within the scan's reach of it
-    (the gains are kept per pixel, shared by both candidate sets). The targets are the same as
-    :func:`frontier_targets` gives (a test checks it); they are computed at most once per moment
-    and candidate set, however many options ask.
+    (the gains are kept per pixel, shared by both candidate sets and by the early switch). The
+    targets are the same as :func:`frontier_targets` gives (a test checks it); they are computed
+    at most once per moment and candidate set, however many options ask.
 
     It also remembers, per episode, the targets already reached (:meth:`note_reached`), which
     are left out of later targets: a target is never chosen twice (with a narrow field of view
@@ -724,13 +764,21 @@ class FrontierPlanner:
         self.room_scratch = RoomScratch()
         self._episode: int | None = None
         self._reached: set[tuple[int, int]] = set()
+        self._pad = 0
         self._known = np.zeros((0, 0), dtype=np.uint8)
+        self._flat_known = self._known.reshape(-1)
         self._trail = np.zeros((0, 0), dtype=bool)
         self._unsafe = np.zeros((0, 0), dtype=bool)
         self._frontier = np.zeros((0, 0), dtype=bool)
-        self._widths = np.zeros(0, dtype=np.int64)
-        self._clusters: tuple[np.ndarray, np.ndarray] | None = None
         self._gain_map = np.zeros((0, 0), dtype=np.int64)  # -1: not computed since the last change
+        self._reached_map = np.zeros((0, 0), dtype=bool)
+        self._widths = np.zeros(0, dtype=np.int64)
+        self._reach = 0
+        self._tree: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None
+        self._tree_of: tuple[np.ndarray, int] | None = None
+        self._seen = np.zeros(0, dtype=np.uint8)
+        self._clusters: tuple[np.ndarray, np.ndarray] | None = None
+        self._dist: np.ndarray | None = None
         self._view: RobotView | None = None
         self._targets: dict[str, tuple[int, Targets]] = {}
         self._orders: dict[SelectionRule, np.ndarray] = {}
@@ -750,50 +798,84 @@ class FrontierPlanner:
         the robot's new pose (one move, one scan), so only that window is compared then; after
         any other gap (several steps, or a moment restored from a snapshot) the whole map is.
         """
-        if self._view is not None and self._view.moment == view.moment and self._episode == view.moment[0]:
-            return self._view
-        shape = view.known.shape
-        reach = max(int(np.abs(view.scan[0]).max()), int(np.abs(view.scan[1]).max())) + 1
-        if view.moment[0] != self._episode or self._known.shape != shape:
-            self._episode = view.moment[0]
-            self._reached = set()
-            self._widths = disk_half_widths(view.footprint)
-            self._known = view.known.copy()
-            self._trail = view.trail.copy()
-            self._unsafe = pose_unsafe_of(view)
-            self._frontier = np.zeros(shape, dtype=np.bool_)
-            update_frontier(
-                self._frontier, view.known, view.free_value, view.unknown_value, 0, shape[0], 0, shape[1]
-            )
-            self._clusters = None
-            self._gain_map = np.full(shape, -1, dtype=np.int64)
+        last = self._view
+        if last is not None and last.moment == view.moment and self._episode == view.moment[0]:
+            return last
+        h, w = view.known.shape
+        if view.moment[0] != self._episode or self._known.shape != (h + 2 * self._pad, w + 2 * self._pad):
+            self._start_episode(view)
         else:
-            last = self._view
+            p = self._pad
+            reach = self._reach
             if last is not None and view.moment[1] == last.moment[1] + 1:
                 (r, c), (r_last, c_last) = view.cell, last.cell
-                r0, r1, c0, c1 = sync_window(
-                    view.known, self._known, view.trail, self._trail,
-                    min(r, r_last) - reach, max(r, r_last) + reach + 1,
-                    min(c, c_last) - reach, max(c, c_last) + reach + 1,
-                )
+                box = sync_into(view.known, self._known, view.trail, self._trail, p,
+                                min(r, r_last) - reach, max(r, r_last) + reach + 1,
+                                min(c, c_last) - reach, max(c, c_last) + reach + 1)
             else:
-                r0, r1, c0, c1 = sync_changes(view.known, self._known, view.trail, self._trail)
-            if r1 > r0:
-                widths = self._widths
-                k = widths.shape[0] // 2
-                update_unsafe(self._unsafe, view.known, view.free_value, view.trail, widths,
-                              r0 - k, r1 + k, c0 - k, c1 + k)
-                update_frontier(self._frontier, view.known, view.free_value, view.unknown_value,
-                                r0 - 1, r1 + 1, c0 - 1, c1 + 1)
+                box = sync_into(view.known, self._known, view.trail, self._trail, p, 0, h, 0, w)
+            if box[1] > box[0]:
+                refresh(self._known, view.free_value, view.unknown_value, self._trail, self._widths,
+                        self._unsafe, self._frontier, self._gain_map, reach, *box)
                 self._clusters = None
-                # a pose's scan reads only pixels within the ray tree's reach of it
-                rows = slice(max(r0 - reach, 0), max(r1 + reach, 0))
-                self._gain_map[rows, max(c0 - reach, 0): max(c1 + reach, 0)] = -1
-        self._view = replace(view, unsafe_map=self._unsafe)
+        self._check_tree(view)
+        p = self._pad
+        self._view = RobotView(view.known, view.free_value, view.unknown_value, view.cell, view.action_mask,
+                               view.trail, view.step, view.footprint, view.resolution, view.scan, view.moment,
+                               self._unsafe[p: p + h, p: p + w])
         self._targets = {}
         self._orders = {}
         self._room = None
+        self._dist = None
         return self._view
+
+    def _start_episode(self, view: RobotView) -> None:
+        """The planner's state for a new episode (or a map of another shape), from scratch."""
+        self._episode = view.moment[0]
+        self._reached = set()
+        self._widths = disk_half_widths(view.footprint)
+        k = self._widths.shape[0] // 2
+        p = self._pad = max(view.step + 1, k + 1, 2)
+        h, w = view.known.shape
+        self._known = np.full((h + 2 * p, w + 2 * p), block_value(view.free_value, view.unknown_value),
+                              dtype=np.uint8)
+        self._known[p: p + h, p: p + w] = view.known
+        self._flat_known = self._known.reshape(-1)
+        self._trail = np.zeros(self._known.shape, dtype=bool)
+        self._trail[p: p + h, p: p + w] = view.trail
+        self._unsafe = pose_unsafe(self._known, view.free_value, self._trail, self._widths)
+        self._frontier = np.zeros(self._known.shape, dtype=np.bool_)
+        update_frontier(self._frontier, self._known, view.free_value, view.unknown_value, 0,
+                        self._known.shape[0], 0, self._known.shape[1])
+        self._gain_map = np.full(self._known.shape, -1, dtype=np.int64)
+        self._reached_map = np.zeros(self._known.shape, dtype=bool)
+        self._clusters = None
+        self._tree_of = None
+
+    def _check_tree(self, view: RobotView) -> None:
+        """The flat ray tree of ``view``'s scan on this frame (rebuilt when either changes)."""
+        d_row, d_col, skip = view.scan
+        width = self._known.shape[1]
+        if self._tree_of is None or self._tree_of[0] is not d_row or self._tree_of[1] != width:
+            self._tree = flat_tree(d_row, d_col, skip, width)
+            self._tree_of = (d_row, width)
+            self._seen = np.zeros(self._tree[3] ** 2, dtype=np.uint8)
+            self._reach = max(int(np.abs(d_row).max()), int(np.abs(d_col).max())) + 1 if d_row.size else 1
+
+    def frame(self, view: RobotView) -> PlannerFrame:
+        """The planner's state at ``view``'s moment (:class:`PlannerFrame`; its own arrays)."""
+        self.prepare(view)
+        assert self._tree is not None
+        return PlannerFrame(self._pad, self._known, self._trail, self._unsafe, self._frontier, self._gain_map,
+                            self._reached_map, self._widths, self._tree, self._reach)
+
+    def _distances(self, view: RobotView) -> np.ndarray:
+        """Lattice distances from the robot at this moment, on the frame (once per moment)."""
+        if self._dist is None:
+            p = self._pad
+            self._dist = lattice_distances(self._unsafe, view.cell[0] + p, view.cell[1] + p, view.step,
+                                           view.action_mask)
+        return self._dist
 
     def targets(self, view: RobotView, candidates: str | None = None) -> Targets:
         """The targets of ``view``'s moment from the candidate set ``candidates`` (default: the
@@ -803,25 +885,34 @@ class FrontierPlanner:
         cached = self._targets.get(kind)
         if cached is not None and cached[0] == len(self._reached):
             return cached[1]
+        p, step = self._pad, view.step
+        row, col = view.cell[0] + p, view.cell[1] + p
+        r0, c0 = row % step, col % step
+        here_i, here_j = (row - r0) // step, (col - c0) // step
+        dist = self._distances(view)
         if kind == "frontier_nodes":
-            found = frontier_node_candidates(view, frontier_radius_m=self.frontier_radius_m,
-                                             exclude=self._reached, frontier=self._frontier)
+            radius = max(1, round(self.frontier_radius_m * view.resolution))
+            found = node_candidates(dist, r0, c0, step, self._frontier, radius, here_i, here_j,
+                                    self._reached_map)
         else:
             if self._clusters is None:
                 most = cluster_pixels(view, self.cluster_length_m)
-                self._clusters = cluster_frontier(self._frontier, most)[2:]
-            found = frontier_candidates(
-                view, cluster_length_m=self.cluster_length_m, goal_radius_m=self.goal_radius_m,
-                exclude=self._reached, clusters=self._clusters,
-            )
-        rows, cols = found.cells[:, 0], found.cells[:, 1]
-        gain_px = self._gain_map[rows, cols]
-        todo = np.flatnonzero(gain_px < 0)
-        if todo.size:
-            fresh = _gains(view, found.cells[todo], self.scratch)
-            self._gain_map[rows[todo], cols[todo]] = fresh
-            gain_px[todo] = fresh
-        targets = with_gains(view, found, gain_px, self.min_gain_pixels)
+                self._clusters = cluster_frontier(self._frontier, most, p, p)[2:]
+            radius = max(1, round(self.goal_radius_m * view.resolution))
+            reps, counts = self._clusters
+            found = cluster_candidates(dist, r0, c0, step, reps, counts, radius, here_i, here_j,
+                                       self._reached_map)
+        assert self._tree is not None
+        offset, local, skip, _ = self._tree
+        gains = candidate_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map,
+                                found[0], offset, local, skip, self._seen)
+        cells, frontier, sizes, moves, gain_px = keep_gains(found[0], found[1], found[2], found[3], gains,
+                                                            self.min_gain_pixels)
+        cells -= p
+        frontier -= p
+        targets = Targets(cells=cells, gain_pixels=gain_px, gain=gain_px * view.pixel_area_m2, moves=moves,
+                          distance=moves * view.move_m, frontier=frontier, cluster_size=sizes,
+                          robot=view.cell)
         self._targets[kind] = (len(self._reached), targets)
         self._orders = {}
         return targets
@@ -838,7 +929,13 @@ class FrontierPlanner:
         """:func:`find_room` of ``view``'s moment (computed at most once per moment)."""
         view = self.prepare(view)
         if self._room is None:
-            self._room = find_room(view, door_width_m, self.room_scratch)
+            p = self._pad
+            h, w = view.known.shape
+            stamps, runs, stack, mark = self.room_scratch.marks(self._known.shape)
+            size = room_at(self._known, view.free_value, view.unknown_value, view.cell[0] + p,
+                           view.cell[1] + p, max(1, round(door_width_m * view.resolution)), stamps, runs,
+                           stack, mark)
+            self._room = Room(stamps[0, p: p + h, p: p + w], mark, int(size))
         return self._room
 
     @property
@@ -849,28 +946,75 @@ class FrontierPlanner:
     def note_reached(self, view: RobotView, cell: tuple[int, int]) -> None:
         """Remember that target ``cell`` was reached in ``view``'s episode."""
         self.prepare(view)
-        self._reached.add((int(cell[0]), int(cell[1])))
+        cell = (int(cell[0]), int(cell[1]))
+        self._reached.add(cell)
+        p = self._pad
+        self._reached_map[cell[0] + p, cell[1] + p] = True
 
     def remaining_gain(self, view: RobotView, cell: tuple[int, int]) -> int:
-        """:func:`remaining_gain` with this planner's scratch array."""
-        return remaining_gain(view, cell, self.scratch)
+        """:func:`remaining_gain` at ``view``'s moment (from the planner's gain cache)."""
+        view = self.prepare(view)
+        return int(self._gain_of(view, cell, -1))
+
+    def _gain_of(self, view: RobotView, cell: tuple[int, int], limit: int) -> int:
+        assert self._tree is not None
+        offset, local, skip, _ = self._tree
+        p = self._pad
+        return cached_gain(self._flat_known, view.free_value, view.unknown_value, self._gain_map,  # type: ignore[no-any-return]
+                           int(cell[0]) + p, int(cell[1]) + p, offset, local, skip, self._seen, limit)
 
     def route_end(
         self, view: RobotView, route: Route, switch_fraction: float | None, switch_below_pixels: int = 0
     ) -> RouteEnd | None:
-        """:func:`route_end` with this planner's scratch array."""
-        return route_end(view, route, switch_fraction=switch_fraction, scratch=self.scratch,
-                         switch_below_pixels=switch_below_pixels)
+        """:func:`route_end` at ``view``'s moment: the same answer, the remaining gain read from the
+        planner's gain cache or counted only as far as the decision needs (the switch fires when
+        it is at most ``max(floor(switch_fraction * gain), switch_below_pixels - 1)`` pixels)."""
+        view = self.prepare(view)
+        route.sync(view.cell)
+        if route.finished:
+            return "reached"
+        if view.cell != route.expected_cell or not view.action_mask[route.next_move]:
+            return "blocked"
+        if switch_fraction is not None:
+            limit = max(math.floor(switch_fraction * route.gain_pixels), switch_below_pixels - 1)
+            if self._gain_of(view, route.target, limit) <= limit:
+                return "seen"
+        return None
 
     def end_of(self, view: RobotView, route: Route, rule: SelectionRule) -> RouteEnd | None:
         """:func:`route_end` of ``route`` under ``rule``'s early switch."""
         return self.route_end(view, route, rule.switch_fraction, rule.switch_below_pixels)
 
+    def plan_route(self, view: RobotView, target: tuple[int, int], gain_pixels: int = 0) -> Route | None:
+        """:func:`plan_route` at ``view``'s moment, on the planner's frame (the same route)."""
+        view = self.prepare(view)
+        step = view.step
+        row, col = view.cell
+        if (target[0] - row) % step or (target[1] - col) % step:
+            raise ValueError(f"target {target} is not on the lattice of the robot at {view.cell} "
+                             f"(step {step})")
+        p = self._pad
+        r0, c0 = (row + p) % step, (col + p) % step
+        moves = lattice_astar(self._unsafe, row + p, col + p, step, view.action_mask,
+                              (target[0] + p - r0) // step, (target[1] + p - c0) // step)
+        if moves.size == 1 and moves[0] < 0:
+            return None
+        return Route(target=(int(target[0]), int(target[1])), moves=moves.tolist(),
+                     gain_pixels=int(gain_pixels), start=view.cell, step=step)
+
     def choose(self, view: RobotView, rule: SelectionRule, keep: np.ndarray | None = None) -> Route | None:
         """:func:`choose_route` on this moment's targets of ``rule``'s candidate set (``keep``
         selects among them)."""
         view = self.prepare(view)
-        return choose_route(view, self.targets(view, rule.candidates), rule, keep)
+        targets = self.targets(view, rule.candidates)
+        if keep is not None:
+            targets = targets.subset(keep)
+        for index in rule_order(targets, rule).tolist():
+            route = self.plan_route(view, (int(targets.cells[index, 0]), int(targets.cells[index, 1])),
+                                    int(targets.gain_pixels[index]))
+            if route is not None:  # always: the target was reached by the same graph's search
+                return route
+        return None
 
 
 def pose_unsafe_of(view: RobotView) -> np.ndarray:

@@ -26,7 +26,7 @@ from oi.envs.exploration.observation import (
     parse_observation,
     shrink_known,
 )
-from oi.envs.exploration.raycast import build_ray_tree
+from oi.envs.exploration.raycast import RayTree, build_ray_tree
 from oi.envs.exploration.rendering import render_frame
 from oi.envs.exploration.state import ExplorationState
 from oi.envs.exploration.world import World, disk_offsets
@@ -138,6 +138,7 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
         self.world = world
         self.map_name = self._source.describe() if not self._source.varies else world.plan.name
         self._known = world.known_template.copy()
+        self._scan_offset = self._tree.d_row * world.padded_shape[1] + self._tree.d_col
         self._trail = np.zeros(world.plan.shape, dtype=bool)
         self._trail_layer = np.zeros(world.padded_shape, dtype=np.uint8)
 
@@ -312,6 +313,21 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
         return self._seen_free / self._reachable
 
     @property
+    def seen_free(self) -> int:
+        """Free pixels seen so far this episode (``coverage`` is this over :attr:`reachable_free`)."""
+        return self._seen_free
+
+    @property
+    def success(self) -> bool:
+        """Whether a collision-free step of this episode has reached the coverage threshold."""
+        return self._success
+
+    @property
+    def ray_tree(self) -> RayTree:
+        """The laser's ray tree (:func:`oi.envs.exploration.raycast.build_ray_tree`)."""
+        return self._tree
+
+    @property
     def reachable_free(self) -> int:
         """Free pixels the laser can see from the poses reachable from this episode's start.
 
@@ -411,8 +427,7 @@ class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
             world.occupied,
             world.pose_free,
             self._known,
-            tree.d_row,
-            tree.d_col,
+            self._scan_offset,
             tree.skip,
             tree.bounds,
             self._state,

@@ -44,12 +44,74 @@ def scan(occupied, known, row, col, d_row, d_col, skip, start, end):  # type: ig
 
 
 @njit(cache=True)
+def scan_flat(occupied, known, base, offset, skip, start, end):  # type: ignore[no-untyped-def]
+    """:func:`scan` on the flattened padded maps: ``base`` is the robot's flat index and
+    ``offset[i]`` node ``i``'s flat offset (``d_row * width + d_col``), so a node costs one add and
+    two loads. The same pixels change, in the same order."""
+    new = 0
+    if known[base] == UNKNOWN:
+        known[base] = FREE
+        new += 1
+    i = start
+    while i < end:
+        q = base + offset[i]
+        if occupied[q]:
+            if known[q] == UNKNOWN:
+                known[q] = OBSTACLE
+            i = skip[i]
+        else:
+            if known[q] == UNKNOWN:
+                known[q] = FREE
+                new += 1
+            i += 1
+    return new
+
+
+@njit(cache=True)
+def scan_changes(occupied, known, base, offset, skip, start, end, width, box):  # type: ignore[no-untyped-def]
+    """:func:`scan_flat`, also growing ``box`` (``int64[4]``: row_lo, row_hi, col_lo, col_hi,
+    half-open, on maps ``width`` pixels wide) over the pixels it changed (for planners that
+    update only there)."""
+    new = 0
+    if known[base] == UNKNOWN:
+        known[base] = FREE
+        new += 1
+        _grow(box, base // width, base % width)
+    i = start
+    while i < end:
+        q = base + offset[i]
+        if occupied[q]:
+            if known[q] == UNKNOWN:
+                known[q] = OBSTACLE
+                _grow(box, q // width, q % width)
+            i = skip[i]
+        else:
+            if known[q] == UNKNOWN:
+                known[q] = FREE
+                new += 1
+                _grow(box, q // width, q % width)
+            i += 1
+    return new
+
+
+@njit(cache=True)
+def _grow(box, r, c):  # type: ignore[no-untyped-def]
+    if r < box[0]:
+        box[0] = r
+    if r + 1 > box[1]:
+        box[1] = r + 1
+    if c < box[2]:
+        box[2] = c
+    if c + 1 > box[3]:
+        box[3] = c + 1
+
+
+@njit(cache=True)
 def advance(  # type: ignore[no-untyped-def]
     occupied,
     pose_free,
     known,
-    d_row,
-    d_col,
+    offset,
     skip,
     bounds,
     state,
@@ -68,7 +130,8 @@ def advance(  # type: ignore[no-untyped-def]
         occupied: ``bool[H, W]`` true map (padded).
         pose_free: ``bool[H, W]``: the robot's disk fits when centred on the pixel.
         known: ``uint8[H, W]`` known map, updated in place.
-        d_row, d_col, skip, bounds: The ray tree (:class:`oi.envs.exploration.raycast.RayTree`).
+        offset, skip, bounds: The ray tree (:class:`oi.envs.exploration.raycast.RayTree`), its
+            offsets flattened for these maps' width (``d_row * W + d_col``; see :func:`scan_flat`).
         state: ``int64[3]``: row, column, heading; updated in place.
         action: Move index (0 up, 1 down, 2 left, 3 right), or -1 to scan without moving (reset).
         step_pixels: Move length in pixels.
@@ -91,7 +154,8 @@ def advance(  # type: ignore[no-untyped-def]
             collided = True
     row, col, heading = state[0], state[1], state[2]
     if not collided:
-        new = scan(occupied, known, row, col, d_row, d_col, skip, bounds[heading, 0], bounds[heading, 1])
+        new = scan_flat(occupied.reshape(-1), known.reshape(-1), row * known.shape[1] + col, offset, skip,
+                        bounds[heading, 0], bounds[heading, 1])
         for m in range(4):
             ok = True
             for k in range(1, step_pixels + 1):
