@@ -40,7 +40,7 @@ def test_the_guides_scored_heads_learn_what_only_the_features_say(tmp_path: Path
     # measured: scored 1.3 -> 3.4 pulls of 4 on the marked arm (first -> last quarter), per_option ~1.0
     assert scored[-last:].mean() > 2.5
     assert per_option[-last:].mean() < 1.5
-    model, agent, run = load_policy(scope["folder"].path)
+    model, agent, run = load_policy(scope["folder"].path, trust_code=True)  # its own module
     # deployed greedily: the most probable arm at each pull ("loop_free" would read the blank,
     # repeated picture as a loop and try every arm in turn)
     agent = dataclasses.replace(agent, greedy_termination="threshold")
