@@ -15,3 +15,8 @@ class MapError(OIError):
 
 class CheckpointError(OIError):
     """A checkpoint or saved agent cannot be loaded (missing, of another agent, or malformed)."""
+
+
+class DivergenceError(ConfigError):
+    """Training diverged: learned values or choice probabilities became non-finite (NaN or
+    infinite). The message names the setting to lower (a step size, usually)."""

@@ -13,7 +13,11 @@ from oi.agents.validate import (
     check_positive,
     check_range,
     check_rate,
+    plain_fields,
 )
+
+#: Most options an Option-Critic agent may learn (its tables hold ``states x options x actions``).
+MAX_OC_OPTIONS = 1024
 
 #: ``V_Ω(s')`` where Option-Critic bootstraps: the Boltzmann expectation or the max over options.
 StateValue = Literal["expected", "max"]
@@ -99,8 +103,9 @@ class OptionCriticConfig:
     target_values: TargetValues = "before_update"
 
     def __post_init__(self) -> None:
+        plain_fields(self)
         check_finite("deliberation_cost", self.deliberation_cost)
-        check_count("n_options", self.n_options, 1)
+        check_count("n_options", self.n_options, 1, MAX_OC_OPTIONS)
         for name in ("lr_critic", "lr_intra", "lr_termination"):
             check_rate(name, getattr(self, name))
         check_range("gamma", self.gamma, 0.0, 1.0)
@@ -131,6 +136,7 @@ class ActorCriticConfig:
     temperature: float = 1.0
 
     def __post_init__(self) -> None:
+        plain_fields(self)
         check_rate("lr_policy", self.lr_policy)
         check_rate("lr_critic", self.lr_critic)
         check_range("gamma", self.gamma, 0.0, 1.0)

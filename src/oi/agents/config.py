@@ -30,6 +30,7 @@ from oi.agents.validate import (
     check_positive,
     check_range,
     check_rate,
+    plain_fields,
 )
 from oi.errors import ConfigError
 
@@ -155,6 +156,7 @@ class OptionInterruptionConfig(InterruptionSettings):
     scale_decay: float = 0.999
 
     def __post_init__(self) -> None:
+        plain_fields(self)
         self.check_interruption_settings()
         for name in ("lr_meta", "lr_termination", "lr_critic", "lr_option_value"):
             check_rate(name, getattr(self, name))

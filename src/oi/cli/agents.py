@@ -8,7 +8,7 @@ import argparse
 import sys
 from typing import Any
 
-from oi.cli.common import check_output_dir, non_negative_int, positive_int
+from oi.cli.common import check_output_dir, non_negative_int, positive_int, seed_int
 from oi.utils.cores import default_jobs
 
 #: Most seeds and evaluation episodes a deployment run may ask for.
@@ -83,7 +83,7 @@ def _schedule_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--after", type=non_negative_int, default=100,
                    help="episodes without interruption (100)")
     p.add_argument("--ramp", type=non_negative_int, default=100, help="episodes of phase-in (100)")
-    p.add_argument("--seed", type=non_negative_int, default=0, help="master seed (0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="master seed (0)")
     p.add_argument("--out", default="results/schedule", help="output folder (results/schedule)")
     p.set_defaults(func=_schedule)
 

@@ -4,34 +4,75 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import tempfile
 
 from oi.utils.cores import default_jobs
 
-__all__ = ["add_run_arguments", "check_output_dir", "check_output_file", "default_jobs",
-           "non_negative_int", "positive_int"]
+__all__ = ["INT64_MAX", "MAX_SEED", "add_run_arguments", "check_output_dir", "check_output_file",
+           "default_jobs", "non_negative_float", "non_negative_int", "positive_float", "positive_int",
+           "seed_int"]
 
 
-def positive_int(text: str) -> int:
-    """An integer >= 1."""
+#: Largest integer any flag takes: a signed 64-bit integer (what NumPy, numba and torch hold).
+INT64_MAX = 2**63 - 1
+#: Largest seed (:data:`oi.utils.numbers.MAX_SEED`, repeated here: building the parser imports
+#: nothing but the standard library).
+MAX_SEED = INT64_MAX
+
+
+def _shown(text: str) -> str:
+    """``text`` quoted for a message, cut short (a flag's value may be 5,000 digits long)."""
+    return repr(text) if len(text) <= 40 else repr(text[:37] + "...")
+
+
+def _parse_int(text: str, expected: str, minimum: int, maximum: int) -> int:
     try:
         value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    except ValueError:  # also a string of more digits than Python converts
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {_shown(text)}") from None
+    if not minimum <= value <= maximum:
+        shown = str(value) if len(str(value)) <= 40 else f"{str(value)[:20]}... ({len(str(value))} digits)"
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {shown}")
     return value
 
 
+def positive_int(text: str) -> int:
+    """An integer in [1, 2^63 - 1]."""
+    return _parse_int(text, f"a positive integer (at most {INT64_MAX})", 1, INT64_MAX)
+
+
 def non_negative_int(text: str) -> int:
-    """An integer >= 0."""
+    """An integer in [0, 2^63 - 1]."""
+    return _parse_int(text, f"an integer >= 0 (at most {INT64_MAX})", 0, INT64_MAX)
+
+
+def seed_int(text: str) -> int:
+    """A seed: an integer in [0, :data:`MAX_SEED`]."""
+    return _parse_int(text, f"a seed in [0, {MAX_SEED}]", 0, MAX_SEED)
+
+
+def _parse_float(text: str, expected: str) -> float:
     try:
-        value = int(text)
+        return float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {_shown(text)}") from None
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0."""
+    value = _parse_float(text, "a positive number")
+    if not (value > 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a finite positive number, got {value}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """A finite number >= 0."""
+    value = _parse_float(text, "a number >= 0")
+    if not (value >= 0 and math.isfinite(value)):
+        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {value}")
     return value
 
 
@@ -43,7 +84,7 @@ def add_run_arguments(parser: argparse.ArgumentParser, *, runs: int, episodes: i
     parser.add_argument(
         "--episodes", type=positive_int, default=episodes, help=f"{episodes_help} ({episodes})"
     )
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="master seed (0)")
+    parser.add_argument("--seed", type=seed_int, default=0, help="master seed (0)")
     parser.add_argument("--out", default=out, help=f"output folder ({out})")
     parser.add_argument(
         "--jobs", type=positive_int, default=None, help=jobs_help

@@ -5,13 +5,20 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 from typing import Any
 
 from oi.cli.backend import add_backend_arguments
-from oi.cli.common import add_run_arguments, check_output_dir, non_negative_int, positive_int
+from oi.cli.common import (
+    add_run_arguments,
+    check_output_dir,
+    non_negative_float,
+    non_negative_int,
+    positive_float,
+    positive_int,
+    seed_int,
+)
 
 
 def _quiet_openmp() -> None:
@@ -22,26 +29,6 @@ def _quiet_openmp() -> None:
     costing nothing measurable on an idle machine (1,826 against 1,853).
     """
     os.environ.setdefault("GOMP_SPINCOUNT", "10000")
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a finite positive number, got {value}")
-    return value
-
-
-def _non_negative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {text!r}") from None
-    if not (value >= 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {value}")
-    return value
 
 
 def _map_for_config(map_name: str) -> str:
@@ -94,19 +81,19 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
         default=0,
         help="stop once every worker finished this many episodes (0: off)",
     )
-    p.add_argument("--seed", type=non_negative_int, default=0, help="master seed (0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="master seed (0)")
     p.add_argument("--out", default="runs", help="parent folder of run folders (runs)")
     p.add_argument("--checkpoint-every", type=positive_int, default=500, help="updates between checkpoints")
     p.add_argument("--log-every", type=positive_int, default=10, help="updates between scalars")
     p.add_argument("--rollout-steps", type=positive_int, default=None, help="t_max (5)")
-    p.add_argument("--lr", type=_positive_float, default=None, help="Adam step size (2.5e-4)")
-    p.add_argument("--gamma", type=_non_negative_float, default=None, help="discount (0.99)")
-    p.add_argument("--entropy-coef", type=_non_negative_float, default=None, help="(0.05)")
-    p.add_argument("--value-coef", type=_non_negative_float, default=None, help="(0.5)")
+    p.add_argument("--lr", type=positive_float, default=None, help="Adam step size (2.5e-4)")
+    p.add_argument("--gamma", type=non_negative_float, default=None, help="discount (0.99)")
+    p.add_argument("--entropy-coef", type=non_negative_float, default=None, help="(0.05)")
+    p.add_argument("--value-coef", type=non_negative_float, default=None, help="(0.5)")
     p.add_argument("--advantage-scale", choices=("none", "batch_rms"), default=None,
                    help="advantages of Eq. 6 and 7 as written, or divided by their root mean "
                    "square over each update's batch (none)")
-    p.add_argument("--max-grad-norm", type=_non_negative_float, default=None, help="clip, 0 = off (0.5)")
+    p.add_argument("--max-grad-norm", type=non_negative_float, default=None, help="clip, 0 = off (0.5)")
     p.add_argument("--option-mode", choices=("straight", "one_step"), default=None,
                    help="oi only: the move options run straight until blocked, or one step "
                    "(shorthand for --options moves / moves-one-step)")
@@ -118,7 +105,7 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--observation", default=None,
                    help="what the network sees on oi/Exploration-v0: paper, or paper joined with "
                    "global and/or trail by '+', e.g. paper+global+trail (paper)")
-    p.add_argument("--termination-coef", type=_non_negative_float, default=None, help="oi only (1.0)")
+    p.add_argument("--termination-coef", type=non_negative_float, default=None, help="oi only (1.0)")
     p.add_argument("--termination-credit", choices=("acting_state", "sampled_state"), default=None,
                    help="oi only: the states Eq. 7 credits (acting_state)")
     p.add_argument("--interruption-after", type=non_negative_int, default=None,
@@ -128,7 +115,7 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--greedy-termination", default=None,
                    choices=("threshold", "sampled", "preferred", "never", "loop_free"),
                    help="oi only: how the deployed greedy policy treats terminations (loop_free)")
-    p.add_argument("--checkpoint-seconds", type=_positive_float, default=60.0,
+    p.add_argument("--checkpoint-seconds", type=positive_float, default=60.0,
                    help="also checkpoint whenever this many seconds have passed (60)")
     p.add_argument("--resume", metavar="RUN_DIR", default=None, help="continue a run folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -158,13 +145,11 @@ _AGENT_FLAGS = {
 #: Flags of Option-Interruption only.
 _OI_FLAGS = ("option_mode", "options", "termination_coef", "termination_credit", "interruption_after",
              "interruption_ramp", "greedy_termination")
-#: Most workers (A3C processes or A2C environments) a run may ask for on one machine.
-MAX_WORKERS = 256
 
 
 def _train(args: argparse.Namespace) -> int:
     _quiet_openmp()
-    from oi.agents.deep.config import RunConfig, agent_config
+    from oi.agents.deep.config import MAX_WORKERS, RunConfig, agent_config, check_segment
     from oi.errors import ConfigError
     from oi.runners.train import resume, train
 
@@ -199,8 +184,6 @@ def _train(args: argparse.Namespace) -> int:
             parse_observation(args.observation)
             env_kwargs["observation"] = args.observation
         agent = agent_config(args.agent, **fields)
-        print(f"preparing {args.agent} on {args.env_id} (map {args.map_name}, {args.workers} workers, "
-              f"{args.mode}); the first figures follow after the first updates", flush=True)
         run = RunConfig(
             env_id=args.env_id,
             env_kwargs=env_kwargs,
@@ -218,6 +201,9 @@ def _train(args: argparse.Namespace) -> int:
             log_every=args.log_every,
             threads=args.threads,
         )
+        check_segment(agent, run)
+        print(f"preparing {args.agent} on {args.env_id} (map {args.map_name}, {args.workers} workers, "
+              f"{args.mode}); the first figures follow after the first updates", flush=True)
         folder, counters = train(agent, run, args.out, show_progress=not args.no_progress)
     print(
         f"run {folder.path}: {counters['frames']} frames, {counters['updates']} updates, "
@@ -234,7 +220,7 @@ def _eval_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="a run folder of `oi train exploration`")
     p.add_argument("--episodes", type=positive_int, default=5, help="evaluation episodes (5)")
-    p.add_argument("--seed", type=non_negative_int, default=10_000, help="first start seed")
+    p.add_argument("--seed", type=seed_int, default=10_000, help="first start seed")
     p.add_argument("--max-episode-steps", type=positive_int, default=None, help="(the run's)")
     p.add_argument("--no-frontier", action="store_true", help="skip the frontier explorer")
     p.add_argument("--sample", action="store_true", help="sample the policy instead of acting greedily")
@@ -261,7 +247,23 @@ def _format_summary(name: str, s: dict[str, Any]) -> str:
 
 def _eval(args: argparse.Namespace) -> int:
     _quiet_openmp()
+    from oi.agents.deep.config import MAX_EPISODE_STEPS
+    from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
+    from oi.errors import ConfigError
+    from oi.experiments.budget import check_exploration_steps
     from oi.experiments.evaluate import evaluate_run
+
+    if args.max_episode_steps is not None and args.max_episode_steps > MAX_EPISODE_STEPS:
+        raise ConfigError(f"--max-episode-steps {args.max_episode_steps:,} is beyond the limit of "
+                          f"{MAX_EPISODE_STEPS:,} (oi.agents.deep.config.MAX_EPISODE_STEPS)")
+    cap = args.max_episode_steps or EXPLORATION_MAX_EPISODE_STEPS
+    maps = 1
+    if args.maps_dir is not None and os.path.isdir(args.maps_dir):
+        maps = max(1, len(os.listdir(args.maps_dir)))
+    policies = 1 if args.no_frontier else 2
+    check_exploration_steps(args.episodes * maps * policies * cap,
+                            f"--episodes {args.episodes:,} x {maps} map(s) x {policies} policies x "
+                            f"a step cap of {cap:,}", "lower --episodes or --max-episode-steps")
 
     result = evaluate_run(
         args.run_dir,
@@ -303,7 +305,7 @@ def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
         help="the paper's setting: A3C (--mode async), 16 workers, 100 episodes per worker "
         "(unless --episodes is given), learning rate 2e-5 (unless --lr is given)",
     )
-    p.add_argument("--lr", type=_positive_float, default=None, help="Adam step size of both agents (2.5e-4)")
+    p.add_argument("--lr", type=positive_float, default=None, help="Adam step size of both agents (2.5e-4)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_backend_arguments(p)
     p.set_defaults(func=_reproduce)
@@ -313,7 +315,6 @@ def _reproduce(args: argparse.Namespace) -> int:
     _quiet_openmp()
     from oi.experiments.fig6 import Fig6Config, reproduce_fig6
 
-    check_output_dir(args.out)
     mode, workers, episodes, lr = args.mode, args.workers, args.episodes, args.lr
     if args.paper:
         mode, workers = "async", 16
@@ -332,6 +333,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         device=args.device,
         learning_rate=lr,
     )
+    check_output_dir(args.out)
     summary = reproduce_fig6(config, args.out, show_progress=not args.no_progress)
     gap = summary["largest_gap"]
     print(

@@ -8,7 +8,13 @@ import json
 import sys
 from typing import Any
 
-from oi.cli.common import check_output_dir, check_output_file, non_negative_int, positive_int
+from oi.cli.common import (
+    check_output_dir,
+    check_output_file,
+    non_negative_int,
+    positive_int,
+    seed_int,
+)
 
 #: Policies the exploration commands can run (``oi.explorers.registry.EXPLORERS`` and
 #: ``VARIANTS``; written out here because building the parser must not import numpy).
@@ -31,6 +37,8 @@ MAP_HELP = (
     "house-1000000 on), or a .json/.png/.txt file"
 )
 
+#: Longest episode of ``oi bench explorers`` (its planners are slow: a reference, not a product).
+MAX_EXPLORERS_STEPS = 100_000
 #: Widest frame ``oi render exploration`` draws, pixels per side.
 MAX_FRAME_SIDE = 4096
 #: Most bytes the frames of one rendered episode may take in memory (checked before the episode).
@@ -65,7 +73,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     generate.add_argument("--height", type=_metres, default=9.0, help="outer height, m (9)")
     generate.add_argument("--rooms", type=positive_int, default=5, help="rooms, corridor included (5)")
     generate.add_argument("--no-corridor", action="store_true", help="no corridor strip")
-    generate.add_argument("--seed", type=non_negative_int, default=0, help="seed (0)")
+    generate.add_argument("--seed", type=seed_int, default=0, help="seed (0)")
     generate.add_argument("--out", required=True, help="output .json file (a folder with --eval-set)")
     generate.add_argument("--png", default=None, help="also write the rasterised map as a PNG")
     generate.add_argument(
@@ -82,7 +90,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
         "reset that generates a new house (generation, rasterising, preparation included).",
     )
     bench.add_argument("--steps", type=positive_int, default=20000, help="steps per map (20000)")
-    bench.add_argument("--seed", type=non_negative_int, default=0, help="seed (0)")
+    bench.add_argument("--seed", type=seed_int, default=0, help="seed (0)")
     bench.add_argument(
         "--houses", type=positive_int, default=20, help="generated houses of the reset timing (20)"
     )
@@ -105,7 +113,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
         "--lookahead-episodes", type=non_negative_int, default=10,
         help="episodes the lookahead planner runs on (the first ones; 10)",
     )
-    explorers.add_argument("--seed", type=non_negative_int, default=0, help="bootstrap seed (0)")
+    explorers.add_argument("--seed", type=seed_int, default=0, help="bootstrap seed (0)")
     explorers.add_argument("--json", action="store_true", help="print JSON")
     explorers.add_argument("--out", default=None, help="also write the report to this JSON file")
     explorers.set_defaults(func=_bench_explorers)
@@ -139,7 +147,7 @@ def _add_episode_arguments(parser: argparse.ArgumentParser) -> None:
         help="instead of --map, a map per episode: a folder of map files, or 'generated' (a new "
         "training house each episode)",
     )
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of the first episode")
+    parser.add_argument("--seed", type=seed_int, default=0, help="seed of the first episode")
     parser.add_argument(
         "--max-steps", type=positive_int, default=None,
         help="step cap (the environment's: 8 per m² of reachable area, 1000 to 10000)",
@@ -177,7 +185,7 @@ def _generate(args: argparse.Namespace) -> int:
             f"rooms of at least {spec.min_room:g} m a side; ask for at most {most} or a larger house"
         )
     check_output_file(args.out, "--out")
-    if args.png:
+    if args.png is not None:
         check_output_file(args.png, "--png")
     layout = generate_house(spec, args.seed, name=f"house-{args.seed}")
     if layout.room_num < args.rooms:
@@ -188,7 +196,7 @@ def _generate(args: argparse.Namespace) -> int:
         )
     write_houseexpo(layout, args.out)
     plan = rasterise(layout)
-    if args.png:
+    if args.png is not None:
         with atomic_open(args.png, "wb") as handle:
             Image.fromarray(np.where(plan.occupied, 0, 255).astype(np.uint8)).save(handle, "PNG")
     print(
@@ -216,11 +224,32 @@ def _make_env(args: argparse.Namespace, render_mode: str | None = None) -> Any:
     return ExplorationEnv(map_name=args.map, maps=args.maps, render_mode=render_mode, **config)
 
 
+def _step_cap(args: argparse.Namespace) -> int:
+    """The episodes' step cap at most: ``--max-steps``, else the environment's largest."""
+    from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
+
+    return int(args.max_steps) if args.max_steps is not None else EXPLORATION_MAX_EPISODE_STEPS
+
+
+def _check_max_steps(args: argparse.Namespace) -> None:
+    from oi.envs.exploration.config import MAX_STEP_CAP
+    from oi.errors import ConfigError
+
+    if args.max_steps is not None and args.max_steps > MAX_STEP_CAP:
+        raise ConfigError(f"--max-steps {args.max_steps:,} is beyond the largest step cap of "
+                          f"{MAX_STEP_CAP:,} (oi.envs.exploration.config.MAX_STEP_CAP)")
+
+
 def _explore(args: argparse.Namespace) -> int:
+    from oi.experiments.budget import check_exploration_steps
     from oi.explorers.episode import run_episode
     from oi.explorers.registry import make_explorer
 
-    if args.out:
+    _check_max_steps(args)
+    check_exploration_steps(args.episodes * _step_cap(args),
+                            f"--episodes {args.episodes:,} x a step cap of {_step_cap(args):,}",
+                            "lower --episodes or --max-steps")
+    if args.out is not None:
         check_output_file(args.out, "--out")
     if args.policy == "oi":
         return _explore_learned(args)
@@ -242,7 +271,7 @@ def _report(args: argparse.Namespace, report: dict[str, Any], title: str, last: 
     last column the episodes' ``last`` field)."""
     from oi.utils.atomic import write_json
 
-    if args.out:
+    if args.out is not None:
         write_json(args.out, report)
     if args.json:
         print(json.dumps(report, indent=2, sort_keys=True))
@@ -289,7 +318,14 @@ def _explore_learned(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
     from oi.experiments.bench_exploration import bench_exploration
+    from oi.experiments.budget import check_exploration_steps
+
+    check_exploration_steps(3 * args.steps + args.houses * EXPLORATION_MAX_EPISODE_STEPS,
+                            f"--steps {args.steps:,} on 3 maps and --houses {args.houses:,} "
+                            f"episodes of up to {EXPLORATION_MAX_EPISODE_STEPS:,} steps",
+                            "lower --steps or --houses")
 
     report = bench_exploration(steps=args.steps, seed=args.seed, houses=args.houses)
     if args.json:
@@ -313,17 +349,28 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _bench_explorers(args: argparse.Namespace) -> int:
+    from oi.envs.exploration.maps import EVAL_SET_SIZE
+    from oi.errors import ConfigError
+    from oi.experiments.budget import check_exploration_steps
     from oi.experiments.explorers import compare_explorers, format_report
     from oi.utils.atomic import write_json
 
-    if args.out:
+    if args.houses > EVAL_SET_SIZE:
+        raise ConfigError(f"--houses {args.houses:,}: the evaluation set has {EVAL_SET_SIZE:,} houses")
+    if args.max_steps > MAX_EXPLORERS_STEPS:
+        raise ConfigError(f"--max-steps {args.max_steps:,} is beyond the limit of "
+                          f"{MAX_EXPLORERS_STEPS:,} steps per episode")
+    check_exploration_steps(args.houses * args.starts * 6 * args.max_steps,
+                            f"--houses {args.houses:,} x --starts {args.starts:,} x 6 explorers x "
+                            f"--max-steps {args.max_steps:,}", "lower --houses, --starts or --max-steps")
+    if args.out is not None:
         check_output_file(args.out, "--out")
     progress = None if args.json else (lambda line: print(line, file=sys.stderr, flush=True))
     report = compare_explorers(
         houses=args.houses, starts=args.starts, max_steps=args.max_steps,
         lookahead_episodes=args.lookahead_episodes, seed=args.seed, progress=progress,
     )
-    if args.out:
+    if args.out is not None:
         write_json(args.out, report)
     if args.json:
         print(json.dumps(report, indent=2, sort_keys=True))
@@ -333,15 +380,13 @@ def _bench_explorers(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
-    from oi.envs.exploration.video import ANIMATION_SUFFIXES, write_animation
-    from oi.errors import ConfigError
+    from oi.envs.exploration.video import check_animation, write_animation
     from oi.explorers.episode import run_episode
     from oi.explorers.registry import make_explorer
 
-    if Path(args.out).suffix.lower() not in ANIMATION_SUFFIXES:  # before the episode, not after
-        raise ConfigError(f"--out {args.out}: expected a file ending in {' or '.join(ANIMATION_SUFFIXES)}")
+    check_animation(args.out, args.fps, args.scale)  # before the episode, not after
+    _check_max_steps(args)
     check_output_file(args.out, "--out")
     if args.policy == "oi":
         return _render_learned(args)

@@ -8,7 +8,7 @@ import dataclasses
 import os
 import sys
 
-from oi.cli.common import check_output_dir, non_negative_int, positive_int
+from oi.cli.common import check_output_dir, non_negative_int, positive_int, seed_int
 
 
 def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
@@ -37,7 +37,7 @@ def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--maps", dest="maps_dir", default=None, help="evaluate on this folder of map files")
     p.add_argument("--policies", default=None,
                    help=f"comma-separated subset of: {'; '.join(names)} (all but the optional ones)")
-    p.add_argument("--seed", type=non_negative_int, default=0, help="master seed of training (0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="master seed of training (0)")
     p.add_argument("--out", default="results/explorer", help="output folder (results/explorer)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=_reproduce)
@@ -45,14 +45,19 @@ def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
 
 def _reproduce(args: argparse.Namespace) -> int:
     os.environ.setdefault("GOMP_SPINCOUNT", "10000")
-    from oi.experiments.explorer import SIZES, reproduce_explorer
+    from oi.errors import ConfigError
+    from oi.experiments.explorer import SIZES, check_maps, reproduce_explorer
 
     settings = SIZES[args.size]
     changes = {k: getattr(args, k) for k in ("frames", "eval_maps", "eval_starts", "lookahead_maps",
                                              "maps_dir") if getattr(args, k) is not None}
-    if args.policies:
+    if args.policies is not None:
         changes["policies"] = tuple(p.strip() for p in args.policies.split(",") if p.strip())
+        if not changes["policies"]:
+            raise ConfigError(f"--policies {args.policies!r} names no policy; leave it out for the "
+                              "default set")
     settings = dataclasses.replace(settings, seed=args.seed, **changes)
+    check_maps(settings)
     check_output_dir(args.out)
     summary = reproduce_explorer(settings, args.out, show_progress=not args.no_progress)
     from oi.experiments.explorer import format_table
@@ -82,7 +87,7 @@ def _observations_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--episodes", type=positive_int, default=None,
                    help="episodes per environment (the size's)")
     p.add_argument("--eval-starts", type=positive_int, default=None, help="starts per seed (the size's)")
-    p.add_argument("--seed", type=non_negative_int, default=0, help="first training seed (0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="first training seed (0)")
     p.add_argument("--out", default="results/observations", help="output folder (results/observations)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=_observations)
@@ -94,7 +99,7 @@ def _observations(args: argparse.Namespace) -> int:
 
     changes: dict[str, object] = {k: getattr(args, k) for k in ("seeds", "episodes", "eval_starts")
                                   if getattr(args, k) is not None}
-    if args.observations:
+    if args.observations is not None:
         changes["observations"] = tuple(o.strip() for o in args.observations.split(",") if o.strip())
     settings = dataclasses.replace(SIZES[args.size], seed=args.seed, **changes)  # type: ignore[arg-type]
     _check_observations(settings.observations)

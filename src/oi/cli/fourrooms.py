@@ -16,8 +16,8 @@ from oi.cli.common import (
     check_output_dir,
     check_output_file,
     default_jobs,
-    non_negative_int,
     positive_int,
+    seed_int,
 )
 from oi.envs.fourrooms.dynamics import SLIP_MODELS
 
@@ -286,7 +286,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                         "repeatable, each field once)")
     p.add_argument("--runs", type=positive_int, default=20, help="runs per setting (20)")
     p.add_argument("--episodes", type=positive_int, default=1000, help="episodes per run (1000)")
-    p.add_argument("--seed", type=non_negative_int, default=0, help="master seed (0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="master seed (0)")
     p.add_argument("--jobs", type=positive_int, default=None, help=JOBS_HELP)
     p.add_argument("--top", type=positive_int, default=10, help="rows to print (10)")
     p.add_argument("--out", default=None, help="also write all rows to this JSON file (none)")
@@ -304,7 +304,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--method", default="oi", help="ac, oc, oi or noint (oi)")
     p.add_argument("--env", default="oi/FourRooms-v0", help=f"{ENV_CHOICES} (oi/FourRooms-v0)")
     p.add_argument("--episodes", type=positive_int, default=500, help="training episodes (500)")
-    p.add_argument("--seed", type=non_negative_int, default=0,
+    p.add_argument("--seed", type=seed_int, default=0,
                    help="seed of the environment and the agent (0)")
     p.add_argument("--save", default="agent.npz", help="where to save the agent (agent.npz)")
     _add_problem_arguments(p)
@@ -322,7 +322,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--env", default="oi/FourRooms-v0",
                    help=f"{ENV_CHOICES}, the one the agent was trained on (oi/FourRooms-v0)")
     p.add_argument("--episodes", type=positive_int, default=100, help="episodes (100)")
-    p.add_argument("--seed", type=non_negative_int, default=0,
+    p.add_argument("--seed", type=seed_int, default=0,
                    help="seed of the first episode (0)")
     _add_problem_arguments(p, settings=False)
     p.set_defaults(func=_play)

@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from oi.agents.deep.config import RunConfig, agent_config
+from oi.agents.deep.config import RunConfig, agent_config, check_segment
+from oi.experiments.budget import check_frames
 from oi.runners.ray_cluster import Backend, current_backend
 
 
@@ -55,17 +56,14 @@ def bench_train(
     settings = [(m, "cpu", sync_frames if m == "sync" else async_frames) for m in modes]
     if torch.cuda.is_available() and "sync" in modes:
         settings.append(("sync", "cuda", sync_frames))
-    for mode, device, frames in settings:
-        run = RunConfig(
-            map_name=map_name,
-            workers=workers,
-            mode=mode,
-            total_frames=frames,
-            device=device,
-            checkpoint_every=10**9,
-            checkpoint_seconds=1e9,
-            threads=threads,
-        )
+    check_frames(sum(frames for _, _, frames in settings), "--sync-frames and --async-frames",
+                 "lower them")
+    runs = [RunConfig(map_name=map_name, workers=workers, mode=mode, total_frames=frames,
+                      device=device, checkpoint_every=10**9, checkpoint_seconds=1e9, threads=threads)
+            for mode, device, frames in settings]  # every setting is checked before the first runs
+    for run in runs:
+        check_segment(config, run)
+    for (mode, device, _), run in zip(settings, runs, strict=True):
         with tempfile.TemporaryDirectory(prefix="oi-bench-") as tmp:
             _, counters = train(config, run, tmp, show_progress=False)
         key = f"{mode}_fps" if device == "cpu" else f"{mode}_{device}_fps"
@@ -140,6 +138,8 @@ def bench_train_ray(
 
     fields = {} if rollout_steps is None else {"rollout_steps": rollout_steps}
     config = agent_config(agent, **fields)
+    check_frames(len(modes) * sum(max(frames, 400 * n) for n in workers), "--async-frames per "
+                 f"worker count ({len(workers)} counts, {len(modes)} modes)", "lower it")
     results: dict[str, Any] = {"backend": "ray", "agent": agent, "map": map_name,
                                "rollout_steps": config.rollout_steps}
     with ray_session(backend) as ray:

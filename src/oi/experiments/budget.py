@@ -15,6 +15,16 @@ ends). The limits:
   option of at most this many steps.
 * Worker processes: at most :data:`JOBS_PER_CORE` per usable core and no more than there are
   tasks (:func:`effective_jobs`); more is capped, not refused.
+
+The deep and exploration commands have their own limits, checked the same way (before any
+training, map or episode):
+
+* :data:`MAX_FRAMES` (10^8, :data:`oi.agents.deep.config.MAX_FRAMES`): training frames of one
+  command, all runs and agents together, counted at their worst (every episode at its step cap
+  where the command stops by episodes), see :func:`check_frames`.
+* :data:`MAX_EXPLORATION_STEPS` (10^8): steps of the exploration episodes one command runs
+  (``oi explore``, ``oi eval``, the benchmarks, the experiments' evaluations), each counted at
+  its step cap, see :func:`check_exploration_steps`.
 """
 
 from __future__ import annotations
@@ -32,6 +42,10 @@ MAX_GYM_EPISODES = 10**7
 MAX_EPISODE_STEPS = 100_000
 #: Worker processes per usable core at most (the work is CPU-bound).
 JOBS_PER_CORE = 2
+#: Most training frames of one deep command (the limit of one run, :mod:`oi.agents.deep.config`).
+MAX_FRAMES = 10**8
+#: Most steps of the exploration episodes one command runs, each counted at its step cap.
+MAX_EXPLORATION_STEPS = 10**8
 
 #: Bytes per (method, run, episode): the int64 statistics (3 per episode), the float copies the
 #: table, curves and figures make of the lengths and durations, and a bootstrap resample.
@@ -112,3 +126,32 @@ def effective_jobs(requested: int | None, tasks: int) -> int:
     cores = default_jobs()
     wanted = cores if requested is None else requested
     return max(1, min(wanted, tasks, JOBS_PER_CORE * cores))
+
+
+def check_frames(frames: int, what: str, hint: str) -> None:
+    """Refuse a deep command whose training would take more than :data:`MAX_FRAMES` frames.
+
+    Args:
+        frames: The frames at most (every episode at its cap where the command stops by
+            episodes).
+        what: How they were counted, e.g. ``"--runs 2 x 2 agents x --workers 16 x --episodes 50
+            x --max-episode-steps 1000"``.
+        hint: What to lower.
+    """
+    if frames > MAX_FRAMES:
+        raise ConfigError(f"{what} is up to {frames:,} training frames; the limit is "
+                          f"{MAX_FRAMES:,} per command (oi.experiments.budget.MAX_FRAMES); {hint}")
+
+
+def check_exploration_steps(steps: int, what: str, hint: str) -> None:
+    """Refuse exploration episodes of more than :data:`MAX_EXPLORATION_STEPS` steps in all.
+
+    Args:
+        steps: The steps at most (every episode at its step cap).
+        what: How they were counted, e.g. ``"--episodes 10 x a step cap of 1,000"``.
+        hint: What to lower.
+    """
+    if steps > MAX_EXPLORATION_STEPS:
+        raise ConfigError(f"{what} is up to {steps:,} steps; the limit is "
+                          f"{MAX_EXPLORATION_STEPS:,} per command "
+                          f"(oi.experiments.budget.MAX_EXPLORATION_STEPS); {hint}")

@@ -36,6 +36,7 @@ import numpy as np
 
 from oi.errors import ConfigError
 from oi.utils.atomic import write_json, write_text
+from oi.utils.numbers import MAX_SEED, check_integer, plain_fields
 
 #: The gain / distance explorer, the best classic rule, against which every policy is paired.
 BEST_CLASSIC = "frontier-gain"
@@ -156,16 +157,32 @@ class ExplorerSettings:
     policies: tuple[str, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
+        plain_fields(self)
         for name in ("frames", "workers", "eval_maps", "eval_starts"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or value < 1:
-                raise ConfigError(f"{name} must be an integer >= 1, got {value!r}")
-        if not isinstance(self.lookahead_maps, int) or self.lookahead_maps < 0:
-            raise ConfigError(f"lookahead_maps must be an integer >= 0, got {self.lookahead_maps!r}")
+            check_integer(name, getattr(self, name), 1)
+        check_integer("lookahead_maps", self.lookahead_maps, 0)
+        check_integer("seed", self.seed, 0, MAX_SEED)
+        if self.maps_dir is not None and (not isinstance(self.maps_dir, str) or not self.maps_dir):
+            raise ConfigError(f"maps_dir must name a folder of map files, got {self.maps_dir!r}")
         unknown = sorted(set(self.policies) - policy_keys() - {p.name for p in LEARNED})
         if unknown:
             raise ConfigError(f"unknown policies {unknown}; expected some of {sorted(policy_keys())} "
                               "(or a learned policy's full name)")
+        from oi.agents.deep.config import MAX_WORKERS
+        from oi.envs.exploration.config import MAX_EPISODE_STEPS
+        from oi.envs.exploration.maps import EVAL_SET_SIZE
+        from oi.experiments.budget import check_exploration_steps, check_frames
+
+        check_integer("workers", self.workers, 1, MAX_WORKERS)
+        check_frames(self.frames, f"--frames {self.frames:,}", "lower --frames")
+        if self.maps_dir is None:
+            check_integer("eval_maps", self.eval_maps, 1, EVAL_SET_SIZE)
+        policies = len(self.policies) or len(CLASSIC) + sum(not p.optional for p in LEARNED)
+        episodes = self.eval_maps * self.eval_starts * 2 * policies  # learned ones also sampled
+        check_exploration_steps(episodes * MAX_EPISODE_STEPS,
+                                f"--eval-maps {self.eval_maps} x --eval-starts {self.eval_starts} "
+                                f"x {2 * policies} policy rows x a step cap of {MAX_EPISODE_STEPS:,}",
+                                "lower --eval-maps or --eval-starts")
 
 
 #: Named sizes: ``small`` runs in minutes, ``default`` in about an hour on 2 cores.
@@ -197,6 +214,22 @@ def maps_of(settings: ExplorerSettings) -> list[str]:
     from oi.envs.exploration.maps import evaluation_seeds
 
     return [f"house-{s}" for s in evaluation_seeds(settings.eval_maps)]
+
+
+def check_maps(settings: ExplorerSettings) -> list[str]:
+    """The evaluation maps (:func:`maps_of`), each read and checked: a folder given by
+    ``--maps`` whose files are not all usable maps is refused before any training.
+
+    Raises:
+        ConfigError or MapError: naming the folder or the file.
+    """
+    maps = maps_of(settings)
+    if settings.maps_dir is not None:
+        from oi.envs.exploration.env import ExplorationEnv
+
+        for path in maps:
+            ExplorationEnv(map_name=path).reset(seed=0)  # read, rasterised, a start found
+    return maps
 
 
 # --------------------------------------------------------------------------- training
@@ -344,7 +377,7 @@ def reproduce_explorer(settings: ExplorerSettings, out: str | Path, *, show_prog
     from oi.experiments.evaluate import load_policy
 
     out = Path(out)
-    maps = maps_of(settings)
+    maps = check_maps(settings)
     learned = [p for p in LEARNED if _wants(settings, p.name)]
     folders = {p.name: train_policy(p, settings, out, show_progress) for p in learned}
     torch.set_num_threads(1)

@@ -16,9 +16,11 @@ from typing import Any
 
 import numpy as np
 
-from oi.agents.deep.config import RunConfig, agent_config
+from oi.agents.deep.config import RunConfig, agent_config, check_segment
+from oi.experiments.budget import check_frames
 from oi.runners.metrics import read_episodes
 from oi.utils.atomic import save_figure, write_json, write_text
+from oi.utils.numbers import MAX_SEED, check_integer, plain_fields
 
 #: What the paper reports for Fig. 6 (Sec. IV-B).
 PAPER_LARGEST_GAP = {"steps": 143, "episode": 14}
@@ -60,6 +62,38 @@ class Fig6Config:
     threads: int = 0
     device: str = "cpu"
     learning_rate: float | None = None
+
+    def __post_init__(self) -> None:
+        """Validate every setting, and the size, before any training (the first run's configs
+        are built here: what they refuse is refused now, not after the first agent trained)."""
+        plain_fields(self)
+        check_integer("runs", self.runs, 1)
+        check_integer("episodes", self.episodes, 1)
+        check_integer("max_episode_steps", self.max_episode_steps, 1)
+        check_integer("workers", self.workers, 1)
+        check_integer("seed", self.seed, 0, MAX_SEED - self.runs + 1)
+        frames = 2 * self.runs * self.workers * self.episodes * self.max_episode_steps
+        check_frames(frames, f"--runs {self.runs} x 2 agents x --workers {self.workers} x "
+                     f"--episodes {self.episodes} x --max-episode-steps {self.max_episode_steps}",
+                     "lower --runs, --episodes or --max-episode-steps")
+        run = fig6_run(self, 0)
+        for name in ("oi", "ac"):
+            check_segment(fig6_agent(name, self), run)
+
+
+def fig6_run(config: Fig6Config, r: int) -> RunConfig:
+    """The run config of run ``r`` (both agents): ``config.episodes`` episodes per worker."""
+    return RunConfig(
+        map_name=config.map_name,
+        max_episode_steps=config.max_episode_steps,
+        workers=config.workers,
+        mode=config.mode,
+        total_frames=0,
+        episodes_per_worker=config.episodes,
+        seed=config.seed + r,
+        device=config.device,
+        threads=config.threads,
+    )
 
 
 def fig6_agent(name: str, config: Fig6Config) -> Any:
@@ -148,17 +182,7 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
     runs: dict[str, list[str]] = {"oi": [], "ac": []}
     for r in range(config.runs):
         for name in ("oi", "ac"):
-            run = RunConfig(
-                map_name=config.map_name,
-                max_episode_steps=config.max_episode_steps,
-                workers=config.workers,
-                mode=config.mode,
-                total_frames=0,
-                episodes_per_worker=config.episodes,
-                seed=config.seed + r,
-                device=config.device,
-                threads=config.threads,
-            )
+            run = fig6_run(config, r)
             agent = fig6_agent(name, config)
             folder, _ = train(agent, run, out / "runs", show_progress=show_progress)
             rows = read_episodes(folder.episodes_csv)

@@ -29,6 +29,7 @@ import numpy as np
 
 from oi.errors import ConfigError
 from oi.utils.atomic import write_json, write_text
+from oi.utils.numbers import MAX_SEED, check_integer, plain_fields
 
 #: The observations compared: the paper's patch, with the trail, with the global map, with both.
 OBSERVATIONS: tuple[str, ...] = ("paper", "paper+trail", "paper+global", "paper+global+trail")
@@ -61,12 +62,30 @@ class ObservationSettings:
     seed: int = 0
 
     def __post_init__(self) -> None:
+        plain_fields(self)
         for name in ("seeds", "episodes", "workers", "max_episode_steps", "eval_starts"):
-            value = getattr(self, name)
-            if not isinstance(value, int) or isinstance(value, bool) or value < 1:
-                raise ConfigError(f"{name} must be an integer >= 1, got {value!r}")
+            check_integer(name, getattr(self, name), 1)
+        if not isinstance(self.observations, tuple) or not all(
+                isinstance(o, str) for o in self.observations):
+            raise ConfigError(f"observations must be a tuple of observation settings, got "
+                              f"{self.observations!r}")
         if not self.observations or len(set(self.observations)) != len(self.observations):
             raise ConfigError(f"observations must be distinct and not empty, got {self.observations!r}")
+        from oi.envs.exploration.observation import parse_observation
+        from oi.experiments.budget import check_exploration_steps, check_frames
+
+        for name in self.observations:
+            parse_observation(name)
+        n = len(self.observations)
+        check_integer("seed", self.seed, 0, MAX_SEED - self.seeds + 1)
+        check_frames(n * self.seeds * self.workers * self.episodes * self.max_episode_steps,
+                     f"{n} observations x --seeds {self.seeds} x {self.workers} workers x "
+                     f"--episodes {self.episodes} x a step cap of {self.max_episode_steps}",
+                     "lower --seeds or --episodes")
+        check_exploration_steps(n * self.seeds * self.eval_starts * 3 * self.max_episode_steps,
+                                f"{n} observations x --seeds {self.seeds} x --eval-starts "
+                                f"{self.eval_starts} x 3 policies x a step cap of "
+                                f"{self.max_episode_steps}", "lower --eval-starts")
 
 
 #: Named sizes: ``small`` runs in about a minute, ``default`` in about 20 minutes on 2 cores.

@@ -27,7 +27,9 @@ from typing import Any
 import numpy as np
 
 from oi.agents.config import METHODS, parse_setting, preset
+from oi.agents.deep.config import check_segment
 from oi.errors import ConfigError
+from oi.experiments.budget import check_frames
 from oi.experiments.problems import make_problem
 from oi.experiments.runs import check_request, run_methods
 from oi.experiments.stats import bootstrap_indices, mean_estimate
@@ -81,6 +83,11 @@ def check_sweep(spec: SweepSpec) -> None:
         from oi.runners.envs import network_shape
 
         agent, run = deep_configs(spec, spec.points()[0], 0)
+        frames = spec.seeds * sum(deep_configs(spec, p, 0)[1].frames_at_most() for p in spec.points())
+        check_frames(frames, f"{len(spec.points())} grid points x {spec.seeds} seeds", "lower the "
+                     "seeds, the grid, total_frames or episodes_per_worker")
+        for point in spec.points():
+            check_segment(*deep_configs(spec, point, 0))
         network_shape(run, options=agent.uses_options)  # a bad env, map or options fail now
 
 

@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 from oi.errors import ConfigError
+from oi.utils.numbers import MAX_SEED, check_integer, is_integer, is_real
 
 #: Experiments a sweep file may name.
 EXPERIMENTS = ("fourrooms", "exploration")
@@ -50,6 +51,10 @@ EXPERIMENT_KEYS = {
 }
 #: Most grid points one sweep may have.
 MAX_POINTS = 10_000
+#: Largest sweep file read.
+MAX_SWEEP_FILE_BYTES = 1024**2
+#: Most CPUs one trial may ask Ray for.
+MAX_CPUS_PER_TRIAL = 1024
 
 
 @dataclass(frozen=True)
@@ -119,10 +124,27 @@ def read_sweep_file(path: str | Path) -> SweepSpec:
             empty grid, a value of the wrong type, a field the learner's config lacks.
     """
     target = Path(path)
-    if not target.is_file():
+    if not target.exists():
         raise ConfigError(f"sweep file {str(path)!r} does not exist")
-    text = target.read_text()
+    if not target.is_file():
+        raise ConfigError(f"sweep file {str(path)!r} is not a regular file (a folder, a pipe or a "
+                          "device); expected a .yaml, .yml or .toml file")
     suffix = target.suffix.lower()
+    if suffix not in (".yaml", ".yml", ".toml"):
+        raise ConfigError(f"sweep file {str(path)!r}: expected a .yaml, .yml or .toml file")
+    try:
+        size = target.stat().st_size
+        if size > MAX_SWEEP_FILE_BYTES:
+            raise ConfigError(f"sweep file {str(path)!r} has {size:,} bytes; a sweep file has at "
+                              f"most {MAX_SWEEP_FILE_BYTES:,}")
+        text = target.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"sweep file {str(path)!r} is not UTF-8 text (byte {err.start}); "
+                          "expected a .yaml, .yml or .toml file") from None
+    except OSError as err:
+        raise ConfigError(f"sweep file {str(path)!r} cannot be read: {err.strerror or err}") from None
+    if "\x00" in text:
+        raise ConfigError(f"sweep file {str(path)!r} holds NUL bytes; expected YAML or TOML text")
     try:
         if suffix in (".yaml", ".yml"):
             import yaml
@@ -172,7 +194,11 @@ def sweep_from_dict(data: Any, *, where: str = "sweep") -> SweepSpec:
         raise ConfigError(f"{where}: field(s) {both} are both in settings and in the grid")
     for key, values in grid_data.items():
         if not isinstance(values, list) or not values:
-            raise ConfigError(f"{where}: grid.{key} must be a non-empty list of values, got {values!r}")
+            raise ConfigError(f"{where}: grid.{key} must be a non-empty list of values, got "
+                              f"{str(values)[:80]}")
+    n_points = math.prod(len(v) for v in grid_data.values())
+    if n_points > MAX_POINTS:
+        raise ConfigError(f"{where}: the grid has {n_points:,} points; at most {MAX_POINTS:,}")
     common: dict[str, Any] = {
         "seeds": _count(where, "seeds", data.get("seeds", 1), 1),
         "seed": _count(where, "seed", data.get("seed", 0), 0),
@@ -186,21 +212,20 @@ def sweep_from_dict(data: Any, *, where: str = "sweep") -> SweepSpec:
         spec = _fourrooms(where, data, grid_data, settings_data, common)
     else:
         spec = _exploration(where, data, grid_data, settings_data, common)
-    n_points = math.prod(len(v) for v in spec.grid.values())
-    if n_points > MAX_POINTS:
-        raise ConfigError(f"{where}: the grid has {n_points} points; at most {MAX_POINTS}")
     return spec
 
 
-def _count(where: str, key: str, value: Any, least: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < least:
-        raise ConfigError(f"{where}: {key} must be an integer >= {least}, got {value!r}")
-    return value
+def _count(where: str, key: str, value: Any, least: int, most: int = MAX_SEED) -> int:
+    try:
+        return check_integer(key, value, least, most)
+    except ConfigError as err:
+        raise ConfigError(f"{where}: {err}") from None
 
 
 def _cpus(where: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < math.inf:
-        raise ConfigError(f"{where}: cpus_per_trial must be a positive number, got {value!r}")
+    if not is_real(value) or not 0 < value < MAX_CPUS_PER_TRIAL:
+        raise ConfigError(f"{where}: cpus_per_trial must be a positive number below "
+                          f"{MAX_CPUS_PER_TRIAL}, got {value!r}")
     return float(value)
 
 
@@ -218,15 +243,15 @@ def _typed(where: str, key: str, value: Any, kind: Any) -> Any:
         if isinstance(value, str) and value.lower() in ("true", "false"):
             return value.lower() == "true"
     elif kind is int:
-        if isinstance(value, int) and not isinstance(value, bool):
-            return value
+        if is_integer(value):
+            return int(value)
         if isinstance(value, str):
             try:
                 return int(value)
             except ValueError:
                 pass
     elif kind is float:
-        if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if is_real(value) and (not isinstance(value, int) or abs(value) < 2**1023):
             return float(value)
         if isinstance(value, str):
             try:

@@ -43,6 +43,13 @@ from typing import Any
 import numpy as np
 
 from oi.errors import ConfigError
+from oi.utils.numbers import as_python, check_integer, is_integer
+
+#: Most states :meth:`OptionSet.tabulate` evaluates (each option is called on each state, in
+#: Python; the tables hold three arrays of ``options x states``).
+MAX_TABULATED_STATES = 10**7
+#: Most primitive actions an option's action may be checked against.
+MAX_ACTIONS = 2**31 - 1
 
 
 class OptionError(ConfigError):
@@ -96,11 +103,11 @@ class Option:
                                   f"{getattr(self, field)!r}")
         if self.begin is not None and not callable(self.begin):
             raise ConfigError(f"option {self.name!r}: begin must be callable or None, got {self.begin!r}")
-        if self.max_steps is not None and (
-            isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) or self.max_steps < 1
-        ):
-            raise ConfigError(f"option {self.name!r}: max_steps must be an integer >= 1 or None, "
-                              f"got {self.max_steps!r}")
+        if self.max_steps is not None:
+            if not is_integer(self.max_steps) or self.max_steps < 1:
+                raise ConfigError(f"option {self.name!r}: max_steps must be an integer >= 1 or "
+                                  f"None, got {self.max_steps!r}")
+            object.__setattr__(self, "max_steps", int(self.max_steps))
 
     @classmethod
     def one_step(cls, name: str, initiation: Callable[[Any], bool],
@@ -141,7 +148,7 @@ class Option:
             raise OptionError(f"option {self.name!r} has no action in state {_describe(state)} "
                               "(a planner with no path?); its initiation set or natural end should "
                               "exclude such states")
-        if isinstance(action, bool) or not isinstance(action, (int, np.integer)):
+        if type(action) is not int and not is_integer(action):
             raise OptionError(f"option {self.name!r} returned {action!r} in state {_describe(state)}; "
                               "expected an integer action")
         if n_actions is not None and not 0 <= int(action) < n_actions:
@@ -271,9 +278,18 @@ class OptionSet(Sequence[Option]):
                 set, or a non-terminal state has no available option (the agent could not
                 continue there).
         """
-        if not all(isinstance(v, int) and v > 0 for v in (n_states, n_actions)):
-            raise ConfigError(f"n_states and n_actions must be positive integers, got {n_states!r}, "
-                              f"{n_actions!r}")
+        n_states = check_integer("n_states", n_states, 1, MAX_TABULATED_STATES)
+        n_actions = check_integer("n_actions", n_actions, 1, MAX_ACTIONS)
+        if decode is not None and not callable(decode):
+            raise ConfigError(f"decode must be a function of a state index, got {decode!r}")
+        try:
+            listed = [as_python(t) for t in terminal_states]
+        except TypeError:
+            raise ConfigError(f"terminal_states must be a sequence of state indices, got "
+                              f"{terminal_states!r}") from None
+        outside = [t for t in listed if not is_integer(t) or not 0 <= t < n_states]
+        if outside:
+            raise ConfigError(f"terminal_states {outside[:10]} are not states of [0, {n_states})")
         stateful = [o.name for o in self._options if o.is_stateful]
         if stateful:
             raise ConfigError(f"option(s) {stateful} plan when they start (begin) and cannot be "
@@ -297,10 +313,7 @@ class OptionSet(Sequence[Option]):
                 except OptionError:
                     finished[w, s] = True  # undefined where the option never starts: it ends
         terminal = np.zeros(n_states, dtype=bool)
-        outside = [t for t in terminal_states if not 0 <= int(t) < n_states]
-        if outside:
-            raise ConfigError(f"terminal_states {outside} lie outside [0, {n_states})")
-        terminal[[int(t) for t in terminal_states]] = True
+        terminal[listed] = True
         stuck = np.flatnonzero(~available.any(axis=0) & ~terminal)
         if stuck.size:
             raise OptionError(

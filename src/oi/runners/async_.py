@@ -41,6 +41,7 @@ from oi.agents.deep.actor import Actor
 from oi.agents.deep.config import DeepActorCriticConfig, RunConfig
 from oi.agents.deep.learner import clip_gradients, make_optimizer, segment_loss
 from oi.agents.deep.network import build_network
+from oi.errors import OIError
 from oi.runners.checkpoint import save_checkpoint
 from oi.runners.envs import EnvBatch, env_seeds, network_shape
 from oi.runners.metrics import RunLogger
@@ -165,6 +166,8 @@ def _worker(
                 report.send(("update", now, update, parts))
     except (BrokenPipeError, EOFError):  # the supervisor is gone: nothing to report to
         pass
+    except OIError as err:  # a refusal or a divergence: the user's one line, not a traceback
+        report.send(("error", index, traceback.format_exc(), err))
     except Exception:
         report.send(("error", index, traceback.format_exc()))
 
@@ -371,6 +374,8 @@ def train_async(
         elif kind == "lost":
             _, index, how, count, _ = message
             raise stopped(f"A3C worker {index} was lost again ({how}) after {count} restart(s)")
+        elif len(message) > 3 and isinstance(message[3], OIError):
+            raise message[3]
         else:
             raise RuntimeError(f"A3C worker {message[1]} failed:\n{message[2]}")
 

@@ -105,7 +105,67 @@ def load_checkpoint(path: str | os.PathLike[str], *, expected_agent: str | None 
                 f"checkpoint {str(target)!r}: {what} {'.'.join(names)!r} holds {count} NaN or "
                 "infinite value(s); a checkpoint's weights and optimiser state must be finite"
             )
+    _check_layout(target, state)
     return dict(state)
+
+
+#: Largest counter a checkpoint may hold (a signed 64-bit integer).
+MAX_COUNTER = 2**63 - 1
+
+
+def _check_layout(target: Path, state: dict[str, Any]) -> None:
+    """The entries a resume reads are of their types: weights are floating-point tensors, the
+    optimiser's state a dict, the counters non-negative integers, the generator's state bytes.
+
+    Raises:
+        CheckpointError: naming the checkpoint and the entry.
+    """
+    where = f"checkpoint {str(target)!r}"
+    model = state["model"]
+    if not isinstance(model, dict) or not model:
+        raise CheckpointError(f"{where}: 'model' must map parameter names to tensors")
+    for name, tensor in model.items():
+        if not isinstance(tensor, torch.Tensor):
+            raise CheckpointError(f"{where}: model entry {name!r} is {type(tensor).__name__}; "
+                                  "expected a tensor")
+        if not tensor.is_floating_point():
+            raise CheckpointError(f"{where}: model tensor {name!r} holds {tensor.dtype} values; a "
+                                  "network's weights are floating point")
+    if not isinstance(state["optimizer"], dict):  # whether it fits: oi.runners.train.check_resumable
+        raise CheckpointError(f"{where}: 'optimizer' is not an optimiser state (a dict)")
+    if not isinstance(state["config_json"], str):
+        raise CheckpointError(f"{where}: 'config_json' must be JSON text")
+    check_counters(state["counters"], where)
+    generator = state.get("generator")
+    if generator is not None and (not isinstance(generator, torch.Tensor)
+                                  or generator.dtype != torch.uint8 or generator.dim() != 1):
+        raise CheckpointError(f"{where}: 'generator' must be a generator's state (a 1-d uint8 "
+                              "tensor)")
+
+
+def check_counters(counters: Any, where: str, workers: int | None = None) -> None:
+    """``counters`` as a checkpoint stores them: ``frames`` and ``updates`` integers >= 0,
+    ``episodes`` one integer >= 0 per worker (``workers`` of them, where given).
+
+    Raises:
+        CheckpointError: naming ``where`` and the counter.
+    """
+    if not isinstance(counters, dict):
+        raise CheckpointError(f"{where}: 'counters' must be a dict of frames, updates and "
+                              f"episodes, got {type(counters).__name__}")
+    for key in ("frames", "updates"):
+        value = counters.get(key)
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_COUNTER:
+            raise CheckpointError(f"{where}: counter {key!r} is {value!r}; expected an integer >= 0")
+    episodes = counters.get("episodes")
+    if not isinstance(episodes, (list, tuple)) or not all(
+            isinstance(e, int) and not isinstance(e, bool) and 0 <= e <= MAX_COUNTER
+            for e in episodes):
+        raise CheckpointError(f"{where}: counter 'episodes' is {str(episodes)[:60]}; expected a "
+                              "list of integers >= 0, one per worker")
+    if workers is not None and len(episodes) != workers:
+        raise CheckpointError(f"{where}: counter 'episodes' has {len(episodes)} entries; the run "
+                              f"has {workers} workers")
 
 
 def _first_non_finite(value: Any, path: tuple[str, ...]) -> tuple[tuple[str, ...], int] | None:

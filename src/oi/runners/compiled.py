@@ -23,6 +23,7 @@ from oi.agents.config import (
     OptionInterruptionConfig,
 )
 from oi.agents.tabular import ac_parameters, oc_parameters, oi_parameters
+from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.options.option import OptionTables
 from oi.runners.compiled_baselines import run_actor_critic, run_option_critic
@@ -37,13 +38,17 @@ def run_option_interruption(
     max_steps: int, available: np.ndarray, action: np.ndarray, finished: np.ndarray,
     option_max_steps: np.ndarray, interrupt_weights: np.ndarray, arrays: K.OIArrays,
     work: K.OIWork, hp: np.ndarray, flags: np.ndarray, stats: np.ndarray,
-) -> None:
+) -> int:
     """Train Option-Interruption (or No-Interruption) for ``n_episodes``.
 
     ``available``, ``action``, ``finished``, ``option_max_steps`` are the option tables
     (:class:`oi.options.OptionTables`); ``interrupt_weights[e]`` is the interruption schedule's
     weight in episode ``e``;
     ``stats[e]`` receives ``[length, options started, options interrupted]`` of episode ``e``.
+
+    Returns:
+        -1, or the episode at whose end the learned values were found non-finite (training
+        stops there: :func:`oi.agents.tabular.divergence.oi_finite`).
     """
     world = np.zeros(3, dtype=np.int64)
     for episode in range(n_episodes):
@@ -71,6 +76,9 @@ def run_option_interruption(
                 n_options += 1
             s = s_next
         stats[episode, 0], stats[episode, 1], stats[episode, 2] = t, n_options, n_cut
+        if not D.oi_finite(arrays, s, work.run[K.RUN_START]):
+            return episode
+    return -1
 
 
 def train_fast(config: AgentConfig, world: World, n_states: int, tables: OptionTables | None,
@@ -102,7 +110,7 @@ def train_fast(config: AgentConfig, world: World, n_states: int, tables: OptionT
                              np.zeros((n_states, k)))
         hp, flags = oi_parameters(config)
         weights = np.array([config.interrupt_weight(e) for e in range(n_episodes)])
-        run_option_interruption(world_rng, agent_rng, world, n_episodes, max_steps,
+        diverged = run_option_interruption(world_rng, agent_rng, world, n_episodes, max_steps,
                                 tables.available, tables.action, tables.finished,
                                 np.asarray(tables.max_steps), weights, learned, K.new_work(k, max_steps + 1),
                                 hp, flags, stats)
@@ -111,13 +119,25 @@ def train_fast(config: AgentConfig, world: World, n_states: int, tables: OptionT
         k = config.n_options
         arrays = {"Q_omega": np.zeros((n_states, k)), "Q_U": np.zeros((n_states, k, 4)),
                   "theta_intra": np.zeros((n_states, k, 4)), "vartheta": np.zeros((n_states, k))}
-        run_option_critic(world_rng, agent_rng, world, n_episodes, max_steps, oc_parameters(config),
-                          arrays["Q_omega"], arrays["Q_U"], arrays["theta_intra"],
-                          arrays["vartheta"], stats)
+        diverged = run_option_critic(world_rng, agent_rng, world, n_episodes, max_steps,
+                                     oc_parameters(config), arrays["Q_omega"], arrays["Q_U"],
+                                     arrays["theta_intra"], arrays["vartheta"], stats)
     elif isinstance(config, ActorCriticConfig):
         arrays = {"theta": np.zeros((n_states, 4)), "V": np.zeros(n_states)}
-        run_actor_critic(world_rng, agent_rng, world, n_episodes, max_steps, ac_parameters(config),
-                         arrays["theta"], arrays["V"], stats)
+        diverged = run_actor_critic(world_rng, agent_rng, world, n_episodes, max_steps,
+                                    ac_parameters(config), arrays["theta"], arrays["V"], stats)
     else:  # pragma: no cover - configs are validated upstream
         raise TypeError(f"no fast loop for {type(config).__name__}")
+    method = method_of(config)
+    if diverged >= 0:
+        raise D.divergence_error(method, config, arrays,
+                                 f"in episode {diverged} of a run of {n_episodes} ({method})")
+    D.check_finite(method, config, arrays, f"by the end of a run of {n_episodes} episodes ({method})")
     return stats, arrays
+
+
+def method_of(config: AgentConfig) -> str:
+    """``oi``, ``noint``, ``oc`` or ``ac``."""
+    if isinstance(config, OptionInterruptionConfig):
+        return "oi" if config.interruption else "noint"
+    return type(config).method

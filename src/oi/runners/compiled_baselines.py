@@ -7,6 +7,7 @@ import numpy as np
 from numba import njit
 
 from oi.agents.tabular import ac_kernels as AK
+from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.agents.tabular import oc_kernels as OK
 from oi.runners.compiled_world import World, reset_world, step_world
@@ -18,8 +19,9 @@ def run_option_critic(
     max_steps: int,
     hp: np.ndarray, Q_omega: np.ndarray, Q_U: np.ndarray, theta_intra: np.ndarray,
     vartheta: np.ndarray, stats: np.ndarray,
-) -> None:
-    """Train Option-Critic for ``n_episodes``; ``stats`` as in :func:`run_option_interruption`.
+) -> int:
+    """Train Option-Critic for ``n_episodes``; ``stats`` and the returned value (-1, or the
+    episode where the tables went non-finite) as in :func:`run_option_interruption`.
 
     The control flow of :class:`oi.agents.tabular.OptionCriticAgent` under
     :func:`oi.runners.sequential.train`: the agent's kernels take their draws from
@@ -59,6 +61,9 @@ def run_option_critic(
                 n_options += 1
             s = s_next
         stats[episode, 0], stats[episode, 1], stats[episode, 2] = t, n_options, n_cut
+        if not D.oc_finite(Q_omega, Q_U, theta_intra, vartheta, s):
+            return episode
+    return -1
 
 
 @njit(cache=True)
@@ -66,8 +71,9 @@ def run_actor_critic(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: World, n_episodes: int,
     max_steps: int,
     hp: np.ndarray, theta: np.ndarray, V: np.ndarray, stats: np.ndarray,
-) -> None:
-    """Train Actor-Critic for ``n_episodes``; ``stats`` as in :func:`run_option_interruption`."""
+) -> int:
+    """Train Actor-Critic for ``n_episodes``; ``stats`` and the returned value as in
+    :func:`run_option_interruption`."""
     world = np.zeros(3, dtype=np.int64)
     all_actions = np.ones(theta.shape[1], dtype=np.bool_)
     aprobs = np.zeros(theta.shape[1])
@@ -86,3 +92,6 @@ def run_actor_critic(
                 break
             s = s_next
         stats[episode, 0], stats[episode, 1], stats[episode, 2] = t, t, 0
+        if not D.ac_finite(theta, V, s):
+            return episode
+    return -1

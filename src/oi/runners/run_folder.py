@@ -96,7 +96,7 @@ def open_run_folder(path: str | Path) -> tuple[RunFolder, DeepActorCriticConfig,
     try:
         doc = json.loads(folder.config.read_text())
         return folder, agent_config_from_dict(doc["agent"]), run_config_from_dict(doc["run"])
-    except (json.JSONDecodeError, KeyError, TypeError, ConfigError) as err:
+    except (ValueError, KeyError, TypeError, ConfigError) as err:  # ValueError: JSON, UTF-8
         raise CheckpointError(f"config.json of {str(path)!r} is malformed: {err}") from err
 
 

@@ -8,9 +8,9 @@ from typing import Any
 
 import torch
 
-from oi.agents.deep.config import DeepActorCriticConfig, RunConfig
+from oi.agents.deep.config import DeepActorCriticConfig, RunConfig, check_segment
 from oi.errors import CheckpointError, ConfigError
-from oi.runners.checkpoint import load_checkpoint
+from oi.runners.checkpoint import check_counters, load_checkpoint
 from oi.runners.ray_cluster import Backend, current_backend
 from oi.runners.run_folder import RunFolder, create_run_folder, open_run_folder
 
@@ -70,6 +70,7 @@ def train(
         **kwargs: To the runner (``show_progress``, ``tensorboard``; Ray: ``actors``).
     """
     check_device(run)
+    check_segment(agent, run)
     from oi.runners.envs import network_shape
 
     network_shape(run, options=agent.uses_options)  # a bad env, map or options fail before a folder
@@ -98,4 +99,37 @@ def resume(
     if expected_agent is not None and agent.agent != expected_agent:
         raise CheckpointError(f"run {str(path)!r} trains agent {agent.agent!r}; expected {expected_agent!r}")
     state = load_checkpoint(folder.checkpoint, expected_agent=agent.agent)
+    check_counters(state["counters"], f"checkpoint {str(folder.checkpoint)!r}", run.workers)
+    check_segment(agent, run)
+    check_resumable(agent, run, folder, state)
     return folder, _dispatch(agent, run, folder, state, backend, **kwargs)
+
+
+def check_resumable(agent: DeepActorCriticConfig, run: RunConfig, folder: RunFolder,
+                    state: dict[str, Any]) -> None:
+    """Load a checkpoint's weights, optimiser state and generator into a network of the run
+    once, here, before any worker starts: a checkpoint that does not fit is refused in one line.
+
+    Raises:
+        CheckpointError: naming the checkpoint and what does not fit.
+    """
+    from oi.agents.deep.learner import make_optimizer
+    from oi.agents.deep.network import build_network
+    from oi.runners.envs import network_shape
+    from oi.runners.run_folder import load_weights
+
+    n_choices, shape = network_shape(run, options=agent.uses_options)
+    model = build_network(agent, n_choices, shape)
+    load_weights(model, state, folder)
+    optimizer = make_optimizer(list(model.parameters()), agent)
+    where = f"checkpoint {str(folder.checkpoint)!r}"
+    try:
+        optimizer.load_state_dict(state["optimizer"])
+    except (ValueError, KeyError, TypeError, RuntimeError, IndexError) as err:
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise CheckpointError(f"{where}: its optimiser state does not fit the network: {first}") from None
+    if "generator" in state:
+        try:
+            torch.Generator().set_state(state["generator"])
+        except (RuntimeError, TypeError) as err:
+            raise CheckpointError(f"{where}: 'generator' is not a generator's state: {err}") from None

@@ -57,7 +57,7 @@ def test_an_action_table_out_of_range_is_refused_naming_the_file(tmp_path: Path,
                                               rf"9 to option 'hallway_6_2' in state {state}"):
         load_agent(path)
     floats = _save(tmp_path / "floats.npz", saved, table_action=saved["table_action"] + 0.5)
-    with pytest.raises(CheckpointError, match=r"floats\.npz': array 'table_action' is float64"):
+    with pytest.raises(CheckpointError, match=r"floats\.npz': array 'table_action' holds float64"):
         load_agent(floats)
 
 

@@ -22,6 +22,7 @@ import torch
 from oi.agents.deep.config import DeepActorCriticConfig, DeepOptionInterruptionConfig
 from oi.agents.deep.network import HeadsOutput
 from oi.agents.deployment import ChoiceMemory, state_key, untried
+from oi.errors import DivergenceError
 from oi.learn.torch_losses import masked_logits
 
 #: Marks "no option running" (start of an episode).
@@ -177,6 +178,12 @@ class Actor:
             interrupt = draw < weight * beta_running
         interrupt &= ~ended
         choose = ended | interrupt
+        masked_rows = choose & allowed.any(axis=1)
+        if not allowed[np.arange(B), sampled][masked_rows].all():  # only logits beyond the mask
+            raise DivergenceError(
+                f"training diverged: the meta-policy's logits reached {float(logits.abs().max()):.3g},"
+                " beyond the mask of unavailable options; lower learning_rate (now "
+                f"{self.config.learning_rate:g})")
         self.interruptions += interrupt
         self.option = np.where(choose, sampled, self.option)
         for i in np.flatnonzero(choose) if keys else ():
@@ -196,7 +203,14 @@ class Actor:
 
     def _choose(self, logits: torch.Tensor) -> np.ndarray:
         probs = torch.softmax(logits, dim=-1)
-        drawn = torch.multinomial(probs, 1, generator=self.generator).squeeze(1).numpy()
+        try:
+            drawn = torch.multinomial(probs, 1, generator=self.generator).squeeze(1).numpy()
+        except RuntimeError:
+            if bool(torch.isfinite(probs).all()):
+                raise
+            raise DivergenceError(
+                "training diverged: the network's choice probabilities became non-finite (NaN); "
+                f"lower learning_rate (now {self.config.learning_rate:g})") from None
         if self.greedy:
             return logits.argmax(dim=-1).numpy().astype(np.int64)
         return drawn.astype(np.int64)

@@ -22,7 +22,10 @@ from oi.agents.config import (
     check_range,
     check_rate,
 )
+from oi.agents.validate import plain_fields
+from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
 from oi.errors import ConfigError
+from oi.utils.numbers import MAX_SEED, is_real
 
 #: Agent names accepted by the command line and stored in run folders and checkpoints.
 AGENTS = ("oi", "ac")
@@ -33,6 +36,22 @@ DeepAdvantageScale = Literal["none", "batch_rms"]
 
 #: The exploration environment, the runs' default.
 EXPLORATION_ID = "oi/Exploration-v0"
+
+#: Most workers (A3C processes or A2C environments) a run may ask for on one machine.
+MAX_WORKERS = 256
+#: Most torch threads a run may ask for.
+MAX_THREADS = 1024
+#: Most environment frames one run may ask for: about 14 hours at the 2,000 frames/s of A2C on
+#: 2 cores (the paper's setting is 1.6 million frames at most; the explorer experiment 900,000).
+MAX_FRAMES = 10**8
+#: Largest episode step cap of a run (the exploration environment's own cap is at most 10,000).
+MAX_EPISODE_STEPS = 1_000_000
+#: Most steps of one update's segment over all workers (``rollout_steps x workers``): the
+#: learner re-evaluates them in one batched forward pass, whose activations grow with them.
+MAX_SEGMENT_STEPS = 8192
+#: Largest Adam step size: Adam moves every weight by about the step size per update, so beyond
+#: 1 no network learns (smaller rates that still diverge are caught while training).
+MAX_LEARNING_RATE = 1.0
 
 
 @dataclass(frozen=True)
@@ -73,17 +92,21 @@ class DeepActorCriticConfig:
     advantage_scale: DeepAdvantageScale = "none"
 
     def __post_init__(self) -> None:
+        plain_fields(self)
         check_range("gamma", self.gamma, 0.0, 1.0)
         check_positive("learning_rate", self.learning_rate)
+        if self.learning_rate > MAX_LEARNING_RATE:
+            raise ConfigError(f"learning_rate must be at most {MAX_LEARNING_RATE:g} (Adam moves each "
+                              f"weight by about that much per update), got {self.learning_rate!r}")
         check_positive("adam_eps", self.adam_eps)
         for name in ("adam_beta1", "adam_beta2"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value < 1:
+            if not is_real(value) or not 0 <= value < 1:
                 raise ConfigError(f"{name} must lie in [0, 1), got {value!r}")
         check_rate("value_coef", self.value_coef)
         check_rate("entropy_coef", self.entropy_coef)
         check_rate("max_grad_norm", self.max_grad_norm)
-        check_count("rollout_steps", self.rollout_steps, 1)
+        check_count("rollout_steps", self.rollout_steps, 1, MAX_SEGMENT_STEPS)
         check_choice("advantage_scale", self.advantage_scale, DeepAdvantageScale)
 
     @property
@@ -133,8 +156,7 @@ class DeepOptionInterruptionConfig(DeepActorCriticConfig, InterruptionSettings):
         check_rate("termination_coef", self.termination_coef)
         check_range("initial_termination", self.initial_termination, 1e-6, 1 - 1e-6)
         if not isinstance(self.option_prior, (tuple, list)) or not all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) and abs(v) < 1e6
-                for v in self.option_prior):
+                is_real(v) and abs(v) < 1e6 for v in self.option_prior):
             raise ConfigError(f"option_prior must be a list of finite logits, got {self.option_prior!r}")
         object.__setattr__(self, "option_prior", tuple(float(v) for v in self.option_prior))
         if self.greedy_termination == "value":
@@ -196,27 +218,53 @@ class RunConfig:
     vectorised_options: bool = True
 
     def __post_init__(self) -> None:
+        plain_fields(self)
         if self.mode not in MODES:
             raise ConfigError(f"mode must be one of {MODES}, got {self.mode!r}")
         if not isinstance(self.env_id, str) or not self.env_id:
             raise ConfigError(f"env_id must name a Gymnasium environment, got {self.env_id!r}")
+        if not isinstance(self.map_name, str) or not self.map_name:
+            raise ConfigError(f"map_name must name a map, got {self.map_name!r}")
         if not isinstance(self.env_kwargs, dict):
             raise ConfigError(f"env_kwargs must be a dict, got {self.env_kwargs!r}")
         if not isinstance(self.options, str) or not self.options:
             raise ConfigError(f"options must name an option library or module:function, got "
                               f"{self.options!r}")
-        for name in ("workers", "checkpoint_every", "log_every"):
+        check_count("workers", self.workers, 1, MAX_WORKERS)
+        for name in ("checkpoint_every", "log_every"):
             check_count(name, getattr(self, name), 1)
-        for name in ("max_episode_steps", "total_frames", "episodes_per_worker", "seed", "threads"):
-            check_count(name, getattr(self, name), 0)
+        check_count("max_episode_steps", self.max_episode_steps, 0, MAX_EPISODE_STEPS)
+        check_count("total_frames", self.total_frames, 0, MAX_FRAMES)
+        check_count("episodes_per_worker", self.episodes_per_worker, 0)
+        check_count("seed", self.seed, 0, MAX_SEED)
+        check_count("threads", self.threads, 0, MAX_THREADS)
         check_positive("checkpoint_seconds", self.checkpoint_seconds)
         if self.total_frames == 0 and self.episodes_per_worker == 0:
             raise ConfigError("a run needs total_frames or episodes_per_worker > 0, got both 0")
-        if self.device not in ("cpu", "cuda") and not self.device.startswith("cuda:"):
+        if self.frames_at_most() > MAX_FRAMES:
+            raise ConfigError(
+                f"episodes_per_worker {self.episodes_per_worker:,} x workers {self.workers} x "
+                f"up to {self._step_cap():,} steps per episode is up to {self.frames_at_most():,} "
+                f"frames; the limit is {MAX_FRAMES:,} per run (oi.agents.deep.config.MAX_FRAMES): "
+                "lower episodes_per_worker or set total_frames")
+        if not isinstance(self.device, str) or (
+                self.device not in ("cpu", "cuda") and not self.device.startswith("cuda:")):
             raise ConfigError(f"device must be 'cpu' or 'cuda', got {self.device!r}")
         if not isinstance(self.vectorised_options, bool):
             raise ConfigError(f"vectorised_options must be true or false, got "
                               f"{self.vectorised_options!r}")
+
+    def _step_cap(self) -> int:
+        if self.max_episode_steps:
+            return self.max_episode_steps
+        return EXPLORATION_MAX_EPISODE_STEPS if self.env_id == EXPLORATION_ID else 1
+
+    def frames_at_most(self) -> int:
+        """The frames the run takes at most: ``total_frames``, else every worker's episodes at
+        the step cap (at least one step each where the environment's cap is unknown)."""
+        if self.total_frames:
+            return self.total_frames
+        return self.workers * self.episodes_per_worker * self._step_cap()
 
     def make_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``gymnasium.make``: ``env_kwargs``, the map for exploration, and
@@ -237,6 +285,20 @@ class RunConfig:
 
 #: A deep agent's config.
 DeepAgentConfig = DeepActorCriticConfig | DeepOptionInterruptionConfig
+
+
+def check_segment(agent: DeepActorCriticConfig, run: RunConfig) -> None:
+    """Refuse a segment of more than :data:`MAX_SEGMENT_STEPS` steps over all workers.
+
+    Raises:
+        ConfigError: naming ``rollout_steps``, ``workers`` and the limit.
+    """
+    steps = agent.rollout_steps * run.workers
+    if steps > MAX_SEGMENT_STEPS:
+        raise ConfigError(f"rollout_steps {agent.rollout_steps} x workers {run.workers} is "
+                          f"{steps:,} steps per update; at most {MAX_SEGMENT_STEPS:,} "
+                          "(oi.agents.deep.config.MAX_SEGMENT_STEPS): lower --rollout-steps or "
+                          "--workers")
 
 
 def agent_config(agent: str, **fields: Any) -> DeepActorCriticConfig:

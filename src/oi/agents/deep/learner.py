@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import TypeVar
 
 import torch
@@ -11,6 +12,7 @@ from torch import nn
 from oi.agents.deep.actor import evaluate_choices
 from oi.agents.deep.batch import Batch
 from oi.agents.deep.config import DeepActorCriticConfig, DeepOptionInterruptionConfig
+from oi.errors import DivergenceError
 from oi.learn.torch_losses import (
     advantages,
     entropy_bonus,
@@ -62,8 +64,33 @@ def segment_loss(
         credit = ~batch.option_start if config.termination_credit == "sampled_state" else None
         termination = termination_loss(ev.termination_prob.reshape(T, B), A, credit)
         total = total + config.termination_coef * termination
-    parts = torch.stack([policy, critic, termination, entropy, total]).detach().cpu().tolist()
+    # The largest logit rides along the losses' one transfer: the divergence check is free.
+    largest = out.logits.detach().abs().max().to(total.dtype)
+    *parts, top = torch.stack([policy, critic, termination, entropy, total, largest]).detach().cpu().tolist()
+    check_update(config, parts[-1], top)
     return total, dict(zip(LOSS_NAMES, parts, strict=True))
+
+
+#: Largest |logit| of a network that still learns: far beyond any trained one (single digits),
+#: and well below the -1e9 that masks unavailable options (:func:`oi.learn.torch_losses.masked_logits`),
+#: so a diverging network is stopped before the mask stops masking.
+MAX_LOGIT = 1e6
+
+
+def check_update(config: DeepActorCriticConfig, total_loss: float, largest_logit: float) -> None:
+    """Stop a diverging run: a non-finite loss, or logits beyond :data:`MAX_LOGIT`.
+
+    Raises:
+        DivergenceError: naming ``learning_rate`` and its value.
+    """
+    if not math.isfinite(total_loss):
+        what = f"the loss became non-finite ({total_loss})"
+    elif not math.isfinite(largest_logit) or largest_logit > MAX_LOGIT:
+        what = f"the policy's logits reached {largest_logit:.3g} (a network that learns keeps them small)"
+    else:
+        return
+    raise DivergenceError(f"training diverged: {what}; lower learning_rate (now "
+                          f"{config.learning_rate:g})")
 
 
 def make_optimizer(params: list[nn.Parameter], config: DeepActorCriticConfig) -> torch.optim.Adam:
@@ -80,8 +107,13 @@ def clip_gradients(model: nn.Module, max_grad_norm: float) -> float:
     """Clip the global gradient norm (0: no clipping); returns the norm before clipping."""
     params = [p for p in model.parameters() if p.grad is not None]
     if max_grad_norm <= 0:
-        return float(torch.norm(torch.stack([p.grad.norm() for p in params])))  # type: ignore[union-attr]
-    return float(nn.utils.clip_grad_norm_(params, max_grad_norm))
+        norm = float(torch.norm(torch.stack([p.grad.norm() for p in params])))  # type: ignore[union-attr]
+    else:
+        norm = float(nn.utils.clip_grad_norm_(params, max_grad_norm))
+    if not math.isfinite(norm):
+        raise DivergenceError(f"training diverged: the gradient became non-finite ({norm}); lower "
+                              "the learning rate or keep max_grad_norm on")
+    return norm
 
 
 def per_worker_updates(config: Config, workers: int, *, scale_learning_rate: bool = True) -> Config:

@@ -6,6 +6,7 @@ import numpy as np
 
 from oi.agents.config import ActorCriticConfig
 from oi.agents.tabular import ac_kernels as AK
+from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.agents.tabular.base import TabularAgent
 from oi.learn.tabular import boltzmann, sample_categorical
@@ -19,6 +20,9 @@ class ActorCriticAgent(TabularAgent):
     def __init__(self, n_states: int, n_actions: int, config: ActorCriticConfig | None = None,
                  seed: int | None = None) -> None:
         super().__init__(n_states, n_actions, seed)
+        self._check_config(config, ActorCriticConfig)
+        n_states, n_actions = self.n_states, self.n_actions
+        self._check_size(n_states * (n_actions + 1), f"{n_states} states x {n_actions} actions")
         self.config = config if config is not None else ActorCriticConfig()
         self.theta = np.zeros((n_states, n_actions))
         self.V = np.zeros(n_states)
@@ -31,15 +35,22 @@ class ActorCriticAgent(TabularAgent):
 
     def act(self, observation: int) -> int:
         """A draw from the Boltzmann policy."""
-        return int(AK.ac_act(int(observation), self.rng.random(), self.theta, self.all_actions,
-                            self.config.temperature, self.aprobs))
+        action = int(AK.ac_act(int(observation), self.rng.random(), self.theta, self.all_actions,
+                               self.config.temperature, self.aprobs))
+        if action < 0:  # no action has a probability: NaN preferences
+            raise D.divergence_error("ac", self.config, self.arrays(), f"in state {observation}")
+        return action
 
     def observe(self, observation: int, action: int, reward: float, next_observation: int,
                 terminated: bool, truncated: bool) -> int:
         """One-step actor-critic update."""
         AK.ac_observe(int(observation), int(action), float(reward), int(next_observation),
                      bool(terminated), self.theta, self.V, self.all_actions, self.hp, self.aprobs)
-        return K.EPISODE_END if terminated or truncated else K.CONTINUE
+        if not (terminated or truncated):
+            return K.CONTINUE
+        if not D.ac_finite(self.theta, self.V, int(observation)):
+            raise D.divergence_error("ac", self.config, self.arrays(), "at the end of an episode")
+        return K.EPISODE_END
 
     def greedy_action(self, observation: int, new_episode: bool) -> int:
         """``argmax_a θ(s, a)``."""

@@ -23,14 +23,18 @@ import numpy as np
 
 from oi.agents.config import OptionInterruptionConfig
 from oi.agents.deployment import untried
+from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.agents.tabular.base import TabularAgent
 from oi.errors import ConfigError
 from oi.learn.tabular import boltzmann, sample_categorical, sigmoid
 from oi.options.option import OptionSet, OptionTables
+from oi.utils.numbers import check_integer
 
 #: ``β_ω(s)`` above which greedy execution treats a termination as firing.
 GREEDY_THRESHOLD = 0.5
+#: Longest option the n-step (Algorithm 1) buffer may be asked to hold.
+MAX_OPTION_DURATION = 10**7
 
 
 class OptionInterruptionAgent(TabularAgent):
@@ -54,13 +58,20 @@ class OptionInterruptionAgent(TabularAgent):
         if tables is None and (n_states is None or option_names is None):
             raise ConfigError("an agent without option tables needs n_states and option_names "
                               "(use OptionInterruptionAgent.live)")
+        if tables is not None and not isinstance(tables, OptionTables):
+            raise ConfigError(f"tables must be oi.options.OptionTables (OptionSet.tabulate()), got "
+                              f"{type(tables).__name__}")
+        if config is not None and not isinstance(config, OptionInterruptionConfig):
+            raise ConfigError(f"config must be an OptionInterruptionConfig, got {config!r}")
         names = tables.names if tables is not None else tuple(option_names or ())
-        states = tables.n_states if tables is not None else int(n_states or 0)
-        super().__init__(states, n_actions, seed)
+        states = tables.n_states if tables is not None else n_states
+        super().__init__(states, n_actions, seed)  # type: ignore[arg-type]
+        max_duration = check_integer("max_duration", max_duration, 1, MAX_OPTION_DURATION)
         self.config = config if config is not None else OptionInterruptionConfig()
         self.tables = tables
         self.option_names = names
-        s, k = states, len(names)
+        s, k = self.n_states, len(names)
+        self._check_size(s * (3 * k + 1), f"{s} states x {k} options")
         self.learned = K.OIArrays(np.zeros((s, k)), np.zeros((s, k)), np.zeros(s), np.zeros((s, k)))
         self.work = K.new_work(k, max_duration)
         self.hp, self.flags = oi_parameters(self.config)
@@ -150,8 +161,11 @@ class OptionInterruptionAgent(TabularAgent):
             bound > 0 and int(self.work.run[K.RUN_TAU]) + 1 >= bound)
 
     def _choose(self, s: int, available: np.ndarray) -> None:
-        K.option_choose(s, self.rng.random(), available, self.learned, self.work,
-                        self.config.temperature)
+        omega = K.option_choose(s, self.rng.random(), available, self.learned, self.work,
+                                self.config.temperature)
+        if omega < 0:  # no option has a probability: NaN preferences
+            raise D.divergence_error(self.method, self.config, self.arrays(),
+                                     f"in state {s} of episode {self.episodes_done}")
         self.option_start = True
         self.options_started += 1
 
@@ -183,6 +197,9 @@ class OptionInterruptionAgent(TabularAgent):
         if end in (K.NATURAL, K.INTERRUPTED):
             self._choose(s_next, self._mask(s_next, available))
         elif end == K.EPISODE_END:
+            if not D.oi_finite(self.learned, int(observation), int(self.work.run[K.RUN_START])):
+                raise D.divergence_error(self.method, self.config, self.arrays(),
+                                         f"in episode {self.episodes_done}")
             self.episodes_done += 1
             self._weight = self.config.interrupt_weight(self.episodes_done)
         return int(end)

@@ -15,9 +15,13 @@ import numpy as np
 from oi.agents.config import AgentConfig, config_to_dict
 from oi.agents.tabular import kernels as K
 from oi.errors import CheckpointError, ConfigError
+from oi.options.option import MAX_ACTIONS, MAX_TABULATED_STATES
 from oi.utils.atomic import write_npz
+from oi.utils.numbers import MAX_SEED, check_integer
 
 FORMAT = "oi-tabular-agent/1"
+#: Most float64 entries the learned tables of one agent may hold (2 GiB).
+MAX_TABLE_ENTRIES = 2**28
 
 
 class TabularAgent(ABC):
@@ -32,14 +36,25 @@ class TabularAgent(ABC):
     config: AgentConfig
 
     def __init__(self, n_states: int, n_actions: int, seed: int | None) -> None:
-        if n_states < 1 or n_actions < 1:
-            raise ConfigError(f"n_states and n_actions must be >= 1, got {n_states}, {n_actions}")
-        self.n_states = int(n_states)
-        self.n_actions = int(n_actions)
+        self.n_states = check_integer("n_states", n_states, 1, MAX_TABULATED_STATES)
+        self.n_actions = check_integer("n_actions", n_actions, 1, MAX_ACTIONS)
+        if seed is not None:
+            seed = check_integer("seed", seed, 0, MAX_SEED)
         self.rng = np.random.default_rng(seed)
         self.options_started = 0
         self.options_interrupted = 0
         self.options_natural = 0
+
+    @staticmethod
+    def _check_config(config: object, kind: type) -> None:
+        if config is not None and not isinstance(config, kind):
+            raise ConfigError(f"config must be a {kind.__name__}, got {config!r}")
+
+    def _check_size(self, entries: int, what: str) -> None:
+        """Refuse, before allocating them, tables of more than :data:`MAX_TABLE_ENTRIES`."""
+        if entries > MAX_TABLE_ENTRIES:
+            raise ConfigError(f"{type(self).__name__}: {what} is {entries:,} table entries "
+                              f"({entries * 8 / 2**30:,.1f} GiB); at most {MAX_TABLE_ENTRIES:,}")
 
     @property
     def method(self) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from oi.agents.config import OptionCriticConfig
+from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.agents.tabular import oc_kernels as OK
 from oi.agents.tabular.base import TabularAgent
@@ -24,8 +25,12 @@ class OptionCriticAgent(TabularAgent):
     def __init__(self, n_states: int, n_actions: int, config: OptionCriticConfig | None = None,
                  seed: int | None = None) -> None:
         super().__init__(n_states, n_actions, seed)
+        self._check_config(config, OptionCriticConfig)
+        n_states, n_actions = self.n_states, self.n_actions
         self.config = config if config is not None else OptionCriticConfig()
         k = self.config.n_options
+        self._check_size(n_states * k * (2 * n_actions + 2),
+                         f"{n_states} states x {k} options x {n_actions} actions")
         self.Q_omega = np.zeros((n_states, k))
         self.Q_U = np.zeros((n_states, k, n_actions))
         self.theta_intra = np.zeros((n_states, k, n_actions))
@@ -50,9 +55,12 @@ class OptionCriticAgent(TabularAgent):
         ``intra_update_at="next"``)."""
         self._top_up_draws()
         w = self.work
-        return int(OK.oc_action(int(observation), self.theta_intra, w.run, w.draws, w.all_actions,
-                                w.aprobs, self.config.intra_temperature,
-                                self.config.intra_update_at == "next"))
+        action = int(OK.oc_action(int(observation), self.theta_intra, w.run, w.draws,
+                                  w.all_actions, w.aprobs, self.config.intra_temperature,
+                                  self.config.intra_update_at == "next"))
+        if action < 0:  # no action has a probability: NaN preferences
+            raise D.divergence_error("oc", self.config, self.arrays(), f"in state {observation}")
+        return action
 
     def observe(self, observation: int, action: int, reward: float, next_observation: int,
                 terminated: bool, truncated: bool) -> int:
@@ -63,6 +71,9 @@ class OptionCriticAgent(TabularAgent):
         self._count(end)
         if end == K.INTERRUPTED:
             self.options_started += 1
+        elif end == K.EPISODE_END and not D.oc_finite(self.Q_omega, self.Q_U, self.theta_intra,
+                                                     self.vartheta, int(observation)):
+            raise D.divergence_error("oc", self.config, self.arrays(), "at the end of an episode")
         return int(end)
 
     def greedy_action(self, observation: int, new_episode: bool) -> int:

@@ -10,10 +10,13 @@ from oi.envs.exploration.floorplan import DEFAULT_RESOLUTION, RESOLUTION_RANGE
 from oi.envs.exploration.observation import parse_observation
 from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
 from oi.errors import ConfigError
+from oi.utils.numbers import is_integer, is_real, plain_fields
 
 #: The largest step cap of a scaled episode: the cap ``oi/Exploration-v0`` is registered with
 #: (``env.spec.max_episode_steps``).
 MAX_EPISODE_STEPS: int = EXPLORATION_MAX_EPISODE_STEPS
+#: The largest step cap one may set (``max_steps``): an episode keeps its path, a pose per step.
+MAX_STEP_CAP: int = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -68,10 +71,11 @@ class ExplorationConfig:
     observation: str = "paper"
 
     def __post_init__(self) -> None:
+        plain_fields(self)
         for name, value in asdict(self).items():
             if name == "observation" or (name == "max_steps" and value is None):
                 continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if not is_real(value):
                 raise ConfigError(f"{name} must be a number, got {value!r}")
             if not math.isfinite(value):
                 raise ConfigError(f"{name} must be finite, got {value!r}")
@@ -97,14 +101,14 @@ class ExplorationConfig:
             "in (0, 1]",
         )
         _check(
-            self.max_steps is None or (isinstance(self.max_steps, int) and self.max_steps >= 1),
+            self.max_steps is None or (is_integer(self.max_steps) and 1 <= self.max_steps <= MAX_STEP_CAP),
             "max_steps",
             self.max_steps,
-            "an integer >= 1 or None (scaled with the map)",
+            f"an integer in [1, {MAX_STEP_CAP}] or None (scaled with the map)",
         )
         _check(self.steps_per_m2 > 0, "steps_per_m2", self.steps_per_m2, "> 0")
         _check(
-            isinstance(self.min_steps, int) and 1 <= self.min_steps <= MAX_EPISODE_STEPS,
+            is_integer(self.min_steps) and 1 <= self.min_steps <= MAX_EPISODE_STEPS,
             "min_steps",
             self.min_steps,
             f"an integer in [1, {MAX_EPISODE_STEPS}]",

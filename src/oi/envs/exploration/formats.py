@@ -45,11 +45,14 @@ from oi.envs.exploration.floorplan import (
 )
 from oi.errors import MapError
 from oi.utils.atomic import write_json
+from oi.utils.numbers import is_integer, is_real
 
 #: File suffixes the loaders accept.
 MAP_SUFFIXES: tuple[str, ...] = (".json", ".png", ".txt")
 #: Largest JSON or text map file read (a map within the raster limits needs a few MB).
 MAX_MAP_FILE_BYTES: int = 64 * 1024**2
+#: Largest ``room_num`` of a HouseExpo file.
+MAX_ROOMS: int = 100_000
 
 
 def _read_text(path: str | os.PathLike[str], where: str) -> str:
@@ -93,8 +96,9 @@ def parse_houseexpo(data: Any, *, where: str, default_id: str) -> HouseLayout:
     if not isinstance(layout_id, str):
         raise MapError(f"{where}: field 'id' must be a string, got {_kind(layout_id)}")
     room_num = data.get("room_num", 0)
-    if isinstance(room_num, bool) or not isinstance(room_num, int) or room_num < 0:
-        raise MapError(f"{where}: field 'room_num' must be an integer >= 0, got {room_num!r}")
+    if not is_integer(room_num) or not 0 <= room_num <= MAX_ROOMS:
+        raise MapError(f"{where}: field 'room_num' must be an integer in [0, {MAX_ROOMS}], got "
+                       f"{room_num!r}")
     bbox = _bbox(data.get("bbox", {}), where)
     rooms = _room_category(data.get("room_category", {}), where)
     return HouseLayout(verts=verts, id=layout_id, room_num=room_num, bbox=bbox, room_category=rooms)
@@ -221,7 +225,9 @@ def _kind(value: Any) -> str:
 
 
 def _number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(float(value))
+    if not is_real(value) or (isinstance(value, int) and abs(value) >= 2**1023):
+        return False  # a 400-digit integer has no float
+    return math.isfinite(float(value))
 
 
 def _points(value: Any, where: str) -> np.ndarray:
@@ -247,7 +253,104 @@ def _points(value: Any, where: str) -> np.ndarray:
             f"{where}: field 'verts' spans {extent.max():g} m; beyond any raster within the size "
             f"limit of {MAX_MAP_SIDE} pixels per side"
         )
+    crossing = first_self_intersection(verts)
+    if crossing is not None:
+        a, b = crossing
+        raise MapError(
+            f"{where}: field 'verts': the contour crosses itself (edge {a} from point {a} to "
+            f"{(a + 1) % len(verts)} meets edge {b} from point {b} to {(b + 1) % len(verts)}); "
+            "expected a simple closed contour around the free space"
+        )
     return verts
+
+
+#: Most pairs of contour edges :func:`first_self_intersection` compares (edges whose x ranges
+#: overlap; a few per edge on a real floor plan).
+MAX_EDGE_PAIRS = 50_000_000
+
+
+def first_self_intersection(verts: np.ndarray) -> tuple[int, int] | None:
+    """Two edges of the closed contour ``verts`` (edge ``i`` joins point ``i`` to ``i + 1``, the
+    last one back to point 0) that cross or overlap, or None for a simple contour.
+
+    Edges that share a point are neighbours and may meet there, not fold back onto each other;
+    other edges may touch at a point (a pinch) but not cross or run along each other. Repeated
+    points (a zero-length edge, or the first point repeated at the end) are ignored. The edges are
+    swept in the order of their leftmost x, each compared only with those whose x ranges overlap.
+
+    Raises:
+        MapError: more than :data:`MAX_EDGE_PAIRS` pairs to compare.
+    """
+    points = np.asarray(verts, dtype=np.float64)
+    keep = np.ones(len(points), dtype=bool)
+    keep[1:] = np.any(points[1:] != points[:-1], axis=1)
+    index = np.flatnonzero(keep)
+    if len(index) > 1 and np.all(points[index[-1]] == points[index[0]]):
+        index = index[:-1]
+    if len(index) < 3:
+        return None
+    p = points[index]
+    q = np.roll(p, -1, axis=0)
+    n = len(p)
+    scale = max(float(np.abs(p).max()), 1.0)
+    eps = 1e-9 * scale * scale
+
+    def orient(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+        value = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        return np.where(np.abs(value) <= eps, 0.0, np.sign(value))
+
+    if not orient(np.repeat(p[:1], n, axis=0), np.repeat(p[1:2], n, axis=0), p).any():
+        return None  # all on one line: it encloses nothing (the rasteriser says so)
+    # Neighbouring edges: a fold back (a 180-degree turn) overlaps the previous edge.
+    prev_p, prev_q = np.roll(p, 1, axis=0), p
+    turn = orient(prev_p, prev_q, q)
+    back = (turn == 0) & (np.einsum("ij,ij->i", prev_q - prev_p, q - p) < 0)
+    if back.any():
+        i = int(np.flatnonzero(back)[0])
+        return int(index[(i - 1) % n]), int(index[i])
+    x_lo, x_hi = np.minimum(p[:, 0], q[:, 0]), np.maximum(p[:, 0], q[:, 0])
+    y_lo, y_hi = np.minimum(p[:, 1], q[:, 1]), np.maximum(p[:, 1], q[:, 1])
+    order = np.argsort(x_lo, kind="stable")
+    sorted_lo = x_lo[order]
+    ends = np.searchsorted(sorted_lo, x_hi[order] + eps, side="right")
+    counts = np.maximum(ends - np.arange(n) - 1, 0)
+    if int(counts.sum()) > MAX_EDGE_PAIRS:
+        raise MapError(f"the contour's {n} edges overlap too much to check that it does not cross "
+                       f"itself (more than {MAX_EDGE_PAIRS:,} pairs of edges)")
+    chunk = 1 << 20
+    cumulative = np.cumsum(counts)
+    starts = cumulative - counts
+    first = 0
+    while first < n:
+        last = max(int(np.searchsorted(cumulative, starts[first] + chunk, side="right")), first + 1)
+        rows = np.repeat(np.arange(first, last), counts[first:last])
+        offsets = np.arange(len(rows)) - np.repeat(starts[first:last] - starts[first],
+                                                   counts[first:last])
+        a = order[rows]
+        b = order[rows + 1 + offsets]
+        gap = np.abs(a - b)
+        candidate = (gap != 1) & (gap != n - 1) & (y_lo[a] <= y_hi[b] + eps) & (
+            y_lo[b] <= y_hi[a] + eps)
+        a, b = a[candidate], b[candidate]
+        if len(a):
+            d1, d2 = orient(p[a], q[a], p[b]), orient(p[a], q[a], q[b])
+            d3, d4 = orient(p[b], q[b], p[a]), orient(p[b], q[b], q[a])
+            proper = (d1 * d2 < 0) & (d3 * d4 < 0)
+            # Collinear edges that share more than one point.
+            collinear = (d1 == 0) & (d2 == 0)
+            if collinear.any():
+                axis = np.where(x_hi[a] - x_lo[a] >= y_hi[a] - y_lo[a], 0, 1)
+                lo_a = np.where(axis == 0, x_lo[a], y_lo[a])
+                hi_a = np.where(axis == 0, x_hi[a], y_hi[a])
+                lo_b = np.where(axis == 0, x_lo[b], y_lo[b])
+                hi_b = np.where(axis == 0, x_hi[b], y_hi[b])
+                collinear &= np.minimum(hi_a, hi_b) - np.maximum(lo_a, lo_b) > eps
+            hit = np.flatnonzero(proper | collinear)
+            if hit.size:
+                i, j = sorted((int(index[a[hit[0]]]), int(index[b[hit[0]]])))
+                return i, j
+        first = last
+    return None
 
 
 def _bbox(value: Any, where: str) -> dict[str, list[float]]:
@@ -258,8 +361,13 @@ def _bbox(value: Any, where: str) -> dict[str, list[float]]:
         for k in ("min", "max")
     )
     if not ok:
-        raise MapError(f"{where}: field 'bbox' is {value!r}; expected {{'min': [x, y], 'max': [x, y]}}")
-    return {k: [float(v) for v in value[k]] for k in ("min", "max")}
+        raise MapError(f"{where}: field 'bbox' is {_kind(value)}; expected {{'min': [x, y], 'max': "
+                       "[x, y]}")
+    box = {k: [float(v) for v in value[k]] for k in ("min", "max")}
+    if box["min"][0] > box["max"][0] or box["min"][1] > box["max"][1]:
+        raise MapError(f"{where}: field 'bbox' has min {box['min']} beyond max {box['max']}; "
+                       "expected min <= max in x and in y")
+    return box
 
 
 def _room_category(value: Any, where: str) -> dict[str, list[list[float]]]:
@@ -274,5 +382,9 @@ def _room_category(value: Any, where: str) -> dict[str, list[list[float]]]:
                 f"{where}: field 'room_category': entry {name!r} is {boxes!r}; expected a list of "
                 "[x_min, y_min, x_max, y_max] boxes"
             )
+        inverted = [b for b in boxes if b[0] > b[2] or b[1] > b[3]]
+        if inverted:
+            raise MapError(f"{where}: field 'room_category': entry {name!r} holds the box "
+                           f"{inverted[0]!r} with x_min > x_max or y_min > y_max")
         rooms[str(name)] = [[float(v) for v in b] for b in boxes]
     return rooms

@@ -17,6 +17,7 @@ from numba import njit
 
 from oi.envs.exploration.floorplan import HouseLayout
 from oi.errors import ConfigError
+from oi.utils.numbers import MAX_SEED, check_integer, check_real, is_integer, is_real, plain_fields
 
 #: Side of the construction grid, in metres: every coordinate of a generated house is a multiple.
 CELL: float = 0.1
@@ -55,13 +56,12 @@ class HouseSpec:
 
     def validate(self) -> None:
         """Raise :class:`ConfigError` on a value outside what the generator accepts."""
-        if self.n_rooms < 1:
-            raise ConfigError(f"n_rooms must be >= 1, got {self.n_rooms}")
-        if not (self.wall > 0 and self.door_width > 0 and self.min_room > 0):
-            raise ConfigError(
-                f"wall, door_width and min_room must be positive, got {self.wall}, "
-                f"{self.door_width}, {self.min_room}"
-            )
+        plain_fields(self)
+        check_integer("n_rooms", self.n_rooms, 1)
+        for name in ("width", "height", "door_width", "wall", "min_room", "corridor_width"):
+            check_real(name, getattr(self, name), 0.0, low_open=True)
+        if not isinstance(self.corridor, bool):
+            raise ConfigError(f"corridor must be true or false, got {self.corridor!r}")
         if min(self.width, self.height) < self.min_room:
             raise ConfigError(
                 f"house of {self.width} x {self.height} m is smaller than min_room={self.min_room} m"
@@ -72,6 +72,13 @@ class HouseSpec:
             )
         if max(self.width, self.height) > 200:
             raise ConfigError(f"house sides must be at most 200 m, got {self.width} x {self.height}")
+
+
+def _pair(name: str, value: object, expected: str) -> tuple:  # type: ignore[type-arg]
+    """``value`` as a pair, or a ConfigError naming ``name``."""
+    if not isinstance(value, (tuple, list)) or len(value) != 2:
+        raise ConfigError(f"{name} must be {expected}, got {value!r}")
+    return tuple(value)
 
 
 @dataclass(frozen=True)
@@ -99,23 +106,24 @@ class HouseDistribution:
     door_width: float = 1.0
 
     def __post_init__(self) -> None:
-        lo, hi = self.rooms
-        if not (isinstance(lo, int) and isinstance(hi, int) and 1 <= lo <= hi <= 40):
+        plain_fields(self)
+        lo, hi = _pair("rooms", self.rooms, "(fewest, most) integers with 1 <= fewest <= most <= 40")
+        if not (is_integer(lo) and is_integer(hi) and 1 <= lo <= hi <= 40):
             raise ConfigError(
                 f"rooms must be (fewest, most) integers with 1 <= fewest <= most <= 40, got {self.rooms!r}"
             )
-        a0, a1 = self.area_m2
-        if not (math.isfinite(a0) and math.isfinite(a1) and 10 <= a0 <= a1 <= 10_000):
+        a0, a1 = _pair("area_m2", self.area_m2, "(smallest, largest) within [10, 10000] m²")
+        if not (is_real(a0) and is_real(a1) and math.isfinite(a0) and math.isfinite(a1)
+                and 10 <= a0 <= a1 <= 10_000):
             raise ConfigError(
                 f"area_m2 must be (smallest, largest) within [10, 10000] m², got {self.area_m2!r}"
             )
-        r0, r1 = self.aspect
-        if not (math.isfinite(r0) and math.isfinite(r1) and 1 <= r0 <= r1 <= 4):
+        r0, r1 = _pair("aspect", self.aspect, "(lowest, highest) within [1, 4]")
+        if not (is_real(r0) and is_real(r1) and math.isfinite(r0) and math.isfinite(r1)
+                and 1 <= r0 <= r1 <= 4):
             raise ConfigError(f"aspect must be (lowest, highest) within [1, 4], got {self.aspect!r}")
-        if not 0 <= self.corridor_probability <= 1:
-            raise ConfigError(f"corridor_probability must be in [0, 1], got {self.corridor_probability!r}")
-        if not 0.5 <= self.door_width <= 2.0:
-            raise ConfigError(f"door_width must be in [0.5, 2] m, got {self.door_width!r}")
+        check_real("corridor_probability", self.corridor_probability, 0.0, 1.0)
+        check_real("door_width", self.door_width, 0.5, 2.0)
 
     def spec(self, rng: np.random.Generator) -> HouseSpec:
         """A house specification drawn from the distribution."""
@@ -139,8 +147,7 @@ def house_for_seed(seed: int, distribution: HouseDistribution | None = None) -> 
     Raises:
         ConfigError: a negative seed.
     """
-    if seed < 0:
-        raise ConfigError(f"house seed must be >= 0, got {seed}")
+    seed = check_integer("house seed", seed, 0, MAX_SEED)
     dist = distribution if distribution is not None else HouseDistribution()
     rng = np.random.default_rng([seed, 0x48534545])
     for _ in range(10):  # a specification with no connected layout draws another (rare)

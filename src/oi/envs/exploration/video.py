@@ -11,9 +11,26 @@ from pathlib import Path
 import numpy as np
 
 from oi.errors import ConfigError
+from oi.utils.numbers import check_integer
 
 #: Suffixes :func:`write_animation` can write.
 ANIMATION_SUFFIXES: tuple[str, ...] = (".gif", ".mp4")
+#: Most frames per second (a GIF counts a frame's time in hundredths of a second).
+MAX_FPS: int = 100
+
+
+def check_animation(path: str | os.PathLike[str], fps: int, scale: int) -> None:
+    """Refuse, before an episode is run for it, an animation :func:`write_animation` cannot
+    write: another suffix than :data:`ANIMATION_SUFFIXES`, ``fps`` outside ``[1, MAX_FPS]`` or
+    ``scale`` below 1.
+
+    Raises:
+        ConfigError: naming the value.
+    """
+    if Path(path).suffix.lower() not in ANIMATION_SUFFIXES:
+        raise ConfigError(f"--out {path}: expected a file ending in {' or '.join(ANIMATION_SUFFIXES)}")
+    check_integer("fps", fps, 1, MAX_FPS)
+    check_integer("scale", scale, 1)
 
 
 def write_animation(
@@ -30,14 +47,9 @@ def write_animation(
     """
     target = Path(path)
     suffix = target.suffix.lower()
-    if suffix not in ANIMATION_SUFFIXES:
-        raise ConfigError(f"--out {path}: expected a file ending in {' or '.join(ANIMATION_SUFFIXES)}")
+    check_animation(path, fps, scale)
     if not frames:
         raise ConfigError("no frames to write")
-    if fps < 1:
-        raise ConfigError(f"fps must be >= 1, got {fps}")
-    if scale < 1:
-        raise ConfigError(f"scale must be >= 1, got {scale}")
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=suffix, dir=target.parent)
     os.close(fd)
