@@ -121,3 +121,63 @@ def test_nan_weights_or_optimiser_state_are_refused_naming_the_tensor(tmp_path: 
                     optimizer=state, counters={"frames": 0, "updates": 0, "episodes": []})
     with pytest.raises(CheckpointError, match=r"optimiser state 'state\.0\.exp_avg' holds"):
         load_checkpoint(tmp_path / "inf.pt")
+
+
+@pytest.mark.parametrize(("counters", "needle"), [
+    ({"frames": "lots", "updates": 0, "episodes": [0]}, "counter 'frames' is 'lots'"),
+    ({"frames": -5, "updates": 0, "episodes": [0]}, "counter 'frames' is -5"),
+    ({"frames": 0, "updates": True, "episodes": [0]}, "counter 'updates' is True"),
+    ({"frames": 0, "updates": 0, "episodes": [0, -1]}, "counter 'episodes' is [0, -1]"),
+    ({"frames": 0, "updates": 0, "episodes": "many"}, "counter 'episodes' is many"),
+    ({"frames": 0, "updates": 0}, "counter 'episodes' is None"),
+    ([1, 2, 3], "'counters' must be a dict"),
+])
+def test_bad_counters_are_refused_naming_the_counter(tmp_path: Path, counters: object,
+                                                     needle: str) -> None:
+    net = OptionInterruptionNet()
+    save_checkpoint(tmp_path / "c.pt", agent="oi", config={}, model=net.state_dict(), optimizer={},
+                    counters=counters)  # type: ignore[arg-type]
+    with pytest.raises(CheckpointError, match=r"c\.pt'") as err:
+        load_checkpoint(tmp_path / "c.pt")
+    assert needle in str(err.value)
+
+
+def test_integer_weights_and_a_bad_generator_are_refused(tmp_path: Path) -> None:
+    net = OptionInterruptionNet()
+    counters = {"frames": 0, "updates": 0, "episodes": [0]}
+    ints = {k: v.long() for k, v in net.state_dict().items()}
+    save_checkpoint(tmp_path / "i.pt", agent="oi", config={}, model=ints, optimizer={},
+                    counters=counters)
+    with pytest.raises(CheckpointError, match=r"model tensor '.*' holds torch.int64 values"):
+        load_checkpoint(tmp_path / "i.pt")
+    save_checkpoint(tmp_path / "g.pt", agent="oi", config={}, model=net.state_dict(), optimizer={},
+                    counters=counters, generator=torch.zeros(3))
+    with pytest.raises(CheckpointError, match=r"'generator' must be a generator's state"):
+        load_checkpoint(tmp_path / "g.pt")
+
+
+def test_a_resume_refuses_counters_and_optimiser_state_that_do_not_fit_the_run(tmp_path: Path) -> None:
+    import json
+
+    from oi.agents.deep.config import RunConfig, agent_config
+    from oi.agents.deep.network import build_network
+    from oi.runners.run_folder import config_document
+    from oi.runners.train import resume
+
+    agent, run = agent_config("oi"), RunConfig(map_name="studio", workers=2, total_frames=100)
+    net = build_network(agent, 4, (80, 80))
+    other = torch.optim.Adam(torch.nn.Linear(3, 3).parameters())
+    torch.nn.Linear(3, 3)(torch.zeros(1, 3)).sum().backward()
+    for name, counters, optimizer, needle in (
+        ("workers", {"frames": 0, "updates": 0, "episodes": [0, 0, 0]}, {}, "has 3 entries; the run "
+         "has 2 workers"),
+        ("adam", {"frames": 0, "updates": 0, "episodes": [0, 0]}, other.state_dict(),
+         "its optimiser state does not fit the network"),
+    ):
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "config.json").write_text(json.dumps(config_document(agent, run)))
+        save_checkpoint(folder / "checkpoint.pt", agent="oi", config=config_document(agent, run),
+                        model=net.state_dict(), optimizer=optimizer, counters=counters)
+        with pytest.raises(CheckpointError, match=needle):
+            resume(folder, show_progress=False)

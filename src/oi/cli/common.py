@@ -6,13 +6,14 @@ import argparse
 import contextlib
 import math
 import os
+import shutil
 import tempfile
 
 from oi.utils.cores import default_jobs
 
-__all__ = ["INT64_MAX", "MAX_SEED", "add_run_arguments", "check_output_dir", "check_output_file",
-           "default_jobs", "non_negative_float", "non_negative_int", "positive_float", "positive_int",
-           "seed_int"]
+__all__ = ["DEEP_RUN_BYTES", "INT64_MAX", "MAX_SEED", "MIN_FREE_BYTES", "add_run_arguments",
+           "check_output_dir", "check_output_file", "default_jobs", "non_negative_float",
+           "non_negative_int", "positive_float", "positive_int", "seed_int"]
 
 
 #: Largest integer any flag takes: a signed 64-bit integer (what NumPy, numba and torch hold).
@@ -102,26 +103,48 @@ def _nearest_existing(path: str) -> str:
     return current
 
 
-def _probe_writable(folder: str, flag: str, path: str) -> None:
-    """Create and remove a temporary file in ``folder``: the only test of writing that also holds
-    for root, read-only mounts and full disks."""
+#: Free space an output must find at least (every JSON, CSV and figure a command writes fits).
+MIN_FREE_BYTES = 16 * 1024**2
+#: Free space one deep training run needs: its checkpoint (weights and Adam's two moments,
+#: about 16 MB, written beside the previous one before the rename), episode and scalar logs and
+#: TensorBoard files.
+DEEP_RUN_BYTES = 64 * 1024**2
+
+
+def _size(n: float) -> str:
+    return f"{n / 1024**2:,.0f} MiB" if n < 1024**3 else f"{n / 1024**3:,.1f} GiB"
+
+
+def _probe_writable(folder: str, flag: str, path: str, need: int = MIN_FREE_BYTES) -> None:
+    """Create and remove a temporary file in ``folder`` (the only test of writing that also holds
+    for root and read-only mounts), and refuse a disk with less free space than ``need`` bytes
+    (an estimate of what the command writes): a full disk is refused before the work, not after.
+    """
     from oi.errors import ConfigError
 
+    where = "" if os.path.abspath(folder) == os.path.abspath(path) else f" (in {folder!r})"
     try:
         fd, probe = tempfile.mkstemp(prefix=".oi-write-test-", dir=folder)
     except OSError as err:
         reason = err.strerror or type(err).__name__
-        where = "" if os.path.abspath(folder) == os.path.abspath(path) else f" (in {folder!r})"
         raise ConfigError(f"{flag} {path!r} cannot be written{where}: {reason}") from None
     os.close(fd)
     with contextlib.suppress(OSError):
         os.unlink(probe)
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return
+    if free < need:
+        raise ConfigError(f"{flag} {path!r}: the disk has {_size(free)} free{where}; this command "
+                          f"writes up to about {_size(need)} there: free some space or choose "
+                          "another folder")
 
 
-def check_output_dir(path: str, flag: str = "--out") -> None:
-    """Refuse, before any work is done, an output folder that is a file, lies under a file or
-    cannot be written (read-only, no permission): the folder or its nearest existing ancestor is
-    probed with a temporary file."""
+def check_output_dir(path: str, flag: str = "--out", need: int = MIN_FREE_BYTES) -> None:
+    """Refuse, before any work is done, an output folder that is a file, lies under a file,
+    cannot be written (read-only, no permission) or lacks ``need`` bytes of free space: the folder
+    or its nearest existing ancestor is probed with a temporary file."""
     from oi.errors import ConfigError
 
     if not path:
@@ -131,12 +154,13 @@ def check_output_dir(path: str, flag: str = "--out") -> None:
     existing = _nearest_existing(path)
     if not os.path.isdir(existing):
         raise ConfigError(f"{flag} {path!r} lies under {existing!r}, which is a file")
-    _probe_writable(existing, flag, path)
+    _probe_writable(existing, flag, path, need)
 
 
-def check_output_file(path: str, flag: str) -> None:
-    """Refuse, before any work is done, an output file that is a folder, lies under a file or
-    cannot be written (its folder, or the nearest existing ancestor of it, is probed)."""
+def check_output_file(path: str, flag: str, need: int = MIN_FREE_BYTES) -> None:
+    """Refuse, before any work is done, an output file that is a folder, lies under a file,
+    cannot be written or lacks ``need`` bytes of free space (its folder, or the nearest existing
+    ancestor of it, is probed)."""
     from oi.errors import ConfigError
 
     if not path:
@@ -146,4 +170,6 @@ def check_output_file(path: str, flag: str) -> None:
     parent = _nearest_existing(os.path.dirname(os.path.abspath(path)))
     if not os.path.isdir(parent):
         raise ConfigError(f"{flag} {path!r} lies under {parent!r}, which is a file")
-    _probe_writable(parent, flag, path)
+    if os.path.exists(path) and not os.path.isfile(path):
+        raise ConfigError(f"{flag} {path!r} is not a regular file (a pipe, a socket or a device)")
+    _probe_writable(parent, flag, path, need)

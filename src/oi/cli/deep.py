@@ -11,6 +11,7 @@ from typing import Any
 
 from oi.cli.backend import add_backend_arguments
 from oi.cli.common import (
+    DEEP_RUN_BYTES,
     add_run_arguments,
     check_output_dir,
     non_negative_float,
@@ -163,7 +164,7 @@ def _train(args: argparse.Namespace) -> int:
             )
         folder, counters = resume(args.resume, show_progress=not args.no_progress)
     else:
-        check_output_dir(args.out)
+        check_output_dir(args.out, need=DEEP_RUN_BYTES)
         if args.workers > MAX_WORKERS:
             raise ConfigError(f"--workers {args.workers} is more than one machine runs; expected at most "
                               f"{MAX_WORKERS}")
@@ -174,7 +175,8 @@ def _train(args: argparse.Namespace) -> int:
                     raise ConfigError(f"--{flag.replace('_', '-')} is a setting of --agent oi, not of 'ac'")
         if args.option_mode is not None and args.options is not None:
             raise ConfigError("--option-mode is a shorthand for --options; give one of them")
-        options = args.options or {"one_step": "moves-one-step"}.get(args.option_mode or "", "moves")
+        options = args.options if args.options is not None else \
+            {"one_step": "moves-one-step"}.get(args.option_mode or "", "moves")
         env_kwargs = {}
         if args.observation is not None:
             from oi.envs.exploration.observation import parse_observation
@@ -333,7 +335,7 @@ def _reproduce(args: argparse.Namespace) -> int:
         device=args.device,
         learning_rate=lr,
     )
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=2 * args.runs * DEEP_RUN_BYTES)
     summary = reproduce_fig6(config, args.out, show_progress=not args.no_progress)
     gap = summary["largest_gap"]
     print(

@@ -297,7 +297,7 @@ def _learned_run(args: argparse.Namespace) -> str:
 def _refuse_run_flags(args: argparse.Namespace) -> None:
     from oi.errors import ConfigError
 
-    if args.run or args.sample:
+    if args.run is not None or args.sample:
         raise ConfigError("--run and --sample go with --policy oi")
 
 

@@ -8,7 +8,7 @@ import dataclasses
 import os
 import sys
 
-from oi.cli.common import check_output_dir, non_negative_int, positive_int, seed_int
+from oi.cli.common import DEEP_RUN_BYTES, check_output_dir, non_negative_int, positive_int, seed_int
 
 
 def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
@@ -46,7 +46,7 @@ def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
 def _reproduce(args: argparse.Namespace) -> int:
     os.environ.setdefault("GOMP_SPINCOUNT", "10000")
     from oi.errors import ConfigError
-    from oi.experiments.explorer import SIZES, check_maps, reproduce_explorer
+    from oi.experiments.explorer import LEARNED, SIZES, check_maps, reproduce_explorer
 
     settings = SIZES[args.size]
     changes = {k: getattr(args, k) for k in ("frames", "eval_maps", "eval_starts", "lookahead_maps",
@@ -58,7 +58,7 @@ def _reproduce(args: argparse.Namespace) -> int:
                               "default set")
     settings = dataclasses.replace(settings, seed=args.seed, **changes)
     check_maps(settings)
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=len(LEARNED) * DEEP_RUN_BYTES)
     summary = reproduce_explorer(settings, args.out, show_progress=not args.no_progress)
     from oi.experiments.explorer import format_table
 
@@ -103,7 +103,7 @@ def _observations(args: argparse.Namespace) -> int:
         changes["observations"] = tuple(o.strip() for o in args.observations.split(",") if o.strip())
     settings = dataclasses.replace(SIZES[args.size], seed=args.seed, **changes)  # type: ignore[arg-type]
     _check_observations(settings.observations)
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=len(settings.observations) * settings.seeds * DEEP_RUN_BYTES)
     document = reproduce_observations(settings, args.out, show_progress=not args.no_progress)
     print(format_table(document))
     print(f"wrote observations.json and observations.md to {args.out}", file=sys.stderr)

@@ -12,6 +12,7 @@ from typing import Any
 
 from oi.cli.backend import add_backend_arguments, resumed_note
 from oi.cli.common import (
+    MIN_FREE_BYTES,
     add_run_arguments,
     check_output_dir,
     check_output_file,
@@ -24,6 +25,8 @@ from oi.envs.fourrooms.dynamics import SLIP_MODELS
 TABLE1_METHODS = ("ac", "oc", "oi", "noint")
 JOBS_HELP = "worker processes, at most one per run and 2 per core (all cores)"
 ENV_CHOICES = "oi/FourRooms-v0 or oi/FourRoomsBlocked-v0"
+#: Bytes per method and episode of the written curves (curves.csv: about 25 measured).
+CURVE_BYTES = 32
 
 
 def _add_problem_arguments(parser: argparse.ArgumentParser, settings: bool = True) -> None:
@@ -106,7 +109,7 @@ def _reproduce_fourrooms(args: argparse.Namespace) -> int:
     configs = _configs(_methods(args.methods), args.preset, args.settings)
     problem = make_problem("oi/FourRooms-v0", args.max_steps, slip=args.slip)
     check_request(problem, configs, args.runs, args.episodes)
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=MIN_FREE_BYTES + CURVE_BYTES * len(configs) * args.episodes)
     jobs = _jobs(args.jobs, len(configs) * args.runs)
     settings = Table1Settings(args.runs, args.episodes, args.seed, jobs)
     print(f"Four-Rooms, {args.runs} runs x {args.episodes} episodes, seed {args.seed}, "
@@ -131,7 +134,7 @@ def _reproduce_blocked(args: argparse.Namespace) -> int:
     configs = _configs(["oi", "noint"], args.preset, args.settings)
     problem = make_problem("oi/FourRoomsBlocked-v0", args.max_steps, slip=args.slip)
     check_request(problem, configs, args.runs, args.episodes)
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=MIN_FREE_BYTES + CURVE_BYTES * len(configs) * args.episodes)
     jobs = _jobs(args.jobs, len(configs) * args.runs)
     print(f"Blocked Four-Rooms, {args.runs} runs x {args.episodes} episodes, seed {args.seed}, "
           f"{_where(jobs)}", file=sys.stderr)
@@ -180,16 +183,16 @@ def _sweep(args: argparse.Namespace) -> int:
     from oi.experiments.sweep import format_sweep, fourrooms_spec, parse_grid, run_sweep
 
     grid = parse_grid(args.method, args.grid)
-    if args.out:
+    if args.out is not None:
         check_output_file(args.out, "--out")
-    if args.tune_dir:
+    if args.tune_dir is not None:
         check_output_dir(args.tune_dir, "--tune-dir")
     spec = fourrooms_spec(args.method, grid, args.runs, args.episodes, args.seed, slip=args.slip,
                           max_steps=args.max_steps, preset_name=args.preset)
     rows = run_sweep(spec, jobs=_jobs(args.jobs, args.runs), tune_dir=args.tune_dir,
                      on_resume=resumed_note)
     print(format_sweep(rows, args.top))
-    if args.out:
+    if args.out is not None:
         from oi.utils.atomic import write_json
 
         write_json(args.out, {"method": args.method, "runs": args.runs, "episodes": args.episodes,

@@ -8,18 +8,20 @@ import os
 import sys
 
 from oi.cli.backend import add_backend_arguments, resumed_note
-from oi.cli.common import check_output_dir, positive_int
+from oi.cli.common import DEEP_RUN_BYTES, MIN_FREE_BYTES, check_output_dir, positive_int
 
 
 def _sweep_file(args: argparse.Namespace) -> int:
-    from oi.experiments.sweep import format_sweep, run_sweep
+    from oi.experiments.sweep import check_sweep, format_sweep, run_sweep
     from oi.experiments.sweep_file import read_sweep_file
     from oi.runners.ray_cluster import current_backend
     from oi.utils.atomic import write_json, write_text
 
     spec = read_sweep_file(args.sweep_file)
-    check_output_dir(args.out)
-    tune_dir = args.tune_dir or os.path.join(args.out, "tune")
+    check_sweep(spec)  # budgets and settings, before the header line and any output
+    runs = len(spec.points()) * spec.seeds if spec.experiment == "exploration" else 0
+    check_output_dir(args.out, need=MIN_FREE_BYTES + runs * DEEP_RUN_BYTES)
+    tune_dir = args.tune_dir if args.tune_dir is not None else os.path.join(args.out, "tune")
     if current_backend().is_ray:
         check_output_dir(tune_dir, "--tune-dir")
     n_points = len(spec.points())

@@ -17,13 +17,14 @@ import numpy as np
 import torch
 
 from oi.agents.deep.actor import Actor
-from oi.agents.deep.config import EXPLORATION_ID, RunConfig
+from oi.agents.deep.config import EXPLORATION_ID, MAX_EPISODE_STEPS, RunConfig
 from oi.agents.deep.network import build_network
 from oi.errors import ConfigError
 from oi.runners.checkpoint import load_checkpoint
 from oi.runners.envs import EnvBatch, env_factory, network_shape
 from oi.runners.run_folder import load_weights, open_run_folder
 from oi.utils.atomic import write_json
+from oi.utils.numbers import MAX_SEED, check_integer
 
 
 def load_policy(path: str | Path) -> tuple[Any, Any, Any]:
@@ -189,6 +190,11 @@ def evaluate_run(
     Returns:
         ``{"agent": ..., "episodes": [...], "summary": {...}, "frontier": {...} | None}``.
     """
+    episodes = check_integer("episodes", episodes, 1)
+    seed = check_integer("seed", seed, 0, MAX_SEED)
+    if max_episode_steps is not None:
+        max_episode_steps = check_integer("max_episode_steps", max_episode_steps, 1,
+                                          MAX_EPISODE_STEPS)
     torch.set_num_threads(1)
     model, agent, run = load_policy(path)
     if greedy_termination is not None:

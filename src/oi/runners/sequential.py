@@ -22,6 +22,8 @@ import numpy as np
 from oi.agents.deployment import ChoiceMemory, state_key
 from oi.agents.tabular import OptionInterruptionAgent, TabularAgent
 from oi.errors import ConfigError
+from oi.options.wrapper import OptionsWrapper
+from oi.utils.numbers import MAX_SEED, check_integer
 
 #: How :func:`evaluate` runs a trained agent.
 Deployment = Literal["greedy", "sampled"]
@@ -68,12 +70,54 @@ def _is_live(info: dict[str, Any]) -> bool:
     return "option_available" in info
 
 
+def check_fits(env: gym.Env, agent: TabularAgent, n_episodes: int,
+               seed: int | None) -> tuple[int, int | None]:
+    """Refuse, before the first reset, an agent whose tables do not fit ``env``: another number
+    of states or actions (an agent trained on one environment, run on another), or of options
+    behind an :class:`oi.options.OptionsWrapper`; returns ``n_episodes`` and ``seed`` as Python
+    integers (Gymnasium takes no NumPy seed).
+
+    Raises:
+        ConfigError: naming both sizes.
+    """
+    if not isinstance(agent, TabularAgent):
+        raise ConfigError(f"expected a tabular agent (oi.agents.tabular), got {type(agent).__name__}")
+    n_episodes = check_integer("n_episodes", n_episodes, 0)
+    if seed is not None:
+        seed = check_integer("seed", seed, 0, MAX_SEED)
+    observations = env.observation_space
+    if not isinstance(observations, gym.spaces.Discrete):
+        raise ConfigError(f"a tabular agent needs a Discrete observation space, got {observations}")
+    if int(observations.n) != agent.n_states or int(observations.start) != 0:
+        raise ConfigError(f"the agent's tables cover {agent.n_states} states; the environment has "
+                          f"{observations} (an agent trained on another environment?)")
+    base = env
+    while isinstance(base, gym.Wrapper) and not isinstance(base, OptionsWrapper):
+        base = base.env
+    if isinstance(base, OptionsWrapper):
+        if isinstance(agent, OptionInterruptionAgent) and len(base.options) != agent.n_options:
+            raise ConfigError(f"the agent chooses among {agent.n_options} options; the "
+                              f"environment's OptionsWrapper has {len(base.options)}")
+        actions = base.env.action_space
+    else:
+        actions = env.action_space
+    if isinstance(actions, gym.spaces.Discrete) and int(actions.n) != agent.n_actions:
+        raise ConfigError(f"the agent acts with {agent.n_actions} actions; the environment has "
+                          f"{actions}")
+    return n_episodes, seed
+
+
 def train(env: gym.Env, agent: TabularAgent, n_episodes: int, seed: int | None = None
           ) -> EpisodeStats:
     """Train ``agent`` for ``n_episodes`` on ``env`` (seeded once, on the first reset).
 
     Truncation (a ``TimeLimit`` on ``env``) is passed to the agent, which bootstraps from it.
+
+    Raises:
+        ConfigError: the agent does not fit the environment (:func:`check_fits`).
+        DivergenceError: the learned values became non-finite (a step size too large).
     """
+    n_episodes, seed = check_fits(env, agent, n_episodes, seed)
     record = _Recorder(n_episodes)
     uses_options = agent.method in ("oi", "noint", "oc")
     for episode in range(n_episodes):
@@ -128,6 +172,7 @@ def evaluate(env: gym.Env, agent: TabularAgent, n_episodes: int, seed: int | Non
     """
     if policy not in ("greedy", "sampled"):
         raise ConfigError(f"policy must be 'greedy' or 'sampled', got {policy!r}")
+    n_episodes, seed = check_fits(env, agent, n_episodes, seed)
     rng = np.random.default_rng(seed)
     record = _Recorder(n_episodes)
     memory = ChoiceMemory(agent.n_options) if isinstance(agent, OptionInterruptionAgent) else None
@@ -186,4 +231,4 @@ def evaluate(env: gym.Env, agent: TabularAgent, n_episodes: int, seed: int | Non
     return record.stats()
 
 
-__all__ = ["Deployment", "EpisodeStats", "evaluate", "train"]
+__all__ = ["Deployment", "EpisodeStats", "check_fits", "evaluate", "train"]

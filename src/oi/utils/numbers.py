@@ -29,7 +29,7 @@ MAX_SEED = 2**63 - 1
 def as_python(value: Any) -> Any:
     """``value`` with a NumPy (or other array-library) scalar or 0-d array turned into the Python
     scalar it holds (``np.int64(48)`` -> ``48``, ``np.True_`` -> ``True``); anything else as is."""
-    if isinstance(value, (bool, int, float, str)) or value is None:
+    if type(value) in (bool, int, float, str) or value is None:
         return value
     if getattr(value, "shape", None) == () and hasattr(value, "dtype") and callable(
             getattr(value, "item", None)):
@@ -121,6 +121,8 @@ def _expected(low: float | None, high: float | None, low_open: bool, high_open: 
 
 
 def _shown(value: Any) -> str:
+    if isinstance(value, int) and value.bit_length() > 256:
+        return f"an integer of about {int(value.bit_length() * math.log10(2)) + 1:,} digits"
     text = repr(value)
     return text if len(text) <= 80 else text[:77] + "..."
 

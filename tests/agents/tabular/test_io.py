@@ -92,3 +92,67 @@ def test_expected_shapes_are_the_agents_own(method: str) -> None:
     agent = make_agent(preset(method), problem.n_states, 4, problem.tables)
     shapes = expected_shapes(agent.config, problem.n_states, 4, problem.tables.n_options)
     assert shapes == {name: value.shape for name, value in agent.arrays().items()}
+
+
+def _write_declared(path: Path, arrays: dict[str, np.ndarray], declared: dict[str, tuple]) -> Path:
+    """An ``.npz`` whose ``declared`` members carry a header for that shape and no data."""
+    import zipfile
+
+    with zipfile.ZipFile(path, "w") as archive:
+        for key, value in arrays.items():
+            with archive.open(f"{key}.npy", "w") as handle:
+                np.lib.format.write_array(handle, value, allow_pickle=False)
+        for key, shape in declared.items():
+            with archive.open(f"{key}.npy", "w") as handle:
+                np.lib.format.write_array_header_1_0(
+                    handle, {"descr": "<f8", "fortran_order": False, "shape": shape})
+    return path
+
+
+def test_a_declared_shape_is_checked_before_the_array_is_read(tmp_path: Path, saved: dict) -> None:
+    # 80 GB declared in a file of a few kB: refused from its header, nothing allocated.
+    rest = {k: v for k, v in saved.items() if k != "theta"}
+    path = _write_declared(tmp_path / "bomb.npz", rest, {"theta": (10**6, 10**4)})
+    with pytest.raises(CheckpointError, match=r"bomb\.npz': array 'theta' holds float64 values of "
+                                              r"shape \(1000000, 10000\); expected floating-point "
+                                              r"values of shape \(104, 4\)"):
+        load_agent(path)
+
+
+def test_arrays_the_agent_does_not_hold_are_never_read(tmp_path: Path, saved: dict) -> None:
+    path = _write_declared(tmp_path / "extra.npz", saved, {"junk": (10**6, 10**4)})
+    agent = load_agent(path)
+    assert agent.n_states == 104
+
+
+def test_integer_weights_are_refused(tmp_path: Path, saved: dict) -> None:
+    path = _save(tmp_path / "ints.npz", saved, V=saved["V"].astype(np.int64))
+    with pytest.raises(CheckpointError, match=r"ints\.npz': array 'V' holds int64 values .* expected "
+                                              r"floating-point values"):
+        load_agent(path)
+
+
+def test_option_bounds_are_loaded_and_checked(tmp_path: Path, saved: dict) -> None:
+    from oi.agents.tabular import OptionInterruptionAgent
+    from oi.options import Option, OptionSet
+
+    options = OptionSet([Option.one_step("left", lambda s: True, 0),
+                         Option("right", lambda s: True, lambda s: 1, lambda s: s == 4)])
+    agent = OptionInterruptionAgent(options.tabulate(5, 2, terminal_states=[4]), 2, seed=0)
+    agent.save(tmp_path / "bounded.npz")
+    loaded = load_agent(tmp_path / "bounded.npz")
+    assert loaded.tables.max_steps.tolist() == [1, 0]  # a one-step option stays one-step
+    with np.load(tmp_path / "bounded.npz") as data:
+        arrays = {k: data[k] for k in data.files}
+    path = _save(tmp_path / "negative.npz", arrays, table_max_steps=np.array([-5, 0]))
+    with pytest.raises(CheckpointError, match=r"'table_max_steps' gives option 'left' the bound -5"):
+        load_agent(path)
+    path = _save(tmp_path / "floaty.npz", arrays, table_max_steps=np.array([1.5, 0.0]))
+    with pytest.raises(CheckpointError, match=r"'table_max_steps' holds float64 values"):
+        load_agent(path)
+
+
+def test_a_pipe_is_refused_not_waited_on(tmp_path: Path) -> None:
+    os.mkfifo(tmp_path / "pipe.npz")
+    with pytest.raises(CheckpointError, match=r"pipe\.npz' is not a regular file"):
+        load_agent(tmp_path / "pipe.npz")

@@ -92,3 +92,44 @@ def test_a_file_beyond_the_size_limit_is_refused_unread(tmp_path: Path,
     monkeypatch.setattr(formats, "MAX_MAP_FILE_BYTES", 50)
     with pytest.raises(MapError, match=r"big\.txt: the file has 101 bytes; the limit .* is 50"):
         read_map_file(path)
+
+
+@pytest.mark.parametrize(("verts", "edges"), [
+    ([[0, 0], [6, 6], [6, 0], [0, 6]], "edge 0 from point 0 to 1 meets edge 2"),  # a bow tie
+    ([[0, 0], [6, 0], [6, 3], [3, 3], [3, 0], [1, 0], [1, 5], [0, 5]], "edge 0 from point 0"),  # overlap
+    ([[0, 0], [6, 0], [3, 0], [3, 4]], "edge 0 from point 0 to 1 meets edge 1"),  # folds back
+])
+def test_a_contour_that_crosses_itself_is_refused(tmp_path: Path, verts: list, edges: str) -> None:
+    path = tmp_path / "knot.json"
+    path.write_text(json.dumps({"verts": verts}))
+    with pytest.raises(MapError, match=r"knot\.json: field 'verts': the contour crosses itself") as err:
+        read_map_file(path)
+    assert edges in str(err.value)
+
+
+def test_simple_contours_are_not_called_crossing() -> None:
+    from oi.envs.exploration.builtin import BUILTIN_MAPS, builtin_layout
+    from oi.envs.exploration.formats import first_self_intersection
+    from oi.envs.exploration.generator import house_for_seed
+
+    layouts = [builtin_layout(name) for name in BUILTIN_MAPS]
+    layouts += [house_for_seed(seed) for seed in (*range(40), *range(1_000_000, 1_000_010))]
+    assert all(first_self_intersection(layout.verts) is None for layout in layouts)
+    circle = np.linspace(0, 2 * np.pi, 20_000, endpoint=False)
+    assert first_self_intersection(np.c_[np.cos(circle), np.sin(circle)] * 50) is None
+    closed = [[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]]  # the first point repeated at the end
+    assert first_self_intersection(np.array(closed, float)) is None
+
+
+def test_inverted_boxes_are_refused(tmp_path: Path) -> None:
+    square = [[0, 0], [6, 0], [6, 6], [0, 6]]
+    path = tmp_path / "box.json"
+    path.write_text(json.dumps({"verts": square, "bbox": {"min": [6, 6], "max": [0, 0]}}))
+    with pytest.raises(MapError, match=r"box\.json: field 'bbox' has min \[6.0, 6.0\] beyond max"):
+        read_map_file(path)
+    path.write_text(json.dumps({"verts": square, "room_category": {"kitchen": [[4, 0, 1, 3]]}}))
+    with pytest.raises(MapError, match=r"'room_category': entry 'kitchen' holds the box \[4, 0, 1, 3\]"):
+        read_map_file(path)
+    path.write_text(json.dumps({"verts": square, "bbox": {"min": [0, 0], "max": [6, 6]},
+                                "room_num": np.int64(2).item()}))
+    assert read_map_file(path).occupied.any()

@@ -199,8 +199,11 @@ def read_map_file(
     suffix = Path(path).suffix.lower()
     if Path(path).is_dir():
         raise MapError(f"{path}: is a directory; expected a map file ({', '.join(MAP_SUFFIXES)})")
-    if not Path(path).is_file():
+    if not Path(path).exists():
         raise MapError(f"{path}: no such map file")
+    if not Path(path).is_file():
+        raise MapError(f"{path}: is not a regular file (a pipe, a socket or a device); expected a "
+                       f"map file ({', '.join(MAP_SUFFIXES)})")
     if suffix == ".json":
         layout = read_houseexpo(path)
         return rasterise(layout, resolution=resolution, border=border, source=str(path))
