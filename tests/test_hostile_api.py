@@ -24,10 +24,12 @@ from oi.agents.tabular import ActorCriticAgent, OptionCriticAgent, OptionInterru
 from oi.agents.validate import check_count, check_positive, check_range, check_rate
 from oi.envs.exploration.config import ExplorationConfig
 from oi.envs.exploration.generator import HouseDistribution, HouseSpec, house_for_seed
+from oi.envs.fourrooms import FourRoomsBlockedEnv, FourRoomsEnv
 from oi.errors import ConfigError
 from oi.experiments.explorer import ExplorerSettings
 from oi.experiments.fig6 import Fig6Config
 from oi.experiments.observations import ObservationSettings
+from oi.experiments.problems import make_problem
 from oi.experiments.sweep_file import sweep_from_dict
 from oi.options import Option, OptionSet
 from oi.utils.numbers import check_integer, check_real
@@ -119,6 +121,13 @@ HOSTILE: list[tuple[Callable[[], Any], str]] = [
      "lr_meta must be a float, got 'x'"),
     (lambda: sweep_from_dict({"experiment": "fourrooms", "grid": {"lr_meta": [1]},
                               "cpus_per_trial": np.inf}), "cpus_per_trial must be a positive number"),
+    (lambda: FourRoomsBlockedEnv(max_block=True), "max_block must be an integer"),
+    (lambda: FourRoomsBlockedEnv(max_block="20"), "max_block must be an integer"),
+    (lambda: FourRoomsBlockedEnv(max_block=10**12), "max_block must be an integer <= 1,000,000"),
+    (lambda: FourRoomsBlockedEnv(p_open=np.nan), "p_open must be a number in [0, 1]"),
+    (lambda: FourRoomsEnv(slip_prob="1/3"), "slip_prob must be a number in [0, 1]"),
+    (lambda: make_problem("oi/FourRooms-v0", "1000"), "max_steps must be an integer"),
+    (lambda: make_problem(None), "unknown environment None"),
     (lambda: check_rate("lr", np.complex128(1)), "lr must be a finite number >= 0"),
     (lambda: check_positive("eps", np.float16(0)), "eps must be a finite number > 0"),
     (lambda: check_range("p", np.bool_(True), 0, 1), "p must lie in [0, 1], got np.True_"),

@@ -27,7 +27,7 @@ from oi.cli.main import main
 TWENTY_DIGITS = "99999999999999999999"
 #: A guard, not a measure: a refusal takes milliseconds (the first import of torch or of the
 #: compiled kernels a few seconds); a case still running after this long started real work.
-GUARD_S = 120
+GUARD_S = int(os.environ.get("OI_HOSTILE_GUARD_S", "120"))
 
 #: Values a user tries for each kind of flag, and what the refusal must say.
 REFUSED: dict[str, tuple[str, ...]] = {
@@ -277,6 +277,10 @@ SPECIFIC: list[tuple[list[str], str]] = [
     (["eval", "{intrun}"], "holds torch.int64 values"),
     (["eval", "{run}", "--episodes", BIG], "the limit is 100,000,000"),
     (["eval", "{run}", "--max-episode-steps", BIG], "is beyond the limit of 1,000,000"),
+    (["eval", "{goodrun}", "--maps", "{badmaps}"], "not valid JSON"),
+    (["eval", "{goodrun}", "--map", "{cross}"], "the contour crosses itself"),
+    (["eval", "{goodrun}", "--map", "atlantis"], "unknown map 'atlantis'"),
+    (["eval", "{goodrun}", "--map", "studio", "--maps", "{badmaps}"], "give --map or --maps"),
     # the top level
     ([], "the following arguments are required"),
     (["fly"], "invalid choice: 'fly'"),
@@ -397,6 +401,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
     net = build_network(deep, 4, (80, 80))
     for name, model, counters in (
         ("run", net.state_dict(), {"frames": "lots", "updates": 0, "episodes": [0, 0]}),
+        ("goodrun", net.state_dict(), {"frames": 0, "updates": 0, "episodes": [0, 0]}),
         ("intrun", {k: v.long() for k, v in net.state_dict().items()},
          {"frames": 0, "updates": 0, "episodes": [0, 0]}),
     ):

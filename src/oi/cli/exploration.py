@@ -9,6 +9,7 @@ import sys
 from typing import Any
 
 from oi.cli.common import (
+    MIN_FREE_BYTES,
     check_output_dir,
     check_output_file,
     non_negative_int,
@@ -37,6 +38,8 @@ MAP_HELP = (
     "house-1000000 on), or a .json/.png/.txt file"
 )
 
+#: Bytes of one generated house's HouseExpo file at most (a few kB: 2.3 kB measured for 5 rooms).
+HOUSE_FILE_BYTES = 16 * 1024
 #: Longest episode of ``oi bench explorers`` (its planners are slow: a reference, not a product).
 MAX_EXPLORERS_STEPS = 100_000
 #: Widest frame ``oi render exploration`` draws, pixels per side.
@@ -210,7 +213,7 @@ def _write_eval_set(args: argparse.Namespace) -> int:
     from oi.envs.exploration.maps import evaluation_seeds, write_evaluation_set
 
     evaluation_seeds(args.eval_set)  # checks the size before anything is written
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=MIN_FREE_BYTES + HOUSE_FILE_BYTES * args.eval_set)
     paths = write_evaluation_set(args.out, args.eval_set)
     seeds = evaluation_seeds(args.eval_set)
     print(f"wrote {len(paths)} evaluation houses (house-{seeds[0]} to house-{seeds[-1]}) to {args.out}")

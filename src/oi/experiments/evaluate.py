@@ -204,6 +204,9 @@ def evaluate_run(
     maps = _maps_to_evaluate(run, map_file, maps_dir)
     cap = max_episode_steps if max_episode_steps is not None else run.max_episode_steps
     run = dataclasses.replace(run, max_episode_steps=cap)
+    for map_name in maps:  # every map is read before the first episode, not after the others
+        if map_name is not None:
+            env_factory(_on_map(run, map_name))().close()
     rows: list[dict[str, Any]] = []
     frontier_rows: list[dict[str, Any]] = []
     for map_name in maps:

@@ -13,6 +13,7 @@ from oi.errors import ConfigError
 from oi.options.library.hallways import hallway_options
 from oi.options.option import OptionTables
 from oi.runners.compiled import World
+from oi.utils.numbers import check_integer
 
 ENV_IDS = ("oi/FourRooms-v0", "oi/FourRoomsBlocked-v0")
 
@@ -45,10 +46,9 @@ class Problem:
 def make_problem(env_id: str = "oi/FourRooms-v0", max_steps: int = 1000,
                  **env_kwargs: Any) -> Problem:
     """Build a Four-Rooms problem; ``env_kwargs`` go to the environment (``slip=...``)."""
-    if env_id not in ENV_IDS:
+    if not isinstance(env_id, str) or env_id not in ENV_IDS:
         raise ConfigError(f"unknown environment {env_id!r}; expected one of {list(ENV_IDS)}")
-    if max_steps < 1:
-        raise ConfigError(f"max_steps must be >= 1, got {max_steps}")
+    max_steps = check_integer("max_steps", max_steps, 1)
     env = gym.make(env_id, **env_kwargs).unwrapped
     assert isinstance(env, FourRoomsEnv)
     layout = env.layout

@@ -31,6 +31,7 @@ from gymnasium import spaces
 
 from oi.errors import ConfigError
 from oi.options.option import OptionError, OptionSet
+from oi.utils.numbers import is_integer
 
 #: What ``option_state=`` may be: a function of the environment, its observation and info.
 OptionStateFn = Callable[[gym.Env, Any, dict[str, Any]], Any]
@@ -175,8 +176,7 @@ class OptionsWrapper(gym.Wrapper):
             start = bool(start)
         else:
             omega, start = action, None
-        if isinstance(omega, (bool, np.bool_)) or not isinstance(omega, (int, np.integer)) \
-                or not 0 <= int(omega) < n:
+        if (type(omega) is not int and not is_integer(omega)) or not 0 <= int(omega) < n:
             raise OptionError(f"expected an option index in [0, {n}) (or (index, start)), got {action!r}")
         omega = int(omega)
         if start is None:

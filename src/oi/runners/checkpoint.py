@@ -23,6 +23,7 @@ import torch
 
 from oi.errors import CheckpointError
 from oi.utils.atomic import atomic_open
+from oi.utils.numbers import is_integer
 
 #: Version of the layout above.
 CHECKPOINT_FORMAT = 1
@@ -154,13 +155,12 @@ def check_counters(counters: Any, where: str, workers: int | None = None) -> Non
         raise CheckpointError(f"{where}: 'counters' must be a dict of frames, updates and "
                               f"episodes, got {type(counters).__name__}")
     for key in ("frames", "updates"):
-        value = counters.get(key)
-        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_COUNTER:
+        value: Any = counters.get(key)
+        if not is_integer(value) or not 0 <= value <= MAX_COUNTER:
             raise CheckpointError(f"{where}: counter {key!r} is {value!r}; expected an integer >= 0")
     episodes = counters.get("episodes")
     if not isinstance(episodes, (list, tuple)) or not all(
-            isinstance(e, int) and not isinstance(e, bool) and 0 <= e <= MAX_COUNTER
-            for e in episodes):
+            is_integer(e) and 0 <= e <= MAX_COUNTER for e in episodes):
         raise CheckpointError(f"{where}: counter 'episodes' is {str(episodes)[:60]}; expected a "
                               "list of integers >= 0, one per worker")
     if workers is not None and len(episodes) != workers:

@@ -33,6 +33,7 @@ from oi.envs.exploration.world import World, disk_offsets
 from oi.errors import ConfigError
 from oi.planning.bfs import MOVES
 from oi.planning.targets import FrontierPlanner
+from oi.utils.numbers import is_integer
 
 
 class ExplorationEnv(gym.Env[np.ndarray, np.int64]):
@@ -486,4 +487,4 @@ class ExplorationSnapshot:
 
 def _is_integer(value: Any) -> bool:
     """A Python or NumPy integer, not a bool (``1.7`` or ``"x"`` are not silently truncated)."""
-    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    return is_integer(value)

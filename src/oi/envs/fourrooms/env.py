@@ -50,6 +50,11 @@ from gymnasium import spaces
 from oi.envs.fourrooms import dynamics as dyn
 from oi.envs.fourrooms.layout import GridLayout, four_rooms_layout
 from oi.errors import ConfigError
+from oi.utils.numbers import check_integer, check_real
+
+#: Longest block of a hallway (``max_block``): the exact wait-or-detour analysis of Fig. 4 holds
+#: one entry per step a block may last.
+MAX_BLOCK = 1_000_000
 
 _COLOURS = {
     "wall": (40, 40, 40),
@@ -74,8 +79,7 @@ class FourRoomsEnv(gym.Env[np.int64, np.int64]):
     ) -> None:
         if slip not in dyn.SLIP_MODELS:
             raise ConfigError(f"slip must be one of {sorted(dyn.SLIP_MODELS)}, got {slip!r}")
-        if not 0.0 <= slip_prob <= 1.0:
-            raise ConfigError(f"slip_prob must lie in [0, 1], got {slip_prob}")
+        slip_prob = check_real("slip_prob", slip_prob, 0.0, 1.0)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(
                 f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}"
@@ -179,10 +183,8 @@ class FourRoomsBlockedEnv(FourRoomsEnv):
         p_open: float = 0.0,
         layout: GridLayout | None = None,
     ) -> None:
-        if int(max_block) != max_block or max_block < 1:
-            raise ConfigError(f"max_block must be an integer >= 1, got {max_block!r}")
-        if not 0.0 <= p_open <= 1.0:
-            raise ConfigError(f"p_open must lie in [0, 1], got {p_open}")
+        max_block = check_integer("max_block", max_block, 1, MAX_BLOCK)
+        p_open = check_real("p_open", p_open, 0.0, 1.0)
         super().__init__(render_mode=render_mode, slip=slip, slip_prob=slip_prob, layout=layout)
         self.max_block = int(max_block)
         self.p_open = float(p_open)
