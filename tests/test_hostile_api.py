@@ -1,14 +1,12 @@
 """Hostile API calls: each raises :class:`oi.errors.ConfigError` (or a subclass) naming the bad
-value, never a raw ``TypeError`` or ``AttributeError`` from deep inside; and the sizes and numbers
-a Gymnasium user passes (NumPy scalars) are accepted where a number is expected, bools are not."""
+value, never a raw ``TypeError`` or ``AttributeError`` from deep inside (the NumPy numbers a
+Gymnasium user passes are accepted: ``tests/options/test_gymnasium_sizes.py``)."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -16,7 +14,6 @@ from oi.agents.config import (
     ActorCriticConfig,
     OptionCriticConfig,
     OptionInterruptionConfig,
-    config_to_dict,
     preset,
 )
 from oi.agents.deep.config import DeepActorCriticConfig, DeepOptionInterruptionConfig, RunConfig
@@ -149,51 +146,3 @@ def test_hostile_call_raises_a_config_error_naming_the_value(call: Callable[[], 
 
 def test_the_api_table_is_large() -> None:
     assert len(HOSTILE) >= 60
-
-
-# ---------------------------------------------------------------------- what a Gymnasium user passes
-@pytest.mark.parametrize("env_id", ["FrozenLake-v1", "Taxi-v4", "CliffWalking-v1"])
-def test_options_tabulate_with_gymnasiums_own_sizes(env_id: str) -> None:
-    env = gym.make(env_id)
-    n_states, n_actions = env.observation_space.n, env.action_space.n
-    assert isinstance(n_states, np.integer)  # what every Gymnasium user hands over
-    options = OptionSet([Option.one_step(f"a{a}", lambda s: True, np.int64(a))
-                         for a in range(int(n_actions))])
-    tables = options.tabulate(n_states, n_actions)
-    assert tables.n_states == int(n_states) and type(tables.n_states) is int
-    agent = OptionInterruptionAgent(tables, n_actions, OptionInterruptionConfig(), seed=np.int64(0))
-    assert (agent.n_states, agent.n_actions) == (int(n_states), int(n_actions))
-    assert type(agent.n_actions) is int
-    for cls in (ActorCriticAgent, OptionCriticAgent):
-        baseline = cls(n_states, n_actions)
-        assert type(baseline.n_states) is int
-
-
-def test_numpy_numbers_in_configs_are_stored_as_python_numbers() -> None:
-    config = OptionInterruptionConfig(lr_meta=np.float32(0.5), gamma=np.float64(0.9),
-                                      interruption_after=np.int64(3), interruption=np.True_)
-    assert config == OptionInterruptionConfig(lr_meta=float(np.float32(0.5)), gamma=0.9,
-                                              interruption_after=3, interruption=True)
-    assert type(config.interruption_after) is int and type(config.lr_meta) is float
-    assert type(config.interruption) is bool
-    json.dumps(config_to_dict(config))  # np.int64 would not serialise
-    run = RunConfig(workers=np.int64(4), seed=np.uint32(7), total_frames=np.int64(100))
-    assert type(run.workers) is int and run.seed == 7
-    json.dumps(run.to_dict())
-    deep = DeepOptionInterruptionConfig(learning_rate=np.float32(1e-4), rollout_steps=np.int16(5),
-                                        option_prior=(np.float32(1.0), 0))
-    assert deep.option_prior == (1.0, 0.0) and type(deep.rollout_steps) is int
-    json.dumps(deep.to_dict())
-
-
-def test_a_tabular_agent_trains_on_gymnasium_sizes_end_to_end() -> None:
-    from oi.runners.sequential import evaluate, train
-
-    env = gym.make("FrozenLake-v1", is_slippery=False)
-    n, a = env.observation_space.n, env.action_space.n
-    options = OptionSet([Option.one_step(f"a{k}", lambda s: True, k) for k in range(int(a))])
-    agent = OptionInterruptionAgent(options.tabulate(n, a, terminal_states=np.array([5, 7, 11, 12, 15])),
-                                    a, seed=0)
-    stats = train(env, agent, np.int64(30), seed=np.int64(0))
-    assert stats.lengths.shape == (30,)
-    assert evaluate(env, agent, np.int64(3), seed=0).lengths.shape == (3,)

@@ -424,7 +424,7 @@ def primitive_moves_for(env):  # type: ignore[no-untyped-def]
     from oi.options import Option, OptionSet
 
     options = OptionSet([Option.one_step(f"move{a}", lambda s: True, a) for a in range(4)])
-    return options.tabulate(env.observation_space.n, env.action_space.n)
+    return options.tabulate(int(env.observation_space.n), int(env.action_space.n))
 
 
 def _fill(argv: list[str], files: dict[str, str]) -> list[str]:
