@@ -106,7 +106,7 @@ BIG = "1000000000000"  # 10^12: within 64 bits, beyond every budget
 #: then files and names that are not what they claim to be, and the top level.
 SPECIFIC: list[tuple[list[str], str]] = [
     # budgets of the deep and exploration commands (issue 14: they started work)
-    (["train", "exploration", "--frames", BIG], "total_frames must be an integer <= 100,000,000"),
+    (["train", "exploration", "--frames", BIG], "--frames 1,000,000,000,000 is up to"),
     (["train", "exploration", "--frames", "0", "--episodes-per-worker", BIG], "the limit is"),
     (["train", "exploration", "--workers", "300"], "--workers 300 is more than one machine runs"),
     (["train", "exploration", "--threads", "5000"], "threads must be an integer <= 1,024"),

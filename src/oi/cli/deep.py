@@ -152,6 +152,7 @@ def _train(args: argparse.Namespace) -> int:
     _quiet_openmp()
     from oi.agents.deep.config import MAX_WORKERS, RunConfig, agent_config, check_segment
     from oi.errors import ConfigError
+    from oi.experiments.budget import check_frames
     from oi.runners.train import resume, train
 
     if args.resume is not None:
@@ -168,6 +169,7 @@ def _train(args: argparse.Namespace) -> int:
         if args.workers > MAX_WORKERS:
             raise ConfigError(f"--workers {args.workers} is more than one machine runs; expected at most "
                               f"{MAX_WORKERS}")
+        check_frames(args.frames, f"--frames {args.frames:,}", "lower --frames")
         fields = {_AGENT_FLAGS[k]: getattr(args, k) for k in _AGENT_FLAGS if getattr(args, k) is not None}
         if args.agent == "ac":
             for flag in _OI_FLAGS:

@@ -110,10 +110,10 @@ def train_fast(config: AgentConfig, world: World, n_states: int, tables: OptionT
                              np.zeros((n_states, k)))
         hp, flags = oi_parameters(config)
         weights = np.array([config.interrupt_weight(e) for e in range(n_episodes)])
-        diverged = run_option_interruption(world_rng, agent_rng, world, n_episodes, max_steps,
-                                tables.available, tables.action, tables.finished,
-                                np.asarray(tables.max_steps), weights, learned, K.new_work(k, max_steps + 1),
-                                hp, flags, stats)
+        diverged = run_option_interruption(
+            world_rng, agent_rng, world, n_episodes, max_steps, tables.available, tables.action,
+            tables.finished, np.asarray(tables.max_steps), weights, learned,
+            K.new_work(k, max_steps + 1), hp, flags, stats)
         arrays = learned._asdict()
     elif isinstance(config, OptionCriticConfig):
         k = config.n_options
