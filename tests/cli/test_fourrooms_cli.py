@@ -110,7 +110,7 @@ def test_missing_agent_file(tmp_path):
 
 
 @pytest.mark.parametrize(("args", "needle"), [
-    (["reproduce", "fourrooms", "--runs", "99999999999999999999"], "--runs 99999999999999999999"),
+    (["reproduce", "fourrooms", "--runs", "9000000000000000000"], "--runs 9000000000000000000"),
     (["reproduce", "fourrooms", "--episodes", "10000000000000"], "--episodes 10000000000000"),
     (["reproduce", "blocked", "--runs", "200000"], "the limit is 2.0 GiB"),
     (["reproduce", "fourrooms", "--max-steps", "10000000"], "--max-steps 10,000,000"),

@@ -255,7 +255,8 @@ SPECIFIC: list[tuple[list[str], str]] = [
     (["explore", "--maps", "{tmp}/no-such-folder"], "not a folder"),
     (["explore", "--out", ""], "--out must name a file"),
     (["explore", "--out", "{tmp}"], "is a folder"),
-    (["explore", "--out", "/dev/null"], "is not a regular file"),
+    (["explore", "--out", "{fifo_json}"], "is not a regular file"),  # not /dev/null: an unpatched
+    # tree would rename its JSON onto it (as root: /dev/null becomes a regular file)
     (["explore", "--policy", "oi"], "--policy oi needs --run"),
     (["explore", "--policy", "oi", "--run", ""], "--policy oi needs --run"),
     (["explore", "--run", ""], "--run and --sample go with --policy oi"),

@@ -33,25 +33,27 @@ def _parse_int(text: str, expected: str, minimum: int, maximum: int) -> int:
         value = int(text)
     except ValueError:  # also a string of more digits than Python converts
         raise argparse.ArgumentTypeError(f"expected {expected}, got {_shown(text)}") from None
-    if not minimum <= value <= maximum:
-        shown = str(value) if len(str(value)) <= 40 else f"{str(value)[:20]}... ({len(str(value))} digits)"
-        raise argparse.ArgumentTypeError(f"expected {expected}, got {shown}")
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {_shown(str(value))[1:-1]}")
+    if value > maximum:
+        raise argparse.ArgumentTypeError(f"expected {expected} within the 64-bit limit of "
+                                         f"{maximum}, got {_shown(str(value))[1:-1]}")
     return value
 
 
 def positive_int(text: str) -> int:
     """An integer in [1, 2^63 - 1]."""
-    return _parse_int(text, f"a positive integer (at most {INT64_MAX})", 1, INT64_MAX)
+    return _parse_int(text, "a positive integer", 1, INT64_MAX)
 
 
 def non_negative_int(text: str) -> int:
     """An integer in [0, 2^63 - 1]."""
-    return _parse_int(text, f"an integer >= 0 (at most {INT64_MAX})", 0, INT64_MAX)
+    return _parse_int(text, "an integer >= 0", 0, INT64_MAX)
 
 
 def seed_int(text: str) -> int:
     """A seed: an integer in [0, :data:`MAX_SEED`]."""
-    return _parse_int(text, f"a seed in [0, {MAX_SEED}]", 0, MAX_SEED)
+    return _parse_int(text, "a seed (an integer >= 0)", 0, MAX_SEED)
 
 
 def _parse_float(text: str, expected: str) -> float:
