@@ -20,3 +20,6 @@ class CheckpointError(OIError):
 class UntrustedCodeError(ConfigError):
     """A file someone else may have written (a run folder's config.json, a sweep file) names code
     to import, and the user has not allowed it (``--trust-code``, ``trust_code=True``)."""
+class DivergenceError(ConfigError):
+    """Training diverged: learned values or choice probabilities became non-finite (NaN or
+    infinite). The message names the setting to lower (a step size, usually)."""

@@ -108,7 +108,7 @@ def open_run_folder(path: str | Path, *, trust_code: bool = False
     try:
         doc = json.loads(folder.config.read_text())
         agent, run = agent_config_from_dict(doc["agent"]), run_config_from_dict(doc["run"])
-    except (json.JSONDecodeError, KeyError, TypeError, ConfigError) as err:
+    except (ValueError, KeyError, TypeError, ConfigError) as err:  # ValueError: JSON, UTF-8
         raise CheckpointError(f"config.json of {str(path)!r} is malformed: {err}") from err
     check_trusted(f"run folder {str(path)!r}", options=[run.options], env_ids=[run.env_id],
                   trust_code=trust_code)
