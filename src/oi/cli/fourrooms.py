@@ -12,18 +12,21 @@ from typing import Any
 
 from oi.cli.backend import add_backend_arguments, resumed_note
 from oi.cli.common import (
+    MIN_FREE_BYTES,
     add_run_arguments,
     check_output_dir,
     check_output_file,
     default_jobs,
-    non_negative_int,
     positive_int,
+    seed_int,
 )
 from oi.envs.fourrooms.dynamics import SLIP_MODELS
 
 TABLE1_METHODS = ("ac", "oc", "oi", "noint")
 JOBS_HELP = "worker processes, at most one per run and 2 per core (all cores)"
 ENV_CHOICES = "oi/FourRooms-v0 or oi/FourRoomsBlocked-v0"
+#: Bytes per method and episode of the written curves (curves.csv: about 25 measured).
+CURVE_BYTES = 32
 
 
 def _add_problem_arguments(parser: argparse.ArgumentParser, settings: bool = True) -> None:
@@ -106,7 +109,7 @@ def _reproduce_fourrooms(args: argparse.Namespace) -> int:
     configs = _configs(_methods(args.methods), args.preset, args.settings)
     problem = make_problem("oi/FourRooms-v0", args.max_steps, slip=args.slip)
     check_request(problem, configs, args.runs, args.episodes)
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=MIN_FREE_BYTES + CURVE_BYTES * len(configs) * args.episodes)
     jobs = _jobs(args.jobs, len(configs) * args.runs)
     settings = Table1Settings(args.runs, args.episodes, args.seed, jobs)
     print(f"Four-Rooms, {args.runs} runs x {args.episodes} episodes, seed {args.seed}, "
@@ -131,7 +134,7 @@ def _reproduce_blocked(args: argparse.Namespace) -> int:
     configs = _configs(["oi", "noint"], args.preset, args.settings)
     problem = make_problem("oi/FourRoomsBlocked-v0", args.max_steps, slip=args.slip)
     check_request(problem, configs, args.runs, args.episodes)
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=MIN_FREE_BYTES + CURVE_BYTES * len(configs) * args.episodes)
     jobs = _jobs(args.jobs, len(configs) * args.runs)
     print(f"Blocked Four-Rooms, {args.runs} runs x {args.episodes} episodes, seed {args.seed}, "
           f"{_where(jobs)}", file=sys.stderr)
@@ -180,16 +183,16 @@ def _sweep(args: argparse.Namespace) -> int:
     from oi.experiments.sweep import format_sweep, fourrooms_spec, parse_grid, run_sweep
 
     grid = parse_grid(args.method, args.grid)
-    if args.out:
+    if args.out is not None:
         check_output_file(args.out, "--out")
-    if args.tune_dir:
+    if args.tune_dir is not None:
         check_output_dir(args.tune_dir, "--tune-dir")
     spec = fourrooms_spec(args.method, grid, args.runs, args.episodes, args.seed, slip=args.slip,
                           max_steps=args.max_steps, preset_name=args.preset)
     rows = run_sweep(spec, jobs=_jobs(args.jobs, args.runs), tune_dir=args.tune_dir,
                      on_resume=resumed_note)
     print(format_sweep(rows, args.top))
-    if args.out:
+    if args.out is not None:
         from oi.utils.atomic import write_json
 
         write_json(args.out, {"method": args.method, "runs": args.runs, "episodes": args.episodes,
@@ -286,7 +289,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                         "repeatable, each field once)")
     p.add_argument("--runs", type=positive_int, default=20, help="runs per setting (20)")
     p.add_argument("--episodes", type=positive_int, default=1000, help="episodes per run (1000)")
-    p.add_argument("--seed", type=non_negative_int, default=0, help="master seed (0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="master seed (0)")
     p.add_argument("--jobs", type=positive_int, default=None, help=JOBS_HELP)
     p.add_argument("--top", type=positive_int, default=10, help="rows to print (10)")
     p.add_argument("--out", default=None, help="also write all rows to this JSON file (none)")
@@ -304,7 +307,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--method", default="oi", help="ac, oc, oi or noint (oi)")
     p.add_argument("--env", default="oi/FourRooms-v0", help=f"{ENV_CHOICES} (oi/FourRooms-v0)")
     p.add_argument("--episodes", type=positive_int, default=500, help="training episodes (500)")
-    p.add_argument("--seed", type=non_negative_int, default=0,
+    p.add_argument("--seed", type=seed_int, default=0,
                    help="seed of the environment and the agent (0)")
     p.add_argument("--save", default="agent.npz", help="where to save the agent (agent.npz)")
     _add_problem_arguments(p)
@@ -322,7 +325,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--env", default="oi/FourRooms-v0",
                    help=f"{ENV_CHOICES}, the one the agent was trained on (oi/FourRooms-v0)")
     p.add_argument("--episodes", type=positive_int, default=100, help="episodes (100)")
-    p.add_argument("--seed", type=non_negative_int, default=0,
+    p.add_argument("--seed", type=seed_int, default=0,
                    help="seed of the first episode (0)")
     _add_problem_arguments(p, settings=False)
     p.set_defaults(func=_play)
