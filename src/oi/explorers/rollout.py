@@ -40,11 +40,9 @@ from oi.envs.exploration.kernels import scan_changes
 from oi.explorers.episode import exploration_env
 from oi.planning.frame import (
     UTILITY_CODES,
-    best_index,
     cached_gain,
-    candidate_gains,
     cluster_candidates,
-    keep_gains,
+    lazy_best,
     node_candidates,
     refresh,
 )
@@ -129,11 +127,11 @@ def _choose(st, moves, unsafe, mask, step, pad, frontier, known_flat, free_value
         clusters = cluster_frontier(frontier, most, pad, pad)
         found = cluster_candidates(dist, r0, c0, step, clusters[2], clusters[3], radius, here_i, here_j,
                                    reached)
-    gains = candidate_gains(known_flat, free_value, unknown_value, gain_map, found[0], offset, local, skip,
-                            seen)
-    cells, _, _, target_moves, gain_px = keep_gains(found[0], found[1], found[2], found[3], gains, min_gain)
+    cells, target_moves = found[0], found[3]
+    gain_px = np.empty(cells.shape[0], dtype=np.int64)
     while True:  # the rule's order, as choose_route tries it (A* always finds the first)
-        best = best_index(gain_px, target_moves, utility, cost_per_m, pixel_area, move_m)
+        best = lazy_best(known_flat, free_value, unknown_value, gain_map, cells, target_moves, min_gain,
+                         utility, cost_per_m, pixel_area, move_m, offset, local, skip, seen, gain_px)
         if best < 0:
             return False
         gr, gc = cells[best, 0], cells[best, 1]
@@ -141,8 +139,7 @@ def _choose(st, moves, unsafe, mask, step, pad, frontier, known_flat, free_value
         n = route.shape[0]
         if not (n == 1 and route[0] < 0):
             break
-        gain_px[best] = -1  # pragma: no cover - unreachable: the target was found by the same graph
-        target_moves[best] = 1 << 60
+        target_moves[best] = -1  # pragma: no cover - unreachable: found by the same graph; left out
     for q in range(n):
         moves[q] = route[q]
     st[_HAVE_ROUTE], st[_N_MOVES], st[_TAKEN] = 1, n, 0
@@ -219,7 +216,7 @@ def classic_rollout(  # type: ignore[no-untyped-def]
                             box[3] = c + 1
             if box[1] > box[0]:
                 refresh(known, free_value, unknown_value, trail, half_widths, unsafe, frontier, gain_map,
-                        reach, box[0], box[1], box[2], box[3])
+                        reach, box[0], box[1], box[2], box[3], True)
             if not st[_SUCCESS] and st[_SEEN] / reachable >= threshold:
                 st[_SUCCESS] = 1
                 return TERMINATED, steps

@@ -98,10 +98,14 @@ def flat_gain(known, free_value, unknown_value, base, offset, local, skip, seen,
 def cached_gain(known, free_value, unknown_value, gain_map, row, col, offset, local, skip, seen, limit):  # type: ignore[no-untyped-def]
     """The optimistic gain of pose ``(row, col)`` of the frame, read from ``gain_map`` where it is
     valid (``>= 0``) and computed (and stored) otherwise; with ``limit >= 0`` a computation stops
-    once the gain exceeds it (then nothing is stored and a value above ``limit`` is returned)."""
+    once the gain exceeds it (then nothing is stored and a value above ``limit`` is returned),
+    and a bound (:func:`gain_bound`) of at most ``limit`` is returned as it is (the gain is at
+    most that)."""
     g = gain_map[row, col]
     if g >= 0:
         return g
+    if limit >= 0 and g <= -2 and -g - 2 <= limit:  # a bound says enough
+        return -g - 2
     w = gain_map.shape[1]
     g = flat_gain(known, free_value, unknown_value, row * w + col, offset, local, skip, seen, limit)
     if limit < 0 or g <= limit:
@@ -136,10 +140,16 @@ def sync_into(known, known_copy, trail, trail_copy, pad, row_lo, row_hi, col_lo,
 
 @njit(cache=True)
 def refresh(known, free_value, unknown_value, trail, half_widths, unsafe, frontier, gain_map, reach,  # type: ignore[no-untyped-def]
-            row_lo, row_hi, col_lo, col_hi):
+            row_lo, row_hi, col_lo, col_hi, keep_bounds=False):
     """After the pixels of box ``[lo, hi)`` (frame) changed: the pose map (within the disk's
     reach of the box), the frontier mask (within one pixel) and the gain cache (within the ray
-    tree's ``reach``, where a scan could read a changed pixel) there."""
+    tree's ``reach``, where a scan could read a changed pixel) there.
+
+    With ``keep_bounds`` a gain that was known becomes a *bound* (stored as ``-gain - 2``, see
+    :func:`gain_bound`) instead of unknown (``-1``): where the known map only gains knowledge
+    (unknown pixels become free or obstacle, as in an episode, never back), an optimistic gain
+    never grows, so the old value bounds the new one from above. The planner itself does not
+    keep bounds (its known map can go back, after a restored snapshot)."""
     if row_lo >= row_hi:
         return
     k = half_widths.shape[0] // 2
@@ -150,7 +160,20 @@ def refresh(known, free_value, unknown_value, trail, half_widths, unsafe, fronti
     h, w = gain_map.shape
     for r in range(max(row_lo - reach, 0), min(row_hi + reach, h)):
         for c in range(max(col_lo - reach, 0), min(col_hi + reach, w)):
-            gain_map[r, c] = -1
+            g = gain_map[r, c]
+            if g >= 0:
+                gain_map[r, c] = -g - 2 if keep_bounds else -1
+
+
+@njit(cache=True)
+def gain_bound(value):  # type: ignore[no-untyped-def]
+    """What a gain cache entry says: the gain (``value >= 0``), an upper bound of it
+    (``value <= -2``: ``-value - 2``), or nothing (``-1``: ``1 << 60``)."""
+    if value >= 0:
+        return value
+    if value == -1:
+        return 1 << 60
+    return -value - 2
 
 
 @njit(cache=True)
@@ -342,3 +365,42 @@ def best_index(gains, moves, kind, cost_per_m, pixel_area, move_m):  # type: ign
                                                               and -gains[q] < -gains[best]))):
             best, bv = q, v
     return best
+
+
+@njit(cache=True)
+def lazy_best(known, free_value, unknown_value, gain_map, cells, moves, min_gain, kind, cost_per_m,
+              pixel_area, move_m, offset, local, skip, seen, gains):  # type: ignore[no-untyped-def]
+    """The index :func:`best_index` picks among the candidates ``cells`` (frame poses, route
+    lengths ``moves``) whose gain is at least ``min_gain`` (:func:`keep_gains`), computing only
+    the gains the choice needs; ``-1`` when none is left.
+
+    Every utility grows with the gain (for a fixed route) and so does the order's tie-break, so
+    a cached bound (:func:`gain_bound`) orders a candidate at least as high as its gain would:
+    the best by bounds is computed exactly (and cached), until the best is exact; then no other
+    can be above it. ``gains`` (``int64[k]``, out) holds each candidate's gain or bound, ``-1``
+    for those left out (below ``min_gain``, or a negative ``moves``); the chosen one's is exact.
+    """
+    n = cells.shape[0]
+    exact = np.zeros(n, dtype=np.bool_)
+    for q in range(n):
+        if moves[q] < 0:  # left out by the caller
+            gains[q] = -1
+            exact[q] = True
+            continue
+        g = gain_map[cells[q, 0], cells[q, 1]]
+        if g == -1:
+            g = cached_gain(known, free_value, unknown_value, gain_map, cells[q, 0], cells[q, 1], offset,
+                            local, skip, seen, -1)
+        if g >= 0:
+            exact[q] = True
+            gains[q] = g if g >= min_gain else -1
+        else:
+            gains[q] = -g - 2 if -g - 2 >= min_gain else -1
+    while True:
+        best = best_index(gains, moves, kind, cost_per_m, pixel_area, move_m)
+        if best < 0 or exact[best]:
+            return best
+        g = cached_gain(known, free_value, unknown_value, gain_map, cells[best, 0], cells[best, 1], offset,
+                        local, skip, seen, -1)
+        exact[best] = True
+        gains[best] = g if g >= min_gain else -1

@@ -274,11 +274,32 @@ def cluster_frontier(frontier, max_size, origin_row=0, origin_col=0):  # type: i
     (nearest to the centroid, a floating-point comparison) are those of the bare map.
     """
     h, w = frontier.shape
+    # the frontier's pixels in row-major order, eight at a time (most of a map is no frontier)
+    flat = np.ascontiguousarray(frontier).reshape(-1)
+    total = flat.shape[0]
+    n_words = total // 8
+    words = flat[: n_words * 8].view(np.uint64)
     count = 0
-    for r in range(h):
-        for c in range(w):
-            if frontier[r, c]:
-                count += 1
+    for q8 in range(n_words):
+        if words[q8] != 0:
+            for q in range(q8 * 8, q8 * 8 + 8):
+                if flat[q]:
+                    count += 1
+    for q in range(n_words * 8, total):
+        if flat[q]:
+            count += 1
+    order = np.empty(count, dtype=np.int64)
+    count = 0
+    for q8 in range(n_words):
+        if words[q8] != 0:
+            for q in range(q8 * 8, q8 * 8 + 8):
+                if flat[q]:
+                    order[count] = q
+                    count += 1
+    for q in range(n_words * 8, total):
+        if flat[q]:
+            order[count] = q
+            count += 1
     pixels = np.empty((count, 2), dtype=np.int64)
     cluster = np.empty(count, dtype=np.int64)
     reps = np.empty((count, 2), dtype=np.int64)
@@ -286,45 +307,45 @@ def cluster_frontier(frontier, max_size, origin_row=0, origin_col=0):  # type: i
     done = np.zeros((h, w), dtype=np.bool_)
     n = 0
     k = 0
-    for r0 in range(h):
-        for c0 in range(w):
-            if not frontier[r0, c0] or done[r0, c0]:
-                continue
-            first = n
-            done[r0, c0] = True
-            pixels[n, 0], pixels[n, 1] = r0, c0
-            n += 1
-            head = first
-            while head < n:
-                r, c = pixels[head, 0], pixels[head, 1]
-                head += 1
-                for dr in range(-1, 2):
-                    for dc in range(-1, 2):
-                        rr, cc = r + dr, c + dc
-                        if 0 <= rr < h and 0 <= cc < w and frontier[rr, cc] and not done[rr, cc]:
-                            done[rr, cc] = True
-                            pixels[n, 0], pixels[n, 1] = rr, cc
-                            n += 1
-            size = n - first
-            pieces = (size + max_size - 1) // max_size
-            for p in range(pieces):
-                lo = first + (p * size) // pieces
-                hi = first + ((p + 1) * size) // pieces
-                sr = 0.0
-                sc = 0.0
-                for q in range(lo, hi):
-                    cluster[q] = k
-                    sr += pixels[q, 0] - origin_row
-                    sc += pixels[q, 1] - origin_col
-                mr, mc = sr / (hi - lo), sc / (hi - lo)
-                best = 1e300
-                for q in range(lo, hi):
-                    d = (pixels[q, 0] - origin_row - mr) ** 2 + (pixels[q, 1] - origin_col - mc) ** 2
-                    if d < best:
-                        best = d
-                        reps[k, 0], reps[k, 1] = pixels[q, 0], pixels[q, 1]
-                sizes[k] = hi - lo
-                k += 1
+    for o in range(count):
+        r0, c0 = order[o] // w, order[o] % w
+        if done[r0, c0]:
+            continue
+        first = n
+        done[r0, c0] = True
+        pixels[n, 0], pixels[n, 1] = r0, c0
+        n += 1
+        head = first
+        while head < n:
+            r, c = pixels[head, 0], pixels[head, 1]
+            head += 1
+            for dr in range(-1, 2):
+                for dc in range(-1, 2):
+                    rr, cc = r + dr, c + dc
+                    if 0 <= rr < h and 0 <= cc < w and frontier[rr, cc] and not done[rr, cc]:
+                        done[rr, cc] = True
+                        pixels[n, 0], pixels[n, 1] = rr, cc
+                        n += 1
+        size = n - first
+        pieces = (size + max_size - 1) // max_size
+        for p in range(pieces):
+            lo = first + (p * size) // pieces
+            hi = first + ((p + 1) * size) // pieces
+            sr = 0.0
+            sc = 0.0
+            for q in range(lo, hi):
+                cluster[q] = k
+                sr += pixels[q, 0] - origin_row
+                sc += pixels[q, 1] - origin_col
+            mr, mc = sr / (hi - lo), sc / (hi - lo)
+            best = 1e300
+            for q in range(lo, hi):
+                d = (pixels[q, 0] - origin_row - mr) ** 2 + (pixels[q, 1] - origin_col - mc) ** 2
+                if d < best:
+                    best = d
+                    reps[k, 0], reps[k, 1] = pixels[q, 0], pixels[q, 1]
+            sizes[k] = hi - lo
+            k += 1
     return pixels, cluster, reps[:k].copy(), sizes[:k].copy()
 
 
