@@ -618,24 +618,50 @@ def _passable(value, free_value, unknown_value):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def room_at(known, free_value, unknown_value, row, col, width, stamps, runs, stack, mark):  # type: ignore[no-untyped-def]
+def _run_long(known, free_value, unknown_value, segments, axis, line, at, width, mark):  # type: ignore[no-untyped-def]
+    """Whether the run of passable pixels through pixel ``at`` of row (``axis`` 0) or column
+    (``axis`` 1) ``line`` is longer than ``width``; the run is measured once and remembered in
+    ``segments[axis, line]`` (``mark, lo, hi``) for the other pixels of the same run."""
+    seg = segments[axis, line]
+    if seg[0] == mark and seg[1] <= at <= seg[2]:
+        return seg[2] - seg[1] + 1 > width
+    h, w = known.shape
+    a = at
+    b = at
+    if axis == 0:
+        while a > 0 and _passable(known[line, a - 1], free_value, unknown_value):
+            a -= 1
+        while b + 1 < w and _passable(known[line, b + 1], free_value, unknown_value):
+            b += 1
+    else:
+        while a > 0 and _passable(known[a - 1, line], free_value, unknown_value):
+            a -= 1
+        while b + 1 < h and _passable(known[b + 1, line], free_value, unknown_value):
+            b += 1
+    seg[0], seg[1], seg[2] = mark, a, b
+    return b - a + 1 > width
+
+
+@njit(cache=True)
+def room_at(known, free_value, unknown_value, row, col, width, stamps, segments, stack, mark):  # type: ignore[no-untyped-def]
     """Mark the room of pixel ``(row, col)``: the 4-connected known free pixels reached from it
     without entering a passage at most ``width`` wide (see :func:`narrow_pixels`).
 
-    Only the room and its rim are visited, and the run lengths are measured where the search
-    goes, so the cost grows with the room, not with the map; the scratch arrays are reused
-    between calls (no allocation per call).
+    Only the room and its rim are visited, and a run is measured where the search meets it (once
+    per row or column while the search stays in one run of it; nothing is written per pixel of
+    a run), so the cost grows with the room's extent, not with the map; the scratch arrays are
+    reused between calls (no allocation per call).
 
     Args:
         known, free_value, unknown_value: The known map.
         row, col: Where the robot stands.
         width: Longest run, pixels, of a passage (a doorway).
-        stamps: ``int64[4, H, W]`` scratch: ``stamps[0] == mark`` where a pixel is in the room
-            (the result), ``stamps[1] == mark`` where it was queued, ``stamps[2]`` and
-            ``stamps[3] == mark`` where ``runs`` holds its horizontal and vertical run.
-        runs: ``int64[2, H, W]`` scratch: horizontal and vertical run lengths.
+        stamps: ``int32[2, H, W]`` scratch: ``stamps[0] == mark`` where a pixel is in the room
+            (the result), ``stamps[1] == mark`` where it was queued.
+        segments: ``int64[2, max(H, W), 3]`` scratch: per row (``[0]``) and column (``[1]``) the
+            last run measured (``mark, lo, hi``).
         stack: ``int64[H * W]`` scratch.
-        mark: A value not yet used in ``stamps``.
+        mark: A value not yet used in ``stamps`` and ``segments``.
 
     Returns:
         The number of pixels of the room (0 when ``(row, col)`` is in a doorway or not known free).
@@ -651,27 +677,8 @@ def room_at(known, free_value, unknown_value, row, col, width, stamps, runs, sta
         top -= 1
         cell = stack[top]
         r, c = cell // w, cell % w
-        if stamps[2, r, c] != mark:  # measure the row's run once for all its pixels
-            a = c
-            while a > 0 and _passable(known[r, a - 1], free_value, unknown_value):
-                a -= 1
-            b = c
-            while b + 1 < w and _passable(known[r, b + 1], free_value, unknown_value):
-                b += 1
-            for q in range(a, b + 1):
-                runs[0, r, q] = b - a + 1
-                stamps[2, r, q] = mark
-        if stamps[3, r, c] != mark:  # and the column's
-            a = r
-            while a > 0 and _passable(known[a - 1, c], free_value, unknown_value):
-                a -= 1
-            b = r
-            while b + 1 < h and _passable(known[b + 1, c], free_value, unknown_value):
-                b += 1
-            for q in range(a, b + 1):
-                runs[1, q, c] = b - a + 1
-                stamps[3, q, c] = mark
-        if runs[0, r, c] <= width or runs[1, r, c] <= width:
+        if not (_run_long(known, free_value, unknown_value, segments, 0, r, c, width, mark)
+                and _run_long(known, free_value, unknown_value, segments, 1, c, r, width, mark)):
             continue  # a doorway pixel: the room does not go on through it
         stamps[0, r, c] = mark
         size += 1

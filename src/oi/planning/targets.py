@@ -456,9 +456,9 @@ def find_room(view: RobotView, door_width_m: float = 1.2, scratch: RoomScratch |
     from the robot (:func:`oi.planning.kernels.room_at`) that visits the room only.
     """
     scratch = scratch if scratch is not None else RoomScratch()
-    stamps, runs, stack, mark = scratch.marks(view.known.shape)
+    stamps, segments, stack, mark = scratch.marks(view.known.shape)
     size = room_at(view.known, view.free_value, view.unknown_value, view.cell[0], view.cell[1],
-                   max(1, round(door_width_m * view.resolution)), stamps, runs, stack, mark)
+                   max(1, round(door_width_m * view.resolution)), stamps, segments, stack, mark)
     return Room(stamps[0], mark, int(size))
 
 
@@ -466,21 +466,21 @@ class RoomScratch:
     """Reusable scratch arrays for :func:`oi.planning.kernels.room_at`."""
 
     def __init__(self) -> None:
-        self._stamps = np.zeros((4, 0, 0), dtype=np.int64)
-        self._runs = np.zeros((2, 0, 0), dtype=np.int64)
+        self._stamps = np.zeros((2, 0, 0), dtype=np.int32)
+        self._segments = np.zeros((2, 0, 3), dtype=np.int64)
         self._stack = np.zeros(0, dtype=np.int64)
         self._next = 1
 
     def marks(self, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-        """The scratch arrays for a map of ``shape`` (stamps, runs, stack) and a fresh mark."""
-        if self._stamps.shape[1:] != shape:
-            self._stamps = np.zeros((4, *shape), dtype=np.int64)
-            self._runs = np.zeros((2, *shape), dtype=np.int64)
+        """The scratch arrays for a map of ``shape`` (stamps, segments, stack) and a fresh mark."""
+        if self._stamps.shape[1:] != shape or self._next >= np.iinfo(np.int32).max:
+            self._stamps = np.zeros((2, *shape), dtype=np.int32)
+            self._segments = np.zeros((2, max(shape), 3), dtype=np.int64)
             self._stack = np.zeros(shape[0] * shape[1], dtype=np.int64)
             self._next = 1
         mark = self._next
         self._next += 1
-        return self._stamps, self._runs, self._stack, mark
+        return self._stamps, self._segments, self._stack, mark
 
 
 def in_room(targets: Targets, room: Room) -> np.ndarray:
@@ -931,9 +931,9 @@ class FrontierPlanner:
         if self._room is None:
             p = self._pad
             h, w = view.known.shape
-            stamps, runs, stack, mark = self.room_scratch.marks(self._known.shape)
+            stamps, segments, stack, mark = self.room_scratch.marks(self._known.shape)
             size = room_at(self._known, view.free_value, view.unknown_value, view.cell[0] + p,
-                           view.cell[1] + p, max(1, round(door_width_m * view.resolution)), stamps, runs,
+                           view.cell[1] + p, max(1, round(door_width_m * view.resolution)), stamps, segments,
                            stack, mark)
             self._room = Room(stamps[0, p: p + h, p: p + w], mark, int(size))
         return self._room

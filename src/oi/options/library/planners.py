@@ -134,6 +134,7 @@ class SharedPlanner:
         self._table: TargetTable | None = None
         self.members: list[Any] = []
         self._described: tuple[ExplorationState, int, np.ndarray] | None = None
+        self._kinds: tuple[Targets, dict[Any, np.ndarray]] | None = None
 
     def view(self, state: ExplorationState) -> RobotView:
         """The robot's view of ``state``."""
@@ -157,6 +158,22 @@ class SharedPlanner:
                                  self.planner.room(view, DOOR_WIDTH_M), int(state.heading))
             self._table = table
         return table
+
+    def kind_mask(self, targets: Targets, key: Any, compute: Callable[[], np.ndarray]) -> np.ndarray:
+        """``compute()``, a mask over ``targets`` (read-only), computed once per set of targets
+        and ``key`` (every option of a kind, and every option asking twice in a step, shares it)."""
+        cached = self._kinds
+        if cached is None or cached[0] is not targets:
+            cached = self._kinds = (targets, {})
+        mask = cached[1].get(key)
+        if mask is None:
+            mask = cached[1][key] = compute()
+        return mask
+
+    def sectors(self, targets: Targets) -> np.ndarray:
+        """``bool[4, k]``: :func:`in_direction` of ``targets`` for the four directions."""
+        return self.kind_mask(targets, "sectors",
+                              lambda: np.stack([in_direction(targets, d) for d in range(4)]))
 
     def register(self, member: Any) -> int:
         """Add an option that describes itself with this planner's table (it has
@@ -215,15 +232,15 @@ class PlannerOption:
         self.last_end: tuple[str, tuple[int, int] | None] | None = None
         self.acted_at: tuple[int, int] | None = None
         self.slot = shared.register(self)
+        self._index_of: tuple[Targets, int | None] | None = None
 
     def _keep(self, state: ExplorationState, targets: Targets) -> np.ndarray | None:
         return None if self.kind is None else self.kind(self.shared, state, targets)
 
     def initiation(self, state: ExplorationState) -> bool:
-        """``I_ω``: a target of this option's kind exists and is reachable."""
-        targets = self.shared.targets(state)
-        keep = self._keep(state, targets)
-        return bool(len(targets)) if keep is None else bool(keep.any())
+        """``I_ω``: a target of this option's kind exists and is reachable (the target
+        :meth:`target_index` names)."""
+        return self.target_index(state) is not None
 
     def begin(self, state: ExplorationState) -> None:
         """Choose the target and plan the route to it (A* on the known map with clearance)."""
@@ -250,16 +267,26 @@ class PlannerOption:
         return self.route is not None and self.acted_at == (int(state.episode), int(state.steps) - 1)
 
     def target_index(self, state: ExplorationState, table: TargetTable | None = None) -> int | None:
-        """The candidate :meth:`begin` would head for in ``state`` (None: none of its kind);
-        ``table``: the state's described candidates, where the caller has them."""
-        if table is None:
-            table = self.shared.table(state)
-        targets, view = table.targets, table.view
+        """The candidate :meth:`begin` would head for in ``state`` (None: none of its kind),
+        computed once per set of targets (``table``: the state's described candidates, the same
+        targets; accepted for callers that have it)."""
+        targets = self.shared.targets(state)
+        hit = self._index_of
+        if hit is not None and hit[0] is targets:
+            return hit[1]
+        index = self._target_index(state, targets)
+        self._index_of = (targets, index)
+        return index
+
+    def _target_index(self, state: ExplorationState, targets: Targets) -> int | None:
         if not len(targets):
             return None
-        if self.rank is not None:  # the ranking of ``_ranked``: the table's
-            return int(table.order[self.rank - 1]) if len(targets) >= self.rank else None
-        order = table.order if self.rule == self.shared.rule else self.shared.planner.order(view, self.rule)
+        planner, view = self.shared.planner, self.shared.view(state)
+        if self.rank is not None:  # the ranking of ``_ranked``: the shared rule's
+            if len(targets) < self.rank:
+                return None
+            return int(planner.order(view, self.shared.rule)[self.rank - 1])
+        order = planner.order(view, self.rule)
         keep = self._keep(state, targets)
         if keep is None:
             return int(order[0])
@@ -330,22 +357,26 @@ class _DescribedMove:
 
 def _in_room(shared: SharedPlanner, state: ExplorationState, targets: Targets) -> np.ndarray:
     view = shared.view(state)
-    return in_room(targets, shared.planner.room(view, DOOR_WIDTH_M))
+    return shared.kind_mask(targets, "room",
+                            lambda: in_room(targets, shared.planner.room(view, DOOR_WIDTH_M)))
 
 
 def _in_sector(direction: int) -> Callable[[SharedPlanner, ExplorationState, Targets], np.ndarray]:
     def kind(shared: SharedPlanner, state: ExplorationState, targets: Targets) -> np.ndarray:
-        return in_direction(targets, direction)
+        return shared.sectors(targets)[direction]  # type: ignore[no-any-return]
 
     return kind
 
 
 def _ranked(rank: int) -> Callable[[SharedPlanner, ExplorationState, Targets], np.ndarray]:
     def kind(shared: SharedPlanner, state: ExplorationState, targets: Targets) -> np.ndarray:
-        keep = np.zeros(len(targets), dtype=bool)
-        if len(targets) >= rank:
-            keep[shared.planner.order(shared.view(state), shared.rule)[rank - 1]] = True
-        return keep
+        def compute() -> np.ndarray:
+            keep = np.zeros(len(targets), dtype=bool)
+            if len(targets) >= rank:
+                keep[shared.planner.order(shared.view(state), shared.rule)[rank - 1]] = True
+            return keep
+
+        return shared.kind_mask(targets, ("rank", rank), compute)
 
     return kind
 
