@@ -4,6 +4,7 @@ decisions and at a bound change nothing; the environment is not touched."""
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import replace
 from itertools import pairwise
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 from oi.envs.exploration.env import ExplorationEnv
-from oi.explorers.rollout import BOUND, DECISION, DONE, TERMINATED, TRUNCATED, RolloutStart
+from oi.explorers.rollout import BOUND, DECISION, DONE, TERMINATED, TRUNCATED, RolloutStart, rest_of_episode
 from oi.explorers.utility import RULES, UtilityExplorer
 from oi.planning.targets import FrontierPlanner, Route, plan_route
 
@@ -163,3 +164,117 @@ def test_without_a_route_the_rule_chooses_first() -> None:
     assert route is not None
     start = RolloutStart(env, explorer.planner, RULES["frontier-gain"], view)
     assert start.simulate(None) == start.simulate(route)
+
+
+def _env_key(env: ExplorationEnv, reached: frozenset[tuple[int, int]]) -> bytes:
+    """The teacher's moment key (``oi.explorers.teacher.moment_key``), written out."""
+    digest = hashlib.blake2b(digest_size=20)
+    digest.update(np.ascontiguousarray(env.known_map).tobytes())
+    digest.update(np.packbits(env.trail).tobytes())
+    digest.update(np.array([*env.robot_cell, env.heading, *sorted(c for cell in reached for c in cell)],
+                           dtype=np.int64).tobytes())
+    return digest.digest()
+
+
+class _Follower(UtilityExplorer):
+    """The teacher's follower: the classic rule, looking each decision's moment up."""
+
+    def __init__(self, env: ExplorationEnv, planner: FrontierPlanner, memo: dict[bytes, int]) -> None:
+        super().__init__(env, RULES["frontier-gain"], planner)
+        self.memo, self.steps, self.remaining = memo, 0, None
+        self.visits: list[tuple[bytes, int]] = []
+
+    def choose(self, view: Any) -> Any:
+        key = _env_key(self.env, self.planner.reached)
+        known = self.memo.get(key)
+        if known is not None and self.env.elapsed_steps + known <= self.env.max_steps:
+            self.remaining = known
+            return None
+        self.visits.append((key, self.steps))
+        return super().choose(view)
+
+
+def _teacher_rest(env: ExplorationEnv, planner: FrontierPlanner, route: Route, bound: float,
+                  memo: dict[bytes, int]) -> tuple[float, bool, int]:
+    """The teacher's simulation with its memo, on the environment (restored afterwards)."""
+    snapshot = env.snapshot()
+    own = FrontierPlanner(**planner.settings())  # type: ignore[arg-type]
+    view = own.prepare(env.option_state().view())
+    for cell in planner.reached:
+        own.note_reached(view, cell)
+    follower = _Follower(env, own, memo)
+    follower.follow(route)
+    steps = 0
+    try:
+        while steps < bound:
+            follower.steps = steps
+            action = follower.act(None, {})
+            if follower.remaining is not None:
+                cost = steps + follower.remaining
+                for key, at in follower.visits:
+                    memo[key] = cost - at
+                return float(cost), True, steps
+            if follower.done:
+                return math.inf, True, steps
+            _, _, terminated, truncated, _ = env.step(action)
+            steps += 1
+            if terminated:
+                for key, at in follower.visits:
+                    memo[key] = steps - at
+                return float(steps), True, steps
+            if truncated:
+                return math.inf, True, steps
+        return float(bound), False, steps
+    finally:
+        env.restore(snapshot)
+
+
+def test_the_rest_of_an_episode_with_a_memo_is_the_teacher_s() -> None:
+    env = ExplorationEnv(map_name="apartment")
+    actions, at = _episode(env, "frontier-gain", 1, 6)
+    memo_python: dict[bytes, int] = {}
+    memo_rollout: dict[bytes, int] = {}
+    hits = 0
+    for t in at[1::2]:
+        explorer = _replay(env, "frontier-gain", 1, actions[:t])
+        planner = explorer.planner
+        view = planner.prepare(env.option_state().view())
+        start = RolloutStart(env, planner, RULES["frontier-gain"], view)
+        targets = planner.targets(view)
+        best = math.inf
+        for i in planner.order(view, RULES["frontier-gain"])[:3].tolist():
+            route = plan_route(view, (int(targets.cells[i, 0]), int(targets.cells[i, 1])),
+                               int(targets.gain_pixels[i]))
+            assert route is not None
+            want = _teacher_rest(env, planner, replace(route), best + 5, memo_python)
+            got = rest_of_episode(start, route, best + 5, memo_rollout)
+            assert (got.cost, got.exact, got.steps) == want
+            hits += got.remembered
+            best = min(best, got.cost)
+            # without the memo: the same cost where exact, more steps simulated
+            plain = rest_of_episode(start, route, best + 5 if not got.exact else math.inf)
+            if got.exact:
+                assert plain.cost == got.cost and plain.steps >= got.steps
+        assert memo_rollout == memo_python
+    assert hits > 0
+
+
+def test_a_rollout_s_moment_key_is_the_environment_s() -> None:
+    env = ExplorationEnv(map_name="studio")
+    actions, at = _episode(env, "frontier-gain", 0, 3)
+    explorer = _replay(env, "frontier-gain", 0, actions[:at[1]])
+    view = explorer.planner.prepare(env.option_state().view())
+    start = RolloutStart(env, explorer.planner, RULES["frontier-gain"], view)
+    rollout = start.begin(None)
+    assert rollout.moment_key() == _env_key(env, explorer.planner.reached)
+    rollout.run(bound=5)
+    snapshot = env.snapshot()
+    follower = UtilityExplorer(env, RULES["frontier-gain"],
+                               FrontierPlanner(**explorer.planner.settings()))  # type: ignore[arg-type]
+    follower.planner.prepare(env.option_state().view())
+    for cell in explorer.planner.reached:
+        follower.planner.note_reached(view, cell)
+    for _ in range(5):
+        env.step(follower.act(None, {}))
+    assert rollout.moment_key() == _env_key(env, follower.planner.reached)
+    env.restore(snapshot)

@@ -26,6 +26,7 @@ may look the moment up (a memo of moments already simulated) before it goes on
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -421,4 +422,70 @@ class Rollout:
         p = self.start.frame.pad
         rows, cols = np.nonzero(self.reached_map)
         return frozenset(zip((rows - p).tolist(), (cols - p).tolist(), strict=True))
+
+    def moment_key(self) -> bytes:
+        """What the classic rule's rest of the episode depends on now (at a decision): a digest
+        of the known map, the trail, the pose, the heading and the targets reached, the same
+        bytes as the teacher's ``moment_key(env, reached)`` (``oi.explorers.teacher``) of the
+        environment in this state."""
+        digest = hashlib.blake2b(digest_size=20)
+        digest.update(np.ascontiguousarray(self.known_map).tobytes())
+        digest.update(np.packbits(self.trail_map).tobytes())
+        flat = sorted(c for cell in self.reached for c in cell)
+        digest.update(np.array([*self.robot_cell, self.heading, *flat], dtype=np.int64).tobytes())
+        return digest.digest()
+
+
+@dataclass(frozen=True)
+class Rest:
+    """The rest of an episode after a first route (:func:`rest_of_episode`).
+
+    Attributes:
+        cost: Steps to the coverage threshold (``inf``: the episode cannot reach it that way);
+            where not ``exact``, the bound it was stopped at (the cost is at least that).
+        exact: Whether ``cost`` is the true cost.
+        steps: Steps simulated.
+        remembered: Whether it ended at a moment of ``memo``.
+    """
+
+    cost: float
+    exact: bool
+    steps: int
+    remembered: bool
+
+
+def rest_of_episode(start: RolloutStart, route: Route | None, bound: float = math.inf,
+                    memo: dict[bytes, int] | None = None) -> Rest:
+    """Follow ``route`` from ``start``, then the classic rule, to the end of the episode, as the
+    teacher's simulation does (``oi.explorers.teacher.Teacher._simulate``), compiled.
+
+    Stopped once ``bound`` steps are taken (then ``cost`` is ``bound``, not exact). With
+    ``memo`` (moment key, :meth:`Rollout.moment_key` -> steps still taken from there), at each
+    moment where the rule chooses a target the rest is looked up: a remembered moment ends the
+    simulation with its remembered rest (exact, where it fits in the episode's step cap), and a
+    simulation that reaches the threshold remembers every moment it chose at.
+    """
+    rollout = start.begin(route)
+    visits: list[tuple[bytes, int]] = []
+    while True:
+        result = rollout.run(bound - rollout.steps, stop_at_decisions=memo is not None)
+        if result.status == DECISION:
+            assert memo is not None
+            key = rollout.moment_key()
+            known = memo.get(key)
+            if known is not None and rollout.elapsed_steps + known <= start.max_steps:
+                cost = rollout.steps + known
+                for seen, at in visits:
+                    memo[seen] = cost - at
+                return Rest(float(cost), True, rollout.steps, True)
+            visits.append((key, rollout.steps))
+            continue
+        if result.status == TERMINATED:
+            if memo is not None:
+                for seen, at in visits:
+                    memo[seen] = rollout.steps - at
+            return Rest(float(rollout.steps), True, rollout.steps, False)
+        if result.status == BOUND:
+            return Rest(float(bound), False, rollout.steps, False)
+        return Rest(math.inf, True, rollout.steps, False)  # truncated, or no target left
 

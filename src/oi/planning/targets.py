@@ -880,11 +880,13 @@ class FrontierPlanner:
     def targets(self, view: RobotView, candidates: str | None = None) -> Targets:
         """The targets of ``view``'s moment from the candidate set ``candidates`` (default: the
         planner's), computed at most once per moment and set."""
-        view = self.prepare(view)
-        kind = self.candidates if candidates is None else check_candidates(candidates)
+        if view is not self._view:
+            view = self.prepare(view)
+        kind = self.candidates if candidates is None else candidates
         cached = self._targets.get(kind)
         if cached is not None and cached[0] == len(self._reached):
             return cached[1]
+        check_candidates(kind)
         p, step = self._pad, view.step
         row, col = view.cell[0] + p, view.cell[1] + p
         r0, c0 = row % step, col % step
@@ -921,9 +923,10 @@ class FrontierPlanner:
         """:func:`rule_order` of this moment's targets of ``rule``'s candidate set (computed at
         most once per moment and rule)."""
         targets = self.targets(view, rule.candidates)
-        if rule not in self._orders:
-            self._orders[rule] = rule_order(targets, rule)
-        return self._orders[rule]
+        order = self._orders.get(rule)
+        if order is None:
+            order = self._orders[rule] = rule_order(targets, rule)
+        return order
 
     def room(self, view: RobotView, door_width_m: float = 1.2) -> Room:
         """:func:`find_room` of ``view``'s moment (computed at most once per moment)."""
@@ -942,6 +945,11 @@ class FrontierPlanner:
     def reached(self) -> frozenset[tuple[int, int]]:
         """The targets reached this episode (left out of the targets)."""
         return frozenset(self._reached)
+
+    @property
+    def reached_count(self) -> int:
+        """How many targets were reached this episode (``len(reached)``, without a copy)."""
+        return len(self._reached)
 
     def note_reached(self, view: RobotView, cell: tuple[int, int]) -> None:
         """Remember that target ``cell`` was reached in ``view``'s episode."""

@@ -186,7 +186,7 @@ class SharedPlanner:
         """``float64[members, d]``: every registered option's features in ``state``, computed
         once per state (the wrapper asks each option in turn, with the same state object)."""
         done = self._described
-        reached = len(self.planner.reached)
+        reached = self.planner.reached_count
         if done is not None and done[0] is state and done[1] == reached:
             return done[2]
         table = self.table(state)
@@ -232,7 +232,7 @@ class PlannerOption:
         self.last_end: tuple[str, tuple[int, int] | None] | None = None
         self.acted_at: tuple[int, int] | None = None
         self.slot = shared.register(self)
-        self._index_of: tuple[Targets, int | None] | None = None
+        self._index_of: tuple[ExplorationState, int, int | None] | None = None
 
     def _keep(self, state: ExplorationState, targets: Targets) -> np.ndarray | None:
         return None if self.kind is None else self.kind(self.shared, state, targets)
@@ -270,12 +270,13 @@ class PlannerOption:
         """The candidate :meth:`begin` would head for in ``state`` (None: none of its kind),
         computed once per set of targets (``table``: the state's described candidates, the same
         targets; accepted for callers that have it)."""
-        targets = self.shared.targets(state)
+        # the targets of a state change only where a target is reached (and never come back)
+        reached = self.shared.planner.reached_count
         hit = self._index_of
-        if hit is not None and hit[0] is targets:
-            return hit[1]
-        index = self._target_index(state, targets)
-        self._index_of = (targets, index)
+        if hit is not None and hit[0] is state and hit[1] == reached:
+            return hit[2]
+        index = self._target_index(state, self.shared.targets(state))
+        self._index_of = (state, reached, index)
         return index
 
     def _target_index(self, state: ExplorationState, targets: Targets) -> int | None:
