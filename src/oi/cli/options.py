@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from oi.cli.common import positive_int
+from oi.cli.common import non_negative_int, positive_int
 
 
 def _bench_features(args: argparse.Namespace) -> int:
@@ -17,6 +17,15 @@ def _bench_features(args: argparse.Namespace) -> int:
     result = bench_features(maps=tuple(args.maps), options=args.options, steps=args.steps,
                             repeats=args.repeats, seed=args.seed, hidden=args.score_hidden)
     print(json.dumps(result, sort_keys=True) if args.json else format_bench_features(result))
+    return 0
+
+
+def _bench_planners(args: argparse.Namespace) -> int:
+    from oi.experiments.bench_planners import bench_planners, format_bench_planners
+
+    result = bench_planners(maps=tuple(args.maps), seed=args.seed, repeats=args.repeats,
+                            lookahead=not args.no_lookahead, labels=args.labels, k=args.k)
+    print(json.dumps(result, sort_keys=True) if args.json else format_bench_planners(result))
     return 0
 
 
@@ -33,3 +42,19 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--score-hidden", type=positive_int, default=64, help="hidden units of the scorers (64)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_bench_features)
+
+    text = ("wall time of the planner machinery against yardsticks of the same run: whole episodes "
+            "under planner options against the frontier explorer alone, the lookahead's compiled "
+            "simulations against Python ones, the teacher's labels (compiled, with its memo)")
+    p = groups["bench"].add_parser("planners", help=text, description=text)
+    p.add_argument("--maps", nargs="+", default=["house-1000000", "house-1000001"],
+                   help="exploration maps (house-1000000 house-1000001)")
+    p.add_argument("--repeats", type=positive_int, default=3, help="repeats; medians are printed (3)")
+    p.add_argument("--seed", type=int, default=0, help="the episodes' start (0)")
+    p.add_argument("--labels", type=non_negative_int, default=10,
+                   help="decisions labelled per map by the teacher's simulations (10; 0: none)")
+    p.add_argument("--k", type=positive_int, default=4, help="candidates per label (4)")
+    p.add_argument("--no-lookahead", action="store_true",
+                   help="leave out the lookahead's whole episodes (the Python ones take seconds each)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_bench_planners)
