@@ -13,6 +13,7 @@ from oi.envs.exploration.constants import FREE, OBSTACLE, UNKNOWN
 from oi.envs.exploration.env import ExplorationEnv
 from oi.envs.exploration.raycast import beam_angles, beam_cells, build_ray_tree
 from oi.envs.exploration.world import disk_offsets
+from oi.explorers.utility import UtilityExplorer
 from oi.planning.bfs import MOVES, move_distance_field
 from oi.planning.frontier import frontier_cells
 from oi.planning.kernels import (
@@ -371,3 +372,28 @@ def test_the_switch_floor_ends_a_route_whose_gain_left_is_small() -> None:
     assert route_end(view, route, switch_fraction=0.5, switch_below_pixels=left) is None
     assert route_end(view, route, switch_fraction=0.5, switch_below_pixels=left + 1) == "seen"
     assert route_end(view, route, switch_fraction=None, switch_below_pixels=left + 1) is None
+
+
+def test_the_planner_s_room_is_find_room_s_at_every_step() -> None:
+    # along a classic episode, with steps that see nothing new (the room is then reused where
+    # the robot stays in it) and steps back and forth between rooms
+    env = ExplorationEnv(map_name="apartment")
+    explorer = UtilityExplorer(env)
+    obs, info = env.reset(seed=1)
+    reused = 0
+    last = None
+    for _ in range(400):
+        a = explorer(obs, info)
+        if explorer.done:
+            break
+        obs, _, terminated, truncated, info = env.step(a)
+        if terminated or truncated:
+            break
+        view = explorer.planner.prepare(env.option_state().view())
+        room = explorer.planner.room(view)
+        want = find_room(view)
+        assert room.size == want.size
+        assert np.array_equal(room.mask, want.mask)
+        reused += room is last
+        last = room
+    assert reused > 0

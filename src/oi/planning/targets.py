@@ -482,6 +482,11 @@ class RoomScratch:
         self._next += 1
         return self._stamps, self._segments, self._stack, mark
 
+    @property
+    def stamps(self) -> np.ndarray:
+        """The stamps array now (replaced when the map's shape changes)."""
+        return self._stamps
+
 
 def in_room(targets: Targets, room: Room) -> np.ndarray:
     """``bool[k]``: targets whose frontier pixel lies in ``room`` (from :func:`find_room`)."""
@@ -783,6 +788,8 @@ class FrontierPlanner:
         self._targets: dict[str, tuple[int, Targets]] = {}
         self._orders: dict[SelectionRule, np.ndarray] = {}
         self._room: Room | None = None
+        self._version = 0  # counts the changes of the known map (and trail) on the frame
+        self._last_room: tuple[int, int, np.ndarray, Room, int] | None = None
 
     def settings(self) -> dict[str, object]:
         """The keyword arguments that build a planner computing the same targets."""
@@ -818,6 +825,7 @@ class FrontierPlanner:
                 refresh(self._known, view.free_value, view.unknown_value, self._trail, self._widths,
                         self._unsafe, self._frontier, self._gain_map, reach, *box)
                 self._clusters = None
+                self._version += 1
         self._check_tree(view)
         p = self._pad
         self._view = RobotView(view.known, view.free_value, view.unknown_value, view.cell, view.action_mask,
@@ -832,6 +840,7 @@ class FrontierPlanner:
     def _start_episode(self, view: RobotView) -> None:
         """The planner's state for a new episode (or a map of another shape), from scratch."""
         self._episode = view.moment[0]
+        self._version += 1
         self._reached = set()
         self._widths = disk_half_widths(view.footprint)
         k = self._widths.shape[0] // 2
@@ -934,11 +943,21 @@ class FrontierPlanner:
         if self._room is None:
             p = self._pad
             h, w = view.known.shape
-            stamps, segments, stack, mark = self.room_scratch.marks(self._known.shape)
-            size = room_at(self._known, view.free_value, view.unknown_value, view.cell[0] + p,
-                           view.cell[1] + p, max(1, round(door_width_m * view.resolution)), stamps, segments,
-                           stack, mark)
-            self._room = Room(stamps[0, p: p + h, p: p + w], mark, int(size))
+            width = max(1, round(door_width_m * view.resolution))
+            row, col = view.cell[0] + p, view.cell[1] + p
+            last = self._last_room
+            # the known map has not changed since the last room and the robot stands in it: the
+            # same room (the component of the same pixels), its marks still in the scratch array
+            if (last is not None and last[0] == self._version and last[1] == width
+                    and last[2] is self.room_scratch.stamps and last[3].size > 0
+                    and last[2][0, row, col] == last[3].mark):
+                self._room = last[3]
+            else:
+                stamps, segments, stack, mark = self.room_scratch.marks(self._known.shape)
+                size = room_at(self._known, view.free_value, view.unknown_value, row, col, width, stamps,
+                               segments, stack, mark)
+                self._room = Room(stamps[0, p: p + h, p: p + w], mark, int(size))
+                self._last_room = (self._version, width, stamps, self._room, mark)
         return self._room
 
     @property
