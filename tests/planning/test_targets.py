@@ -38,6 +38,7 @@ from oi.planning.targets import (
     gain_minus_distance,
     gain_per_distance,
     in_direction,
+    in_directions,
     plan_route,
     remaining_gain,
     route_end,
@@ -397,3 +398,12 @@ def test_the_planner_s_room_is_find_room_s_at_every_step() -> None:
         reused += room is last
         last = room
     assert reused > 0
+
+
+def test_the_four_sectors_at_once_are_each_sector() -> None:
+    _, view = _env_view("villa", moves=30)
+    targets = frontier_targets(view)
+    assert len(targets) > 4
+    both = in_directions(targets)
+    for d in range(4):
+        assert np.array_equal(both[d], in_direction(targets, d))

@@ -403,6 +403,15 @@ def ranked_targets(targets: Targets, values: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------------------- filters
 
 
+def in_directions(targets: Targets) -> np.ndarray:
+    """``bool[4, k]``: :func:`in_direction` of ``targets`` for the four directions at once."""
+    d_row = targets.cells[:, 0] - targets.robot[0]
+    d_col = targets.cells[:, 1] - targets.robot[1]
+    a_row, a_col = np.abs(d_row), np.abs(d_col)
+    return np.stack([(d_row < 0) & (-d_row >= a_col), (d_row > 0) & (d_row >= a_col),
+                     (d_col < 0) & (-d_col >= a_row), (d_col > 0) & (d_col >= a_row)])
+
+
 def in_direction(targets: Targets, direction: int) -> np.ndarray:
     """``bool[k]``: targets in the 90° sector around ``direction`` (0 up, 1 down, 2 left, 3 right).
 
@@ -473,7 +482,7 @@ class RoomScratch:
 
     def marks(self, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
         """The scratch arrays for a map of ``shape`` (stamps, segments, stack) and a fresh mark."""
-        if self._stamps.shape[1:] != shape or self._next >= np.iinfo(np.int32).max:
+        if self._stamps.shape[1:] != shape or self._next >= 2**31 - 1:  # the marks are int32
             self._stamps = np.zeros((2, *shape), dtype=np.int32)
             self._segments = np.zeros((2, max(shape), 3), dtype=np.int64)
             self._stack = np.zeros(shape[0] * shape[1], dtype=np.int64)

@@ -89,7 +89,7 @@ from oi.planning.targets import (
     Route,
     SelectionRule,
     Targets,
-    in_direction,
+    in_directions,
     in_room,
 )
 from oi.planning.view import RobotView
@@ -172,8 +172,7 @@ class SharedPlanner:
 
     def sectors(self, targets: Targets) -> np.ndarray:
         """``bool[4, k]``: :func:`in_direction` of ``targets`` for the four directions."""
-        return self.kind_mask(targets, "sectors",
-                              lambda: np.stack([in_direction(targets, d) for d in range(4)]))
+        return self.kind_mask(targets, "sectors", lambda: in_directions(targets))
 
     def register(self, member: Any) -> int:
         """Add an option that describes itself with this planner's table (it has
