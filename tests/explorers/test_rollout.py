@@ -255,19 +255,24 @@ def test_the_rest_of_an_episode_with_a_memo_is_the_teacher_s() -> None:
             plain = rest_of_episode(start, route, best + 5 if not got.exact else math.inf)
             if got.exact:
                 assert plain.cost == got.cost and plain.steps >= got.steps
-        assert memo_rollout == memo_python
+        # the same moments remembered with the same rests (the keys are the rollout's own)
+        assert sorted(memo_rollout.values()) == sorted(memo_python.values())
     assert hits > 0
 
 
-def test_a_rollout_s_moment_key_is_the_environment_s() -> None:
+def test_a_rollout_s_moment_key_is_that_of_the_same_moment_taken_afresh() -> None:
     env = ExplorationEnv(map_name="studio")
     actions, at = _episode(env, "frontier-gain", 0, 3)
     explorer = _replay(env, "frontier-gain", 0, actions[:at[1]])
     view = explorer.planner.prepare(env.option_state().view())
     start = RolloutStart(env, explorer.planner, RULES["frontier-gain"], view)
     rollout = start.begin(None)
-    assert rollout.moment_key() == _env_key(env, explorer.planner.reached)
+    assert rollout.moment_key() == start.begin(None).moment_key()
+    first = rollout.moment_key()
     rollout.run(bound=5)
+    assert rollout.moment_key() != first
+    # the classic explorer takes the same 5 steps on the environment: a start taken there has
+    # the key the rollout kept up to date
     snapshot = env.snapshot()
     follower = UtilityExplorer(env, RULES["frontier-gain"],
                                FrontierPlanner(**explorer.planner.settings()))  # type: ignore[arg-type]
@@ -276,5 +281,7 @@ def test_a_rollout_s_moment_key_is_the_environment_s() -> None:
         follower.planner.note_reached(view, cell)
     for _ in range(5):
         env.step(follower.act(None, {}))
-    assert rollout.moment_key() == _env_key(env, follower.planner.reached)
+    later = follower.planner.prepare(env.option_state().view())
+    again = RolloutStart(env, follower.planner, RULES["frontier-gain"], later)
+    assert again.begin(None).moment_key() == rollout.moment_key()
     env.restore(snapshot)

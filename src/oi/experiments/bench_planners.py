@@ -80,7 +80,7 @@ def _labels(env: ExplorationEnv, seed: int, decisions: int, k: int, slack: float
     obs, info = env.reset(seed=seed)
     times: dict[str, float] = {"python": 0.0, "compiled": 0.0, "compiled + memo": 0.0}
     steps: dict[str, int] = {"compiled": 0, "compiled + memo": 0}
-    memo: dict[bytes, int] = {}
+    memo: dict[tuple[int, ...], int] = {}
     labels, same, seen = 0, True, 0
     reference = LookaheadExplorer(env, candidates=k)
     while labels < decisions:
@@ -109,7 +109,8 @@ def _labels(env: ExplorationEnv, seed: int, decisions: int, k: int, slack: float
                                                memo if name == "compiled + memo" else None)
                         cost = rest.cost if rest.exact else math.inf
                         steps[name] += rest.steps
-                    row.append(cost)
+                    # past the bound the cost is not known without the memo (with it, it may be)
+                    row.append(cost if cost <= best + slack else math.inf)
                     best = min(best, cost)
                 times[name] += time.perf_counter() - began
                 costs[name] = row

@@ -26,7 +26,6 @@ may look the moment up (a memo of moments already simulated) before it goes on
 
 from __future__ import annotations
 
-import hashlib
 import math
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -36,8 +35,8 @@ import gymnasium as gym
 import numpy as np
 from numba import njit
 
+from oi.envs.exploration.constants import FREE, OBSTACLE, UNKNOWN
 from oi.envs.exploration.env import ExplorationEnv
-from oi.envs.exploration.kernels import scan_changes
 from oi.explorers.episode import exploration_env
 from oi.planning.frame import (
     UTILITY_CODES,
@@ -61,8 +60,8 @@ _MOVE_COL = np.array([0, 0, -1, 1], dtype=np.int64)
 
 # the rollout's scalars, in one int64 array (so that a stopped rollout can go on)
 (_ROW, _COL, _HEADING, _SEEN, _STEPS, _SUCCESS, _HAVE_ROUTE, _N_MOVES, _TAKEN, _EXP_ROW, _EXP_COL,
- _TARGET_ROW, _TARGET_COL, _GAIN) = range(14)
-_SCALARS = 14
+ _TARGET_ROW, _TARGET_COL, _GAIN, _N_REACHED) = range(15)
+_SCALARS = 15
 
 
 @dataclass(frozen=True)
@@ -86,8 +85,8 @@ class RolloutResult:
 
 
 @njit(cache=True)
-def _route_ended(st, moves, mask, step, known_flat, free_value, unknown_value, gain_map, reached, offset,
-                 local, skip, seen, has_switch, switch_fraction, switch_below):  # type: ignore[no-untyped-def]
+def _route_ended(st, moves, mask, step, known_flat, free_value, unknown_value, gain_map, reached,
+                 reached_list, offset, local, skip, seen, has_switch, switch_fraction, switch_below):  # type: ignore[no-untyped-def]
     """:meth:`FrontierPlanner.route_end` on the rollout's state (a reached target is noted)."""
     n, taken = st[_N_MOVES], st[_TAKEN]
     row, col = st[_ROW], st[_COL]
@@ -99,7 +98,11 @@ def _route_ended(st, moves, mask, step, known_flat, free_value, unknown_value, g
             st[_TAKEN] = taken
             st[_EXP_ROW], st[_EXP_COL] = nr, nc
     if taken >= n:
-        reached[st[_TARGET_ROW], st[_TARGET_COL]] = True
+        tr, tc = st[_TARGET_ROW], st[_TARGET_COL]
+        if not reached[tr, tc]:
+            reached[tr, tc] = True
+            reached_list[st[_N_REACHED], 0], reached_list[st[_N_REACHED], 1] = tr, tc
+            st[_N_REACHED] += 1
         return True
     if row != st[_EXP_ROW] or col != st[_EXP_COL] or not mask[moves[taken]]:
         return True
@@ -150,12 +153,86 @@ def _choose(st, moves, unsafe, mask, step, pad, frontier, known_flat, free_value
 
 
 @njit(cache=True)
+def _grow(box, r, c):  # type: ignore[no-untyped-def]
+    """Grow ``box`` (row_lo, row_hi, col_lo, col_hi, half-open) over pixel ``(r, c)``."""
+    box[0] = min(box[0], r)
+    box[1] = max(box[1], r + 1)
+    box[2] = min(box[2], c)
+    box[3] = max(box[3], c + 1)
+
+
+@njit(cache=True)
+def _scan_hashed(occupied, known, base, offset, skip, start, end, width, box, zobrist, key):  # type: ignore[no-untyped-def]
+    """:func:`oi.envs.exploration.kernels.scan_changes` (the same pixels change), also folding
+    each change into the moment's key (:func:`_zobrist_of`)."""
+    new = 0
+    if known[base] == UNKNOWN:
+        known[base] = FREE
+        new += 1
+        key[0] ^= zobrist[base, 0, 0]
+        key[1] ^= zobrist[base, 0, 1]
+        _grow(box, base // width, base % width)
+    i = start
+    while i < end:
+        q = base + offset[i]
+        if occupied[q]:
+            if known[q] == UNKNOWN:
+                known[q] = OBSTACLE
+                key[0] ^= zobrist[q, 1, 0]
+                key[1] ^= zobrist[q, 1, 1]
+                _grow(box, q // width, q % width)
+            i = skip[i]
+        else:
+            if known[q] == UNKNOWN:
+                known[q] = FREE
+                new += 1
+                key[0] ^= zobrist[q, 0, 0]
+                key[1] ^= zobrist[q, 0, 1]
+                _grow(box, q // width, q % width)
+            i += 1
+    return new
+
+
+@njit(cache=True)
+def _zobrist_of(known, trail, free_value, unknown_value, zobrist, key):  # type: ignore[no-untyped-def]
+    """The moment's key of a known map and trail (flat, on the frame), from scratch: the XOR of
+    ``zobrist[q, 0]`` over the known free pixels, ``zobrist[q, 1]`` over the other known ones
+    (obstacles, the pad) and ``zobrist[q, 2]`` over the trail (two independent 64-bit words)."""
+    key[0], key[1] = 0, 0
+    for q in range(known.shape[0]):
+        v = known[q]
+        if v != unknown_value:
+            code = 0 if v == free_value else 1
+            key[0] ^= zobrist[q, code, 0]
+            key[1] ^= zobrist[q, code, 1]
+        if trail[q]:
+            key[0] ^= zobrist[q, 2, 0]
+            key[1] ^= zobrist[q, 2, 1]
+
+
+_ZOBRIST: OrderedDict[int, np.ndarray] = OrderedDict()
+
+
+def zobrist_table(n_pixels: int) -> np.ndarray:
+    """``uint64[n_pixels, 3, 2]``: the random words of the moment keys of a frame of
+    ``n_pixels`` (the same for every frame of that size: drawn from a fixed seed)."""
+    table = _ZOBRIST.get(n_pixels)
+    if table is None:
+        table = np.random.default_rng(0x5EED_0F_0E).integers(0, 2**64, size=(n_pixels, 3, 2), dtype=np.uint64,
+                                                              endpoint=False)
+        _ZOBRIST[n_pixels] = table
+        if len(_ZOBRIST) > 4:
+            _ZOBRIST.popitem(last=False)
+    return table
+
+
+@njit(cache=True)
 def classic_rollout(  # type: ignore[no-untyped-def]
-    st, moves, occupied, pose_free, known, trail, unsafe, frontier, gain_map, reached, mask,
+    st, moves, occupied, pose_free, known, trail, unsafe, frontier, gain_map, reached, reached_list, mask,
     env_offset, env_skip, env_bounds, half_widths, reach, offset, local, skip, seen,
     free_value, unknown_value, step, pad, reachable, threshold, max_steps,
     nodes_set, most, radius, min_gain, utility, cost_per_m, has_switch, switch_fraction, switch_below,
-    pixel_area, move_m, bound, stop_at_decisions, chose_here,
+    pixel_area, move_m, bound, stop_at_decisions, chose_here, zobrist, key,
 ):
     """Follow the route in ``st``/``moves`` to its natural end, then the rule, until the episode
     ends, no target is left, ``bound`` steps are taken or (``stop_at_decisions``) the rule is
@@ -173,8 +250,8 @@ def classic_rollout(  # type: ignore[no-untyped-def]
     while steps < bound:
         # the explorer's act(): the route's natural end, then a choice where none runs
         if st[_HAVE_ROUTE] and not (first and chose_here) and _route_ended(
-                st, moves, mask, step, known_flat, free_value, unknown_value, gain_map, reached, offset,
-                local, skip, seen, has_switch, switch_fraction, switch_below):
+                st, moves, mask, step, known_flat, free_value, unknown_value, gain_map, reached, reached_list,
+                offset, local, skip, seen, has_switch, switch_fraction, switch_below):
             st[_HAVE_ROUTE] = 0
         if not st[_HAVE_ROUTE]:
             if stop_at_decisions and not (first and chose_here):
@@ -193,8 +270,8 @@ def classic_rollout(  # type: ignore[no-untyped-def]
             nr, nc = row + _MOVE_ROW[action] * step, col + _MOVE_COL[action] * step
             st[_ROW], st[_COL], st[_HEADING] = nr, nc, action
             box[0], box[1], box[2], box[3] = 1 << 40, 0, 1 << 40, 0
-            new = scan_changes(occupied_flat, known_flat, nr * width + nc, env_offset, env_skip,
-                               env_bounds[action, 0], env_bounds[action, 1], width, box)
+            new = _scan_hashed(occupied_flat, known_flat, nr * width + nc, env_offset, env_skip,
+                               env_bounds[action, 0], env_bounds[action, 1], width, box, zobrist, key)
             for m in range(4):
                 ok = True
                 for k in range(1, step + 1):
@@ -207,6 +284,8 @@ def classic_rollout(  # type: ignore[no-untyped-def]
                 for c in range(min(col, nc), max(col, nc) + 1):
                     if not trail[r, c]:
                         trail[r, c] = True
+                        key[0] ^= zobrist[r * width + c, 2, 0]
+                        key[1] ^= zobrist[r * width + c, 2, 1]
                         if r < box[0]:
                             box[0] = r
                         if r + 1 > box[1]:
@@ -303,12 +382,19 @@ class RolloutStart:
         )
         row, col = self.view.cell
         self.scalars = np.zeros(_SCALARS, dtype=np.int64)
-        self.scalars[[_ROW, _COL, _HEADING, _SEEN, _STEPS, _SUCCESS]] = (
-            row + p, col + p, base.heading, base.seen_free, base.elapsed_steps, int(base.success))
+        #: The targets reached so far, frame pixels (sorted).
+        self.reached = np.array(sorted(planner.reached), dtype=np.int64).reshape(-1, 2) + p
+        self.scalars[[_ROW, _COL, _HEADING, _SEEN, _STEPS, _SUCCESS, _N_REACHED]] = (
+            row + p, col + p, base.heading, base.seen_free, base.elapsed_steps, int(base.success),
+            len(self.reached))
         self.mask = base.action_mask()
         self.reachable = int(base.reachable_free)
         self.threshold = float(base.config.coverage_threshold)
         self.max_steps = int(base.max_steps)
+        self.zobrist = zobrist_table(frame.known.size)
+        self.key = np.zeros(2, dtype=np.uint64)
+        _zobrist_of(frame.known.reshape(-1), frame.trail.reshape(-1), self.view.free_value,
+                    self.view.unknown_value, self.zobrist, self.key)
         shape, step = frame.known.shape, self.view.step
         self.capacity = max(1, (shape[0] // step + 1) * (shape[1] // step + 1))
 
@@ -347,6 +433,9 @@ class Rollout:
         self.frontier = frame.frontier.copy()
         self.gain_map = frame.gain_map.copy()
         self.reached_map = frame.reached.copy()
+        self.key = start.key.copy()
+        self.reached_list = np.zeros((start.capacity + len(start.reached) + 1, 2), dtype=np.int64)
+        self.reached_list[: len(start.reached)] = start.reached
         self.mask = start.mask.copy()
         self.st = start.scalars.copy()
         self.moves = np.zeros(start.capacity, dtype=np.int64)
@@ -376,12 +465,13 @@ class Rollout:
         env_offset, env_skip = s.env_tree
         status, steps = classic_rollout(
             self.st, self.moves, s.occupied, s.pose_free, self.known, self.trail, self.unsafe, self.frontier,
-            self.gain_map, self.reached_map, self.mask, env_offset, env_skip, s.env_bounds,
+            self.gain_map, self.reached_map, self.reached_list, self.mask, env_offset, env_skip, s.env_bounds,
             frame.half_widths, frame.reach, offset, local, skip, self.seen, view.free_value,
             view.unknown_value, view.step, frame.pad, s.reachable, s.threshold, s.max_steps, r.nodes_set,
             r.most, r.radius, r.min_gain, r.utility, r.cost_per_m, r.has_switch,
             r.switch_fraction, r.switch_below,
             view.pixel_area_m2, view.move_m, float(bound), bool(stop_at_decisions), self._chose_here,
+            s.zobrist, self.key,
         )
         self._chose_here = status == DECISION
         self.steps += int(steps)
@@ -420,20 +510,18 @@ class Rollout:
     def reached(self) -> frozenset[tuple[int, int]]:
         """The targets reached this episode."""
         p = self.start.frame.pad
-        rows, cols = np.nonzero(self.reached_map)
-        return frozenset(zip((rows - p).tolist(), (cols - p).tolist(), strict=True))
+        cells = (self.reached_list[: self.st[_N_REACHED]] - p).tolist()
+        return frozenset((int(r), int(c)) for r, c in cells)
 
-    def moment_key(self) -> bytes:
-        """What the classic rule's rest of the episode depends on now (at a decision): a digest
-        of the known map, the trail, the pose, the heading and the targets reached, the same
-        bytes as the teacher's ``moment_key(env, reached)`` (``oi.explorers.teacher``) of the
-        environment in this state."""
-        digest = hashlib.blake2b(digest_size=20)
-        digest.update(np.ascontiguousarray(self.known_map).tobytes())
-        digest.update(np.packbits(self.trail_map).tobytes())
-        flat = sorted(c for cell in self.reached for c in cell)
-        digest.update(np.array([*self.robot_cell, self.heading, *flat], dtype=np.int64).tobytes())
-        return digest.digest()
+    def moment_key(self) -> tuple[int, ...]:
+        """What the classic rule's rest of the episode depends on now (at a decision): the known
+        map and the trail (two 64-bit Zobrist words, kept up to date as pixels change: equal
+        maps give equal words, different ones differ but with a chance of 2**-128), the pose,
+        the heading and the targets reached. Equal keys of two rollouts of one episode mean
+        the same moment (whatever their starts); cheap (no pass over the map)."""
+        reached = sorted(self.reached)
+        return (int(self.key[0]), int(self.key[1]), *self.robot_cell, self.heading,
+                *(c for cell in reached for c in cell))
 
 
 @dataclass(frozen=True)
@@ -455,7 +543,7 @@ class Rest:
 
 
 def rest_of_episode(start: RolloutStart, route: Route | None, bound: float = math.inf,
-                    memo: dict[bytes, int] | None = None) -> Rest:
+                    memo: dict[tuple[int, ...], int] | None = None) -> Rest:
     """Follow ``route`` from ``start``, then the classic rule, to the end of the episode, as the
     teacher's simulation does (``oi.explorers.teacher.Teacher._simulate``), compiled.
 
@@ -463,10 +551,12 @@ def rest_of_episode(start: RolloutStart, route: Route | None, bound: float = mat
     ``memo`` (moment key, :meth:`Rollout.moment_key` -> steps still taken from there), at each
     moment where the rule chooses a target the rest is looked up: a remembered moment ends the
     simulation with its remembered rest (exact, where it fits in the episode's step cap), and a
-    simulation that reaches the threshold remembers every moment it chose at.
+    simulation that reaches the threshold remembers every moment it chose at. The keys are the
+    rollouts' own (not the teacher's digests): a memo is filled and read by this function only,
+    for one episode (its moments' keys mean nothing in another).
     """
     rollout = start.begin(route)
-    visits: list[tuple[bytes, int]] = []
+    visits: list[tuple[tuple[int, ...], int]] = []
     while True:
         result = rollout.run(bound - rollout.steps, stop_at_decisions=memo is not None)
         if result.status == DECISION:
