@@ -64,6 +64,8 @@ COMMANDS: dict[str, tuple[list[str], dict[str, str]]] = {
                              "--max-steps": "positive", "--lookahead-episodes": "count",
                              "--large-houses": "count", "--large-starts": "positive",
                              "--large-lookahead-episodes": "count", "--seed": "seed"}),
+    "bench planners": ([], {"--repeats": "positive", "--labels": "count", "--k": "positive",
+                            "--seed": "seed"}),
     "bench train": ([], {"--workers": "positive", "--sync-frames": "positive",
                          "--async-frames": "positive", "--rollout-steps": "positive",
                          "--threads": "count"}),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from oi.cli.common import non_negative_int, positive_int
+from oi.cli.common import non_negative_int, positive_int, seed_int
 
 
 def _bench_features(args: argparse.Namespace) -> int:
@@ -50,7 +50,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--maps", nargs="+", default=["house-1000000", "house-1000001"],
                    help="exploration maps (house-1000000 house-1000001)")
     p.add_argument("--repeats", type=positive_int, default=3, help="repeats; medians are printed (3)")
-    p.add_argument("--seed", type=int, default=0, help="the episodes' start (0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="the episodes' start (0)")
     p.add_argument("--labels", type=non_negative_int, default=10,
                    help="decisions labelled per map by the teacher's simulations (10; 0: none)")
     p.add_argument("--k", type=positive_int, default=4, help="candidates per label (4)")
