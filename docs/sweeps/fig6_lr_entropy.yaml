@@ -19,8 +19,8 @@ settings:
   workers: 16
   episodes_per_worker: 30
   max_episode_steps: 1000
-  adam_beta1: 0.99343      # 0.9 ** (1/16): per-worker Adam (oi.agents.deep.learner.per_worker_updates)
-  adam_beta2: 0.9999375    # 0.999 ** (1/16)
+# learning_rate, like adam_beta1/2, is per A2C update in every mode: each of the 16 A3C workers
+# steps with learning_rate / 16 and Adam's decays ** (1/16) (oi.agents.deep.config.effective_optimizer).
 grid:
-  learning_rate: [1.6e-5, 3.0e-5, 6.0e-5]   # 2.5e-4 / 16 up to 2.5e-4 / 4
+  learning_rate: [2.5e-4, 5.0e-4, 1.0e-3]   # per A3C worker 2.5e-4 / 16 up to 2.5e-4 / 4
   entropy_coef: [0.01, 0.05]

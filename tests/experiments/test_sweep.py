@@ -20,8 +20,8 @@ DOCS = Path(__file__).resolve().parents[2] / "docs" / "sweeps"
 def test_the_example_files_parse() -> None:
     fig6 = read_sweep_file(DOCS / "fig6_lr_entropy.yaml")
     assert fig6.experiment == "exploration" and fig6.learner == "ac" and fig6.seeds == 2
-    assert fig6.grid == {"learning_rate": [1.6e-5, 3e-5, 6e-5], "entropy_coef": [0.01, 0.05]}
-    assert len(fig6.points()) == 6 and fig6.points()[1] == {"learning_rate": 1.6e-5, "entropy_coef": 0.05}
+    assert fig6.grid == {"learning_rate": [2.5e-4, 5e-4, 1e-3], "entropy_coef": [0.01, 0.05]}
+    assert len(fig6.points()) == 6 and fig6.points()[1] == {"learning_rate": 2.5e-4, "entropy_coef": 0.05}
     assert fig6.settings["workers"] == 16 and fig6.cpus_per_trial == 16
     four = read_sweep_file(DOCS / "fourrooms_oi.toml")
     assert four.experiment == "fourrooms" and four.seeds == 20 and len(four.points()) == 9

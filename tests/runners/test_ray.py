@@ -35,7 +35,9 @@ from oi.runners.ray_tune import run_grid
 from oi.runners.train import train
 
 TESTS = Path(__file__).resolve().parents[1]
-ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0", "PYTHONPATH": str(TESTS)}
+# The command lines run this tree's code (tests/ for the user modules), not the installed one.
+ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
+       "PYTHONPATH": os.pathsep.join([str(TESTS), str(TESTS.parent / "src")])}
 
 
 @pytest.fixture(scope="module")
@@ -258,8 +260,11 @@ def test_a_killed_ray_driver_resumes_from_its_checkpoint(cluster: Cluster, tmp_p
     _wait_for(lambda: not any(Path(f"/proc/{pid}").exists() for pid in pids), timeout=60)
     assert main(["train", "exploration", "--resume", str(run), "--backend", "ray", "--address",
                  cluster.address, "--no-progress"]) == 0
-    final = load_checkpoint(run, expected_agent="oi")["counters"]
+    state = load_checkpoint(run, expected_agent="oi")
+    final = state["counters"]
     assert 800 <= final["frames"] < 800 + 2 * 5
+    # A3C on Ray steps per worker, as here: the default rate 2.5e-4 over the 2 workers
+    assert state["optimizer"]["param_groups"][0]["lr"] == pytest.approx(2.5e-4 / 2)
     assert all(int(r["frames"]) <= final["frames"] for r in _episodes(run))
 
 

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from oi.agents.deep.config import RunConfig, agent_config
+from oi.agents.deep.config import RunConfig, agent_config, effective_optimizer
 from oi.runners.metrics import read_episodes
 from oi.utils.atomic import save_figure, write_json, write_text
 
@@ -40,14 +40,15 @@ class Fig6Config:
         max_episode_steps: Step cap of an episode.
         threads: Torch threads of the sync learner (0: all cores).
         device: ``"cpu"`` or ``"cuda"``.
-        learning_rate: Adam step size of both agents (None: the agents' default, 2.5e-4, tuned
-            for A2C; in async mode divided by the workers, see below).
+        learning_rate: Adam step size of both agents per A2C update (None: the agents' default,
+            2.5e-4, tuned for A2C). It means the same in both modes: in async mode each of the
+            ``workers`` A3C workers steps with ``learning_rate / workers``.
 
     In async mode (A3C, ``--paper``) each of the ``workers`` Hogwild workers applies its own
-    update, ``workers`` times more updates per frame than A2C; the agents then use
-    :func:`oi.agents.deep.learner.per_worker_updates`: Adam's decays ``β ** (1 / workers)``
-    and, unless ``learning_rate`` is given, the learning rate divided by ``workers``. At A2C's
-    settings AC collapsed into walking into walls (entropy 1.39 → 0.0001 in 3,000 frames).
+    update, ``workers`` times more updates per frame than A2C; every runner then steps with
+    :func:`oi.agents.deep.config.effective_optimizer`: the learning rate divided by ``workers``
+    and Adam's decays ``β ** (1 / workers)``. At A2C's settings AC collapsed into walking into
+    walls (entropy 1.39 → 0.0001 in 3,000 frames).
     """
 
     episodes: int = 50
@@ -63,17 +64,11 @@ class Fig6Config:
 
 
 def fig6_agent(name: str, config: Fig6Config) -> Any:
-    """The config of agent ``name`` in the experiment: the defaults (tuned for A2C), the given
-    learning rate, and in async mode the optimiser made per-worker
-    (:func:`oi.agents.deep.learner.per_worker_updates`)."""
+    """The config of agent ``name`` in the experiment: the defaults (tuned for A2C) and the given
+    learning rate; the runner makes them per-worker in async mode
+    (:func:`oi.agents.deep.config.effective_optimizer`)."""
     fields = {} if config.learning_rate is None else {"learning_rate": config.learning_rate}
-    agent = agent_config(name, **fields)
-    if config.mode == "async":
-        from oi.agents.deep.learner import per_worker_updates
-
-        agent = per_worker_updates(agent, config.workers,
-                                   scale_learning_rate=config.learning_rate is None)
-    return agent
+    return agent_config(name, **fields)
 
 
 def episode_curve(rows: list[dict[str, float]], workers: int, episodes: int) -> np.ndarray:
@@ -176,5 +171,7 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
         "learning_rate": fig6_agent("oi", config).learning_rate,
     }
     if config.mode == "async":
-        meta["adam_betas"] = [fig6_agent("oi", config).adam_beta1, fig6_agent("oi", config).adam_beta2]
+        effective = effective_optimizer(fig6_agent("oi", config), run)
+        meta["learning_rate_per_worker"] = effective.learning_rate
+        meta["adam_betas"] = [effective.adam_beta1, effective.adam_beta2]
     return write_results(out, mean, meta)

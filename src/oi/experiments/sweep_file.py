@@ -14,7 +14,7 @@ point, one Tune trial) and how many seeds each point runs. For example
       workers: 16
       episodes_per_worker: 20
     grid:                          # all combinations
-      learning_rate: [2.5e-5, 5.0e-5, 1.0e-4]
+      learning_rate: [2.5e-4, 5.0e-4, 1.0e-3]  # per A2C update; A3C: / workers each
       entropy_coef: [0.01, 0.05]
 
 Fourrooms files take ``method``, ``episodes``, ``slip``, ``max_steps`` and ``preset`` (the

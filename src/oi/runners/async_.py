@@ -71,15 +71,17 @@ def restart_seed(master_seed: int, worker: int, restart: int) -> int:
 
 
 def shared_optimizer(
-    model: nn.Module, config: DeepActorCriticConfig, state: dict[str, Any] | None = None
+    model: nn.Module, config: DeepActorCriticConfig, run: RunConfig,
+    state: dict[str, Any] | None = None,
 ) -> torch.optim.Adam:
-    """A fused Adam over ``model``'s (shared) parameters with its state in shared memory.
+    """A fused Adam over ``model``'s (shared) parameters with its state in shared memory, with
+    the settings of one A3C worker's update (:func:`oi.agents.deep.config.effective_optimizer`).
 
     The state is created by one step with zero gradients (which leaves the parameters unchanged,
     Adam's update being ``m / (√v + ε) = 0``), or loaded from ``state``; then every state tensor
     is moved to shared memory so the workers' steps update one set of moments.
     """
-    optimizer = make_optimizer(list(model.parameters()), config)
+    optimizer = make_optimizer(list(model.parameters()), config, run)
     if state is not None:
         optimizer.load_state_dict(state)
     else:
@@ -311,7 +313,7 @@ def train_async(
             list(counters0["episodes"]),
         )
     model.share_memory()
-    optimizer = shared_optimizer(model, agent, resume["optimizer"] if resume else None)
+    optimizer = shared_optimizer(model, agent, run, resume["optimizer"] if resume else None)
     ctx = mp.get_context("fork")
     counters = _Counters(ctx, run.workers, episodes0)
     reports, out = ctx.Pipe(duplex=False)

@@ -195,7 +195,7 @@ def train_ray(
     n_choices, observation_shape = network_shape(run, options=agent.uses_options)
     torch.manual_seed(run.seed)
     model = build_network(agent, n_choices, observation_shape)
-    optimizer = make_optimizer(list(model.parameters()), agent)
+    optimizer = make_optimizer(list(model.parameters()), agent, run)
     frames, updates, episodes0 = 0, 0, [0] * run.workers
     if resume is not None:
         load_weights(model, resume, folder)

@@ -17,6 +17,7 @@ from oi.agents.deep.config import (
     DeepActorCriticConfig,
     RunConfig,
     agent_config_from_dict,
+    optimizer_record,
     run_config_from_dict,
 )
 from oi.errors import CheckpointError, ConfigError
@@ -60,8 +61,10 @@ class RunFolder:
 
 
 def config_document(agent: DeepActorCriticConfig, run: RunConfig) -> dict[str, Any]:
-    """The content of config.json."""
-    return {"env_id": ENV_ID, "seed": run.seed, "agent": agent.to_dict(), "run": run.to_dict()}
+    """The content of config.json: the settings as given, and (``optimizer``) the learning rate
+    and Adam decays the run's mode steps with (:func:`oi.agents.deep.config.optimizer_record`)."""
+    return {"env_id": ENV_ID, "seed": run.seed, "agent": agent.to_dict(), "run": run.to_dict(),
+            "optimizer": optimizer_record(agent, run)}
 
 
 def create_run_folder(out: str | Path, agent: DeepActorCriticConfig, run: RunConfig) -> RunFolder:

@@ -111,7 +111,7 @@ def train_sync(
         folder.path / "runtime.json",
         {"threads": threads, "calibration_fps": {str(k): round(v) for k, v in calibration.items()}},
     )
-    optimizer = make_optimizer(list(model.parameters()), agent)
+    optimizer = make_optimizer(list(model.parameters()), agent, run)
     generator = torch.Generator().manual_seed(run.seed + 1)
     if resume is not None:
         load_weights(model, resume, folder)

@@ -132,3 +132,22 @@ def test_batch_rms_scales_the_advantages_of_eq6_and_eq7_only() -> None:
         assert scaled[name] == pytest.approx(raw[name] / rms, rel=1e-4)
     assert scaled["losses/value_loss"] == pytest.approx(raw["losses/value_loss"], rel=1e-6)
     assert scaled["losses/entropy"] == pytest.approx(raw["losses/entropy"], rel=1e-6)
+
+
+def test_the_optimizer_steps_per_a3c_worker_with_the_users_rate_divided() -> None:
+    """``learning_rate`` and Adam's decays mean one A2C update in every mode; A3C's workers each
+    step with ``lr / workers`` and ``beta ** (1 / workers)``."""
+    from oi.agents.deep.config import RunConfig, effective_optimizer, optimizer_record
+    from oi.agents.deep.learner import make_optimizer
+
+    config = agent_config("ac", learning_rate=1e-3)
+    params = [torch.nn.Parameter(torch.zeros(3))]
+    cases = (("sync", 8, 1e-3, 0.9, "A2C"), ("async", 8, 1.25e-4, 0.9 ** (1 / 8), "A3C"))
+    for mode, workers, lr, beta1, name in cases:
+        run = RunConfig(mode=mode, workers=workers)
+        group = make_optimizer(params, config, run).param_groups[0]
+        assert group["lr"] == pytest.approx(lr) and group["betas"][0] == pytest.approx(beta1)
+        assert effective_optimizer(config, run).learning_rate == pytest.approx(lr)
+        record = optimizer_record(config, run)
+        assert record["learning_rate"] == pytest.approx(lr) and record["rule"].startswith(name)
+    assert effective_optimizer(config, RunConfig(mode="async", workers=1)) == config

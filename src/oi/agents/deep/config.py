@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, TypeVar
 
 from oi.agents.config import (
     GreedyTermination,
@@ -33,6 +33,8 @@ DeepAdvantageScale = Literal["none", "batch_rms"]
 
 #: The exploration environment, the runs' default.
 EXPLORATION_ID = "oi/Exploration-v0"
+#: Any deep agent's config type (what :func:`effective_optimizer` returns is of the same type).
+AgentConfig = TypeVar("AgentConfig", bound="DeepActorCriticConfig")
 
 
 @dataclass(frozen=True)
@@ -41,13 +43,16 @@ class DeepActorCriticConfig:
 
     Attributes:
         gamma: Discount factor γ (the paper: 0.99 in Sec. IV-A; silent in IV-B, same used).
-        learning_rate: Step size α of Adam, shared by every head (the paper gives none).
+        learning_rate: Step size α of Adam, shared by every head (the paper gives none), for
+            one update from a batch of ``workers`` segments (A2C's). It means the same in every
+            mode: A3C's workers, each applying its own update, step with
+            ``learning_rate / workers`` (:func:`effective_optimizer`, which every runner uses).
         adam_eps: ε of Adam.
-        adam_beta1: Adam's decay β1 of the gradient's running mean (Kingma and Ba: 0.9). Its
-            horizon counts updates: A3C's workers, each applying its own update, need
-            ``0.9 ** (1 / workers)`` to average over as many frames as A2C's batched update does
-            (:func:`oi.agents.deep.learner.per_worker_updates`).
-        adam_beta2: Adam's decay β2 of the squared gradient's running mean (0.999).
+        adam_beta1: Adam's decay β1 of the gradient's running mean (Kingma and Ba: 0.9), per
+            A2C update; A3C's workers use ``adam_beta1 ** (1 / workers)``, which averages over
+            as many frames (:func:`effective_optimizer`).
+        adam_beta2: Adam's decay β2 of the squared gradient's running mean (0.999), per A2C
+            update like ``adam_beta1``.
         value_coef: Weight of the critic loss ``(R_i − V(s_i))²`` against the policy loss.
         entropy_coef: Weight of the entropy bonus of the (meta-)policy (A3C's regulariser; the
             paper is silent, 0 turns it off).
@@ -237,6 +242,56 @@ class RunConfig:
 
 #: A deep agent's config.
 DeepAgentConfig = DeepActorCriticConfig | DeepOptionInterruptionConfig
+
+#: Optimiser fields whose meaning is per A2C update (:func:`effective_optimizer` converts them).
+OPTIMIZER_FIELDS = ("learning_rate", "adam_beta1", "adam_beta2")
+
+
+def per_worker_updates(config: AgentConfig, workers: int) -> AgentConfig:
+    """The optimiser settings that make ``workers`` Hogwild workers, each applying its own
+    update from its own segment (A3C), move the weights as fast per frame as one batched update
+    of the ``workers`` segments does (A2C): ``learning_rate / workers``, and Adam's decays
+    ``β ** (1 / workers)``, so that its running means average over as many frames.
+
+    Adam's step is about ``learning_rate`` per weight and update whatever the gradient's size
+    (its running means normalise it, and so does clipping), so A3C's ``workers`` times more
+    updates per frame move the weights ``workers`` times faster per frame than A2C's at the
+    same learning rate (``docs/deep.md`` has the measurements: at A2C's rate A3C's AC collapsed
+    into walking into walls).
+
+    Args:
+        config: An agent's config, its optimiser settings per A2C update.
+        workers: The A3C workers.
+    """
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    return dataclasses.replace(
+        config,
+        learning_rate=config.learning_rate / workers,
+        adam_beta1=config.adam_beta1 ** (1.0 / workers),
+        adam_beta2=config.adam_beta2 ** (1.0 / workers),
+    )
+
+
+def effective_optimizer(config: AgentConfig, run: RunConfig) -> AgentConfig:
+    """The agent's config with the optimiser settings ``run`` steps with: the one place where
+    the user's settings (per A2C update, the same in every mode) become the runner's.
+
+    Sync mode (A2C, here or with Ray's environment workers) applies one update per batch of
+    ``run.workers`` segments: the settings as given. Async mode (A3C, worker processes here or
+    Ray actors) applies one update per worker's segment: :func:`per_worker_updates`.
+    """
+    return per_worker_updates(config, run.workers) if run.mode == "async" else config
+
+
+def optimizer_record(config: DeepActorCriticConfig, run: RunConfig) -> dict[str, Any]:
+    """What config.json records of the optimiser a run steps with (beside the agent's own
+    settings): the effective values of :data:`OPTIMIZER_FIELDS` and the rule that made them."""
+    effective = effective_optimizer(config, run)
+    rule = (f"A3C: each of the {run.workers} workers applies its own update, so learning_rate / "
+            f"{run.workers} and Adam's decays ** (1/{run.workers})" if run.mode == "async"
+            else "A2C: one update per batch of the workers' segments, the settings as given")
+    return {**{name: getattr(effective, name) for name in OPTIMIZER_FIELDS}, "rule": rule}
 
 
 def agent_config(agent: str, **fields: Any) -> DeepActorCriticConfig:

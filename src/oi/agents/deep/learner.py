@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
-import dataclasses
-from typing import TypeVar
-
 import torch
 from torch import nn
 
 from oi.agents.deep.actor import evaluate_choices
 from oi.agents.deep.batch import Batch
-from oi.agents.deep.config import DeepActorCriticConfig, DeepOptionInterruptionConfig
+from oi.agents.deep.config import (
+    DeepActorCriticConfig,
+    DeepOptionInterruptionConfig,
+    RunConfig,
+    effective_optimizer,
+)
 from oi.learn.torch_losses import (
     advantages,
     entropy_bonus,
@@ -19,8 +21,6 @@ from oi.learn.torch_losses import (
     termination_loss,
     value_loss,
 )
-
-Config = TypeVar("Config", bound=DeepActorCriticConfig)
 
 #: Scalar names of the update, as logged (``losses/...``).
 LOSS_NAMES = (
@@ -66,8 +66,12 @@ def segment_loss(
     return total, dict(zip(LOSS_NAMES, parts, strict=True))
 
 
-def make_optimizer(params: list[nn.Parameter], config: DeepActorCriticConfig) -> torch.optim.Adam:
-    """Adam over every head and the torso; the fused kernel wherever torch offers it."""
+def make_optimizer(params: list[nn.Parameter], config: DeepActorCriticConfig,
+                   run: RunConfig) -> torch.optim.Adam:
+    """Adam over every head and the torso, with the settings ``run``'s mode steps with
+    (:func:`oi.agents.deep.config.effective_optimizer`: per A3C worker in async mode); the
+    fused kernel wherever torch offers it."""
+    config = effective_optimizer(config, run)
     betas = (config.adam_beta1, config.adam_beta2)
     try:
         return torch.optim.Adam(params, lr=config.learning_rate, eps=config.adam_eps, betas=betas,
@@ -82,30 +86,3 @@ def clip_gradients(model: nn.Module, max_grad_norm: float) -> float:
     if max_grad_norm <= 0:
         return float(torch.norm(torch.stack([p.grad.norm() for p in params])))  # type: ignore[union-attr]
     return float(nn.utils.clip_grad_norm_(params, max_grad_norm))
-
-
-def per_worker_updates(config: Config, workers: int, *, scale_learning_rate: bool = True) -> Config:
-    """The optimiser settings that make ``workers`` Hogwild workers, each applying its own
-    update from its own segment (A3C), move the weights as fast per frame as one batched update
-    of the ``workers`` segments does (A2C): ``learning_rate / workers``, and Adam's decays
-    ``β ** (1 / workers)``, so that its running means average over as many frames.
-
-    Adam's step is about ``learning_rate`` per weight and update whatever the gradient's size
-    (its running means normalise it, and so does clipping), so A3C's ``workers`` times more
-    updates per frame move the weights ``workers`` times faster per frame than A2C's at the
-    same learning rate (``docs/deep.md`` has the measurements).
-
-    Args:
-        config: An agent's config tuned for A2C (one update per ``workers`` segments).
-        workers: The A3C workers.
-        scale_learning_rate: Also divide the learning rate (False: keep it, scale the decays).
-    """
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
-    rate = config.learning_rate / workers if scale_learning_rate else config.learning_rate
-    return dataclasses.replace(
-        config,
-        learning_rate=rate,
-        adam_beta1=config.adam_beta1 ** (1.0 / workers),
-        adam_beta2=config.adam_beta2 ** (1.0 / workers),
-    )
