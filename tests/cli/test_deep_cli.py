@@ -39,7 +39,8 @@ def test_train_resume_eval(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert "200 frames" in capsys.readouterr().out
     assert main(["train", "exploration", "--resume", str(run), "--no-progress"]) == 0
     assert main(["eval", str(run), "--episodes", "1", "--max-episode-steps", "40", "--json"]) == 0
-    result = json.loads(capsys.readouterr().out.split("\n", 1)[1])
+    out = capsys.readouterr().out
+    result = json.loads(out[out.index("\n{") + 1:])  # after the resumed run's lines
     assert result["agent"] == "ac" and result["frontier"]["summary"]["episodes"] == 1
 
 
@@ -245,3 +246,130 @@ def test_infinite_settings_exit_2(flag: str, tmp_path: Path, capsys: pytest.Capt
     err = capsys.readouterr().err
     assert "expected a finite" in err and err.count("\n") == 1
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("mode", ["async", "sync"])
+def test_lr_means_the_same_in_every_mode(mode: str, tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """``--mode async --lr X`` used to step every A3C worker with X (A2C's rate), which collapses
+    A3C; now each worker steps with X / workers, as ``reproduce exploration`` always did."""
+    from oi.runners.checkpoint import load_checkpoint
+
+    argv = ["train", "exploration", "--agent", "ac", "--mode", mode, "--workers", "2", "--lr", "1e-3",
+            "--frames", "40", "--validation-starts", "0", *SMALL, "--out", str(tmp_path)]
+    assert main(argv) == 0
+    run = only_run(tmp_path)
+    per_update = 5e-4 if mode == "async" else 1e-3
+    config = json.loads((run / "config.json").read_text())
+    assert config["agent"]["learning_rate"] == 1e-3  # the user's rate, as given
+    assert config["optimizer"]["learning_rate"] == pytest.approx(per_update)
+    group = load_checkpoint(run)["optimizer"]["param_groups"][0]
+    assert group["lr"] == pytest.approx(per_update)  # what the workers stepped with
+    beta1 = 0.9 ** 0.5 if mode == "async" else 0.9
+    assert group["betas"][0] == pytest.approx(beta1)
+    assert config["optimizer"]["adam_beta1"] == pytest.approx(beta1)
+    expected = "learning rate 0.001 per A2C update, 0.0005 per A3C worker" if mode == "async" \
+        else "learning rate 0.001)"
+    assert expected in capsys.readouterr().out
+
+
+def test_paper_takes_the_papers_size_and_refuses_a_conflicting_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--paper`` used to override ``--workers`` and ``--mode`` silently."""
+    import oi.experiments.fig6 as fig6
+    from oi.agents.deep.config import RunConfig, effective_optimizer
+
+    seen = []
+
+    def fake(config: object, out: object, show_progress: bool = True) -> dict:
+        seen.append(config)
+        return {"largest_gap": {"steps": 1.0, "episode": 1}}
+
+    monkeypatch.setattr(fig6, "reproduce_fig6", fake)
+    for extra in ([], ["--workers", "16", "--mode", "async"]):
+        assert main(["reproduce", "exploration", "--paper", *extra, "--out", str(tmp_path)]) == 0
+    for config in seen:
+        assert (config.mode, config.workers, config.episodes) == ("async", 16, 100)
+        run = RunConfig(mode="async", workers=16)
+        assert effective_optimizer(fig6.fig6_agent("oi", config), run).learning_rate == pytest.approx(2e-5)
+    assert main(["reproduce", "exploration", "--paper", "--episodes", "50", "--out", str(tmp_path)]) == 0
+    assert seen[-1].episodes == 50  # --episodes 50 given: kept (it used to read as not given)
+    assert main(["reproduce", "exploration", "--out", str(tmp_path)]) == 0
+    last = seen[-1]
+    assert (last.mode, last.workers, last.episodes, last.learning_rate) == ("sync", 16, 50, None)
+    capsys.readouterr()
+    for extra, needle in ((["--workers", "4"], "--workers 4 contradicts it"),
+                          (["--mode", "sync"], "--mode sync contradicts it")):
+        assert main(["reproduce", "exploration", "--paper", *extra, "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("oi: error: --paper runs the paper's") and needle in err
+        assert err.count("\n") == 1
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    """Two tiny runs in one folder, as two `oi train exploration` of the README leave them."""
+    out = tmp_path_factory.mktemp("two")
+    for seed in ("0", "1"):
+        argv = ["train", "exploration", "--workers", "1", "--frames", "10", "--seed", seed,
+                "--validation-starts", "2", *SMALL, "--out", str(out)]
+        assert main(argv) == 0
+    return sorted(out.iterdir())
+
+
+def test_train_records_its_deployment_and_eval_follows_it(
+    two_runs: list[Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = two_runs[0]
+    doc = json.loads((run / "deployment.json").read_text())
+    assert doc["validation"]["greedy"]["starts"] == 2
+    for policy in ("sampled", "greedy"):
+        (run / "deployment.json").write_text(json.dumps({**doc, "policy": policy}))
+        capsys.readouterr()
+        assert main(["eval", str(run), "--episodes", "1", "--no-frontier"]) == 0
+        lines = capsys.readouterr().out.splitlines()
+        label = "greedy (loop_free)" if policy == "greedy" else "sampled"
+        assert lines[0].startswith(f"deploying the {label} policy: of 2 validation starts")
+        assert lines[1].startswith(f"oi ({policy})")
+        assert json.loads((run / "eval.json").read_text())["deployment"]["policy"] == policy
+    for flag, policy in (("--sample", "sampled"), ("--greedy", "greedy")):
+        assert main(["eval", str(run), "--episodes", "1", "--no-frontier", flag]) == 0
+        lines = capsys.readouterr().out.splitlines()
+        assert len(lines) == 1 and lines[0].startswith(f"oi ({policy})")  # as asked: no line
+    (run / "deployment.json").unlink()  # eval chooses (once) where train did not
+    assert main(["eval", str(run), "--episodes", "1", "--no-frontier"]) == 0
+    captured = capsys.readouterr()
+    assert "had no deployment.json for its checkpoint; chose on 10 validation starts" in captured.err
+    assert captured.out.startswith("deploying the ")
+    assert json.loads((run / "deployment.json").read_text())["validation"]["greedy"]["starts"] == 10
+
+
+def test_eval_refuses_two_deployments_at_once(two_runs: list[Path],
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["eval", str(two_runs[0]), "--sample", "--greedy-termination", "never"])
+    assert info.value.code == 2 and "not allowed with argument" in capsys.readouterr().err
+
+
+def test_eval_of_several_runs_gives_one_table_each_and_a_combined_line(
+    two_runs: list[Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``oi eval runs/exploration__oi__0__*`` after two runs used to fail on the second folder."""
+    paths = [str(p) for p in two_runs]
+    capsys.readouterr()
+    assert main(["eval", *paths, "--episodes", "2", "--max-episode-steps", "20", "--sample"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [lines[0], lines[3]] == paths
+    assert lines[1].startswith("oi (sampled)") and lines[2].startswith("frontier (gain/distance)")
+    assert lines[-2].startswith("2 runs (oi sampled)") and " 4 episodes " in lines[-2]
+    assert lines[-1].startswith("2 runs, frontier") and " 4 episodes " in lines[-1]
+    assert main(["eval", *paths, "--episodes", "2", "--max-episode-steps", "20", "--sample",
+                 "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert [r["run"] for r in result["runs"]] == paths
+    pooled = [e["steps"] for r in result["runs"] for e in r["episodes"]]
+    assert result["combined"]["summary"]["mean_steps"] == pytest.approx(sum(pooled) / 4)
+    # every folder is checked before any work
+    assert main(["eval", paths[0], str(tmp_path / "missing"), "--sample"]) == 2
+    assert "does not exist" in capsys.readouterr().err

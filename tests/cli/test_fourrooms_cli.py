@@ -316,3 +316,15 @@ def test_slip_help_names_every_slip_model(capsys):
         main(["reproduce", "fourrooms", "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert all(name in text for name in SLIP_MODELS), text
+
+
+def test_play_help_describes_the_current_greedy_rule(capsys):
+    """``oi play --help`` used to describe the old rule (interrupt where beta > 1/2)."""
+    from oi.agents.config import OptionInterruptionConfig
+
+    with pytest.raises(SystemExit):
+        main(["play", "fourrooms", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    default = OptionInterruptionConfig().greedy_termination
+    assert f"by default '{default}', the termination drawn from its probability" in text
+    assert "exceeds 1/2" not in text

@@ -99,7 +99,9 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--checkpoint-every", type=positive_int, default=500, help="updates between checkpoints")
     p.add_argument("--log-every", type=positive_int, default=10, help="updates between scalars")
     p.add_argument("--rollout-steps", type=positive_int, default=None, help="t_max (5)")
-    p.add_argument("--lr", type=_positive_float, default=None, help="Adam step size (2.5e-4)")
+    p.add_argument("--lr", type=_positive_float, default=None,
+                   help="Adam step size per A2C update, the same in every mode: A3C's workers "
+                   "each step with lr / workers, Adam's decays ** (1/workers) (2.5e-4)")
     p.add_argument("--gamma", type=_non_negative_float, default=None, help="discount (0.99)")
     p.add_argument("--entropy-coef", type=_non_negative_float, default=None, help="(0.05)")
     p.add_argument("--value-coef", type=_non_negative_float, default=None, help="(0.5)")
@@ -132,12 +134,16 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
                    help="also checkpoint whenever this many seconds have passed (60)")
     p.add_argument("--resume", metavar="RUN_DIR", default=None, help="continue a run folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--validation-starts", type=non_negative_int, default=10,
+                   help="after training, deploy greedy or sampled, whichever does better from "
+                   "this many validation starts of the training map; recorded in "
+                   "RUN_DIR/deployment.json, which `oi eval` follows (0: leave it to `oi eval`) (10)")
     add_backend_arguments(p)
     # Flags that --resume would silently ignore (the run's config.json rules): refused with it.
-    # Where the run goes on (--backend, --address) is not one of them.
+    # Where the run goes on (--backend, --address) and what follows it are not among them.
     defaults = vars(p.parse_args([]))
     settings = {k: v for k, v in defaults.items()
-                if k not in ("resume", "no_progress", "backend", "address")}
+                if k not in ("resume", "no_progress", "backend", "address", "validation_starts")}
     p.set_defaults(func=_train, resume_guard=settings)
 
 
@@ -162,12 +168,26 @@ _OI_FLAGS = ("option_mode", "options", "termination_coef", "termination_credit",
 MAX_WORKERS = 256
 
 
+def _rate_text(agent: Any, run: Any) -> str:
+    """The learning rate as given and, in async mode, as each A3C worker steps with it."""
+    from oi.agents.deep.config import effective_optimizer
+
+    text = f"learning rate {agent.learning_rate:.3g}"
+    if run.mode == "async":
+        text += f" per A2C update, {effective_optimizer(agent, run).learning_rate:.3g} per A3C worker"
+    return text
+
+
 def _train(args: argparse.Namespace) -> int:
     _quiet_openmp()
     from oi.agents.deep.config import RunConfig, agent_config
     from oi.errors import ConfigError
+    from oi.experiments.run_deployment import MAX_VALIDATION_STARTS
     from oi.runners.train import resume, train
 
+    if args.validation_starts > MAX_VALIDATION_STARTS:
+        raise ConfigError(f"--validation-starts {args.validation_starts}: expected at most "
+                          f"{MAX_VALIDATION_STARTS}")
     if args.resume is not None:
         given = [name for name, default in args.resume_guard.items() if getattr(args, name) != default]
         if given:
@@ -199,8 +219,6 @@ def _train(args: argparse.Namespace) -> int:
             parse_observation(args.observation)
             env_kwargs["observation"] = args.observation
         agent = agent_config(args.agent, **fields)
-        print(f"preparing {args.agent} on {args.env_id} (map {args.map_name}, {args.workers} workers, "
-              f"{args.mode}); the first figures follow after the first updates", flush=True)
         run = RunConfig(
             env_id=args.env_id,
             env_kwargs=env_kwargs,
@@ -218,33 +236,58 @@ def _train(args: argparse.Namespace) -> int:
             log_every=args.log_every,
             threads=args.threads,
         )
+        print(f"preparing {args.agent} on {args.env_id} (map {args.map_name}, {args.workers} workers, "
+              f"{args.mode}, {_rate_text(agent, run)}); the first figures follow after the first "
+              "updates", flush=True)
         folder, counters = train(agent, run, args.out, show_progress=not args.no_progress)
     print(
         f"run {folder.path}: {counters['frames']} frames, {counters['updates']} updates, "
         f"{counters['fps']:.0f} frames/s"
     )
+    if args.validation_starts:
+        _choose_deployment(folder.path, args.validation_starts)
     return 0
+
+
+def _choose_deployment(path: Any, starts: int) -> None:
+    """Measure greedy and sampled on the run's validation starts; record and print the choice."""
+    from oi.experiments.run_deployment import DEPLOYMENT_NAME, choose_deployment, describe
+
+    print(f"choosing the deployment: greedy and sampled from {starts} validation starts of the "
+          "training map", file=sys.stderr, flush=True)
+    doc = choose_deployment(path, starts=starts)
+    print(f"{describe(doc)}; recorded in {os.path.join(str(path), DEPLOYMENT_NAME)}")
 
 
 def _eval_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p = groups["top"].add_parser(
         "eval",
-        help="evaluate a trained exploration run greedily, against the frontier explorer",
-        description="Load RUN_DIR's checkpoint (weights only) and run the greedy policy.",
+        help="evaluate trained exploration runs as deployed, against the frontier explorer",
+        description="Load each RUN_DIR's checkpoint (weights only) and run the policy the run "
+        "deploys: the greedy or the sampled one, whichever did better on the run's validation "
+        "starts (deployment.json, written by `oi train exploration`, measured now if missing). "
+        "--sample, --greedy and --greedy-termination choose instead.",
     )
-    p.add_argument("run_dir", metavar="RUN_DIR", help="a run folder of `oi train exploration`")
+    p.add_argument("run_dirs", metavar="RUN_DIR", nargs="+",
+                   help="run folders of `oi train exploration` (several: one table each and a "
+                   "combined line)")
     p.add_argument("--episodes", type=positive_int, default=5, help="evaluation episodes (5)")
     p.add_argument("--seed", type=non_negative_int, default=10_000, help="first start seed")
     p.add_argument("--max-episode-steps", type=positive_int, default=None, help="(the run's)")
     p.add_argument("--no-frontier", action="store_true", help="skip the frontier explorer")
-    p.add_argument("--sample", action="store_true", help="sample the policy instead of acting greedily")
+    how = p.add_mutually_exclusive_group()
+    how.add_argument("--sample", action="store_true",
+                     help="deploy the sampled policy (default: the run's deployment.json)")
+    how.add_argument("--greedy", action="store_true",
+                     help="deploy the greedy policy with the run's greedy rule (default: the run's "
+                     "deployment.json)")
+    how.add_argument("--greedy-termination", default=None,
+                     choices=("threshold", "sampled", "preferred", "never", "loop_free"),
+                     help="oi only: deploy the greedy policy with this termination rule")
     p.add_argument("--map", dest="map_file", default=None,
                    help="evaluate on this map (built-in name, house-SEED or a file) (the run's)")
     p.add_argument("--maps", dest="maps_dir", default=None,
                    help="evaluate on every map file of this folder, --episodes starts each")
-    p.add_argument("--greedy-termination", default=None,
-                   choices=("threshold", "sampled", "preferred", "never", "loop_free"),
-                   help="oi only: how the greedy policy treats terminations (the run's)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.set_defaults(func=_eval)
 
@@ -259,30 +302,78 @@ def _format_summary(name: str, s: dict[str, Any]) -> str:
     )
 
 
+def _deployment_of(run_dir: str, args: argparse.Namespace) -> tuple[bool, dict[str, Any]]:
+    """Whether to deploy ``run_dir`` greedily, and what to record about why."""
+    if args.sample:
+        return False, {"policy": "sampled", "source": "--sample"}
+    if args.greedy or args.greedy_termination is not None:
+        flag = "--greedy" if args.greedy else f"--greedy-termination {args.greedy_termination}"
+        return True, {"policy": "greedy", "source": flag}
+    from oi.experiments.run_deployment import DEPLOYMENT_NAME, VALIDATION_STARTS, describe, run_deployment
+
+    doc, measured = run_deployment(run_dir, starts=VALIDATION_STARTS)
+    if measured:
+        print(f"oi eval: {run_dir} had no {DEPLOYMENT_NAME} for its checkpoint; chose on "
+              f"{VALIDATION_STARTS} validation starts and wrote it", file=sys.stderr)
+    return doc["policy"] == "greedy", {**doc, "source": DEPLOYMENT_NAME, "line": describe(doc)}
+
+
+def _pooled(results: list[dict[str, Any]], part: str) -> dict[str, Any] | None:
+    from oi.experiments.evaluate import summarise_episodes
+
+    if part == "frontier":
+        rows = [r for res in results if res["frontier"] is not None for r in res["frontier"]["episodes"]]
+    else:
+        rows = [r for res in results for r in res["episodes"]]
+    return summarise_episodes(rows) if rows else None
+
+
 def _eval(args: argparse.Namespace) -> int:
     _quiet_openmp()
     from oi.experiments.evaluate import evaluate_run
+    from oi.runners.run_folder import open_run_folder
 
-    result = evaluate_run(
-        args.run_dir,
-        episodes=args.episodes,
-        seed=args.seed,
-        frontier=not args.no_frontier,
-        max_episode_steps=args.max_episode_steps,
-        greedy=not args.sample,
-        map_file=args.map_file,
-        maps_dir=args.maps_dir,
-        greedy_termination=args.greedy_termination,
-    )
+    for run_dir in args.run_dirs:  # every folder is checked before any work
+        open_run_folder(run_dir)
+    several = len(args.run_dirs) > 1
+    results = []
+    for run_dir in args.run_dirs:
+        greedy, deployment = _deployment_of(run_dir, args)
+        result = evaluate_run(
+            run_dir,
+            episodes=args.episodes,
+            seed=args.seed,
+            frontier=not args.no_frontier,
+            max_episode_steps=args.max_episode_steps,
+            greedy=greedy,
+            map_file=args.map_file,
+            maps_dir=args.maps_dir,
+            greedy_termination=args.greedy_termination,
+            deployment=deployment,
+        )
+        results.append({"run": run_dir, **result} if several else result)
+        print(f"wrote {os.path.join(run_dir, 'eval.json')}", file=sys.stderr)
+        if args.json:
+            continue
+        if several:
+            print(run_dir)
+        if "line" in deployment:
+            print(deployment["line"])
+        print(_format_summary(f"{result['agent']} ({result['policy']})", result["summary"]))
+        if result["frontier"] is not None:
+            print(_format_summary("frontier (gain/distance)", result["frontier"]["summary"]))
+    pooled, pooled_frontier = _pooled(results, "policy"), _pooled(results, "frontier")
     if args.json:
-        print(json.dumps(result, indent=2, sort_keys=True))
+        combined = {"runs": len(results), "summary": pooled, "frontier": pooled_frontier}
+        print(json.dumps({"runs": results, "combined": combined} if several else results[0],
+                         indent=2, sort_keys=True))
         return 0
-    print(_format_summary(f"{result['agent']} ({result['policy']})", result["summary"]))
-    if result["frontier"] is not None:
-        print(_format_summary("frontier (gain/distance)", result["frontier"]["summary"]))
-    print(f"wrote {os.path.join(args.run_dir, 'eval.json')}", file=sys.stderr)
+    if several and pooled is not None:
+        policies = "/".join(sorted({f"{r['agent']} {r['policy']}" for r in results}))
+        print(_format_summary(f"{len(results)} runs ({policies})", pooled))
+        if pooled_frontier is not None:
+            print(_format_summary(f"{len(results)} runs, frontier", pooled_frontier))
     return 0
-
 
 
 def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
@@ -301,24 +392,49 @@ def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
         "--paper",
         action="store_true",
         help="the paper's setting: A3C (--mode async), 16 workers, 100 episodes per worker "
-        "(unless --episodes is given), learning rate 2e-5 (unless --lr is given)",
+        "(unless --episodes is given), learning rate 3.2e-4 per A2C update, i.e. 2e-5 per A3C "
+        "worker (unless --lr is given); a conflicting --mode or --workers is refused",
     )
-    p.add_argument("--lr", type=_positive_float, default=None, help="Adam step size of both agents (2.5e-4)")
+    p.add_argument("--lr", type=_positive_float, default=None,
+                   help="Adam step size of both agents per A2C update; A3C workers step with "
+                   "lr / workers (2.5e-4)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_backend_arguments(p)
-    p.set_defaults(func=_reproduce)
+    # None: not given (--paper fills in its own, and refuses a conflicting one).
+    p.set_defaults(func=_reproduce, mode=None, workers=None, episodes=None)
+
+
+#: ``oi reproduce exploration --paper``: A3C with the paper's 16 workers, 100 episodes each.
+PAPER_MODE, PAPER_WORKERS, PAPER_EPISODES = "async", 16, 100
+#: The step size of each A3C worker under ``--paper`` (2e-5, about 2.5e-4 / 16); the rate per
+#: A2C update that ``--lr`` means is ``workers`` times it.
+PAPER_LR_PER_WORKER = 2e-5
+
+
+def _fig6_size(args: argparse.Namespace) -> tuple[str, int, int, float | None]:
+    """``(mode, workers, episodes, learning_rate)`` of ``oi reproduce exploration``.
+
+    Raises:
+        ConfigError: ``--paper`` with a ``--mode`` or ``--workers`` other than the paper's.
+    """
+    from oi.errors import ConfigError
+
+    if not args.paper:
+        return args.mode or "sync", args.workers or PAPER_WORKERS, args.episodes or 50, args.lr
+    for flag, given, paper in (("--mode", args.mode, PAPER_MODE), ("--workers", args.workers, PAPER_WORKERS)):
+        if given is not None and given != paper:
+            raise ConfigError(f"--paper runs the paper's {flag} {paper}; {flag} {given} contradicts "
+                              "it: drop one of them")
+    lr = args.lr if args.lr is not None else PAPER_LR_PER_WORKER * PAPER_WORKERS
+    return PAPER_MODE, PAPER_WORKERS, args.episodes or PAPER_EPISODES, lr
 
 
 def _reproduce(args: argparse.Namespace) -> int:
     _quiet_openmp()
     from oi.experiments.fig6 import Fig6Config, reproduce_fig6
 
+    mode, workers, episodes, lr = _fig6_size(args)
     check_output_dir(args.out)
-    mode, workers, episodes, lr = args.mode, args.workers, args.episodes, args.lr
-    if args.paper:
-        mode, workers = "async", 16
-        episodes = 100 if episodes == 50 else episodes
-        lr = 2e-5 if lr is None else lr
     threads = args.threads or (args.jobs or 0)
     config = Fig6Config(
         episodes=episodes,

@@ -315,8 +315,15 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                                  description="run a saved tabular agent greedily")
     inner = p.add_subparsers(dest="target", metavar="NAME")
     inner.required = True
-    text = ("greedy evaluation of a saved agent on Four-Rooms: the best option, interrupted where "
-            "its termination probability exceeds 1/2")
+    text = ("greedy evaluation of a saved agent on Four-Rooms. Option-Interruption and "
+            "No-Interruption run the most preferred option and end it as the agent's "
+            "greedy_termination says: by default 'sampled', the termination drawn from its "
+            "probability beta(s) (the rule that neither looped nor fell behind the sampled "
+            "behaviour on any task of `oi reproduce deployment`); 'threshold' (beta > 1/2), "
+            "'preferred', 'value', 'never' and 'loop_free' are the others, chosen at "
+            "training (`oi train fourrooms --set oi.greedy_termination=threshold`). AC takes the "
+            "most probable action, Option-Critic the option of highest Q, re-chosen where "
+            "beta > 1/2 (its own rule).")
     p = inner.add_parser("fourrooms", help=text, description=text)
     p.add_argument("--agent", required=True, help="file written by `oi train fourrooms`")
     p.add_argument("--env", default="oi/FourRooms-v0",

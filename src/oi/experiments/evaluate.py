@@ -120,7 +120,8 @@ def frontier_episode(env: Any, seed: int, explorer: str = "frontier") -> dict[st
     }
 
 
-def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def summarise_episodes(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Success rate and means of evaluation episodes (the ``summary`` of :func:`evaluate_run`)."""
     reached = [r["steps_to_threshold"] for r in rows if r["steps_to_threshold"] is not None]
     return {
         "episodes": len(rows),
@@ -171,6 +172,7 @@ def evaluate_run(
     map_file: str | None = None,
     maps_dir: str | None = None,
     greedy_termination: str | None = None,
+    deployment: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Evaluate a run folder and write ``eval.json`` into it.
 
@@ -185,9 +187,12 @@ def evaluate_run(
             run's own.
         maps_dir: Evaluate on every map file of this folder.
         greedy_termination: Deploy with this greedy rule instead of the run's own.
+        deployment: Why this policy is deployed (recorded as ``deployment``; ``oi eval`` passes
+            the run's ``deployment.json`` choice, :mod:`oi.experiments.run_deployment`).
 
     Returns:
-        ``{"agent": ..., "episodes": [...], "summary": {...}, "frontier": {...} | None}``.
+        ``{"agent": ..., "episodes": [...], "summary": {...}, "frontier": {...} | None,
+        "deployment": {...} | None}``.
     """
     torch.set_num_threads(1)
     model, agent, run = load_policy(path)
@@ -217,9 +222,10 @@ def evaluate_run(
         "seed": seed,
         "max_episode_steps": cap,
         "episodes": rows,
-        "summary": _summary(rows),
-        "frontier": ({"episodes": frontier_rows, "summary": _summary(frontier_rows)}
+        "summary": summarise_episodes(rows),
+        "frontier": ({"episodes": frontier_rows, "summary": summarise_episodes(frontier_rows)}
                      if frontier_rows else None),
+        "deployment": deployment,
     }
     write_json(Path(path) / "eval.json", result)
     return result
