@@ -104,6 +104,62 @@ def _schedule(args: argparse.Namespace) -> int:
     return 0
 
 
+def _frozenlake_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
+    p = groups["reproduce"].add_parser(
+        "frozenlake",
+        help="slippery FrozenLake 8x8: what limits Option-Interruption, its rates or its options",
+        description="Exact ceilings of the user's options (dynamic programming over the "
+        "environment's transitions), then Option-Interruption with the user's options, with them "
+        "and one-step primitive options, at the default and the fourrooms rates, and AC; each run "
+        "evaluated greedy and sampled after each --episodes checkpoint; writes frozenlake.json "
+        "and frozenlake.md (docs/frozenlake.md).",
+    )
+    p.add_argument("--seeds", type=positive_int, default=5, help="seeds per learner (5)")
+    p.add_argument("--episodes", default="3000,10000",
+                   help="comma-separated training episodes after which each run is evaluated "
+                   "(3000,10000)")
+    p.add_argument("--eval-episodes", type=positive_int, default=1000,
+                   help="evaluation episodes per policy and checkpoint (1000)")
+    p.add_argument("--jobs", type=positive_int, default=None, help="worker processes (all cores)")
+    p.add_argument("--out", default="results/frozenlake", help="output folder (results/frozenlake)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_frozenlake)
+
+
+#: Most training episodes one FrozenLake run may ask for.
+MAX_FROZENLAKE_EPISODES = 1_000_000
+
+
+def _frozenlake(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from oi.errors import ConfigError
+    from oi.experiments.frozenlake import VARIANTS, format_table, reproduce_frozenlake
+    from oi.utils.atomic import write_json, write_text
+
+    try:
+        checkpoints = sorted({int(x) for x in args.episodes.split(",")})
+    except ValueError:
+        checkpoints = []
+    if not checkpoints or checkpoints[0] < 1 or checkpoints[-1] > MAX_FROZENLAKE_EPISODES:
+        raise ConfigError(f"--episodes {args.episodes!r}: expected comma-separated episode counts "
+                          f"in [1, {MAX_FROZENLAKE_EPISODES}]")
+    if args.seeds > MAX_SEEDS or args.eval_episodes > MAX_EVAL_EPISODES:
+        raise ConfigError(f"--seeds at most {MAX_SEEDS} and --eval-episodes at most "
+                          f"{MAX_EVAL_EPISODES}, got {args.seeds} and {args.eval_episodes}")
+    check_output_dir(args.out)
+    jobs = min(args.jobs or default_jobs(), len(VARIANTS) * args.seeds)
+    doc = reproduce_frozenlake(range(args.seeds), checkpoints, args.eval_episodes, jobs,
+                               progress=not args.no_progress)
+    out = Path(args.out)
+    write_json(out / "frozenlake.json", doc)
+    text = format_table(doc)
+    write_text(out / "frozenlake.md", text)
+    print(text)
+    print(f"wrote frozenlake.json and frozenlake.md to {out}", file=sys.stderr)
+    return 0
+
+
 def _plain(config: Any) -> dict[str, Any]:
     import dataclasses
 
@@ -114,3 +170,4 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     """Add this concern's commands to the shared verbs."""
     _deployment_parser(groups)
     _schedule_parser(groups)
+    _frozenlake_parser(groups)
