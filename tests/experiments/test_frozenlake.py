@@ -59,6 +59,8 @@ def test_primitive_options_are_one_step_and_everywhere() -> None:
     alive = np.setdiff1d(np.arange(task.n_states), task.terminal_states)
     assert tables.available[-4:, alive].all() and tables.max_steps[-4:].tolist() == [1, 1, 1, 1]
     assert tables.action[-4:, 0].tolist() == [0, 1, 2, 3]
+    alone = frozen_lake(primitives=True, user_options=False).tables()
+    assert alone.names == tables.names[-4:]
 
 
 def test_a_run_is_evaluated_at_each_checkpoint_and_is_seeded() -> None:

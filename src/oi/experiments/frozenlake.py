@@ -10,8 +10,9 @@ Two kinds of figures:
   their natural ends (no interruption); and with the one option that is a whole policy
   (``route_to_goal``) followed alone.
 * **Learning**: tabular Option-Interruption with the user's options, with them and one one-step
-  option per action (:func:`oi.experiments.gym_tasks.frozen_lake`), at the scale-free defaults
-  and at the ``fourrooms`` learning rates, and Actor-Critic on the primitive actions; each run is
+  option per action (:func:`oi.experiments.gym_tasks.frozen_lake`), and with the one-step options
+  alone, at the scale-free defaults and at the ``fourrooms`` learning rates, and Actor-Critic on
+  the primitive actions; each run is
   evaluated (greedy and sampled, on a separate environment, so training is not disturbed) after
   each of :data:`CHECKPOINTS` episodes of one run.
 """
@@ -47,12 +48,14 @@ class Variant:
         method: ``"oi"`` or ``"ac"`` (:data:`oi.agents.config.METHODS`).
         primitives: Add one one-step option per action to the user's options.
         preset: Learning rates (:func:`oi.agents.config.preset`).
+        user_options: Keep the user's options (False: the primitive ones alone).
     """
 
     name: str
     method: str
     primitives: bool
     preset: str
+    user_options: bool = True
 
 
 #: The learners compared.
@@ -61,6 +64,8 @@ VARIANTS = (
     Variant("OI, user options, fourrooms rates", "oi", False, "fourrooms"),
     Variant("OI, user + primitive options", "oi", True, "default"),
     Variant("OI, user + primitive options, fourrooms rates", "oi", True, "fourrooms"),
+    Variant("OI, primitive options only", "oi", True, "default", user_options=False),
+    Variant("OI, primitive options only, fourrooms rates", "oi", True, "fourrooms", user_options=False),
     Variant("AC (primitive actions)", "ac", False, "default"),
 )
 
@@ -180,7 +185,7 @@ def variant_run(variant: Variant, seed: int, checkpoints: Sequence[int] = CHECKP
     """
     from oi.runners.sequential import evaluate, train
 
-    task = frozen_lake(primitives=variant.primitives)
+    task = frozen_lake(primitives=variant.primitives, user_options=variant.user_options)
     env, probe = task.make_env(), task.make_env()
     agent = _agent(variant, task, seed)
     after: dict[str, dict[str, float]] = {}

@@ -107,15 +107,17 @@ def _lake() -> np.ndarray:
     return desc
 
 
-def frozen_lake(primitives: bool = False) -> Task:
+def frozen_lake(primitives: bool = False, user_options: bool = True) -> Task:
     """FrozenLake 8x8, slippery: each move goes where intended only one time in three.
 
     Options a user would write: the shortest hole-free route to the goal (BFS on the map), and
     "press on in direction d" for each direction, until the edge or until the next cell is a hole.
     With ``primitives``, also one one-step option per action, available everywhere
     (``docs/frozenlake.md``: the user's options alone cannot press against an edge, which is how
-    a good policy stays clear of the holes on slippery ice).
+    a good policy stays clear of the holes on slippery ice); without ``user_options``, only those.
     """
+    if not (primitives or user_options):
+        raise ConfigError("frozen_lake needs the user's options, the primitive ones, or both")
     desc = _lake()
     n = desc.shape[0]
     holes = desc == "H"
@@ -150,11 +152,14 @@ def frozen_lake(primitives: bool = False) -> Task:
     for a, name in ((0, "press_left"), (1, "press_down"), (2, "press_right"), (3, "press_up")):
         options.append(Option(name, partial(safe_ahead, a=a), partial(press, a=a),
                               partial(blocked, a=a)))
+    if not user_options:
+        options = []
     if primitives:
         options += [Option.one_step(f"step_{name}", lambda s: True, a)
                     for a, name in ((0, "left"), (1, "down"), (2, "right"), (3, "up"))]
     terminal = tuple(int(r * n + c) for r, c in np.argwhere(holes | (desc == "G")))
-    return Task("frozenlake" + ("-primitives" if primitives else ""), "FrozenLake-v1",
+    suffix = ("-primitives" if primitives else "") + ("" if user_options else "-only")
+    return Task("frozenlake" + suffix, "FrozenLake-v1",
                 {"map_name": "8x8", "is_slippery": True}, 200, n * n, 4, OptionSet(options),
                 terminal, 3000)
 
