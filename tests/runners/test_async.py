@@ -24,7 +24,8 @@ def test_shared_optimizer_state_lives_in_shared_memory_and_leaves_weights() -> N
     net = OptionInterruptionNet()
     net.share_memory()
     before = [p.detach().clone() for p in net.parameters()]
-    optimizer = shared_optimizer(net, agent_config("oi"))
+    optimizer = shared_optimizer(net, agent_config("oi"), small_run(mode="async", workers=2))
+    assert optimizer.param_groups[0]["lr"] == 2.5e-4 / 2  # one A3C worker's share of A2C's rate
     for p, q in zip(net.parameters(), before, strict=True):
         assert torch.equal(p, q)
     states = list(optimizer.state.values())

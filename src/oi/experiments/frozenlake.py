@@ -11,8 +11,8 @@ Two kinds of figures:
   (``route_to_goal``) followed alone.
 * **Learning**: tabular Option-Interruption with the user's options, with them and one one-step
   option per action (:func:`oi.experiments.gym_tasks.frozen_lake`), and with the one-step options
-  alone, at the scale-free defaults and at the ``fourrooms`` learning rates, and Actor-Critic on
-  the primitive actions; each run is
+  alone, at the scale-free defaults, at the ``fourrooms`` learning rates and with a ten times
+  smaller meta-policy step (``lr_meta`` 0.1), and Actor-Critic on the primitive actions; each run is
   evaluated (greedy and sampled, on a separate environment, so training is not disturbed) after
   each of :data:`CHECKPOINTS` episodes of one run.
 """
@@ -49,6 +49,7 @@ class Variant:
         primitives: Add one one-step option per action to the user's options.
         preset: Learning rates (:func:`oi.agents.config.preset`).
         user_options: Keep the user's options (False: the primitive ones alone).
+        lr_meta: Another step size of the meta-policy (Eq. 6) than the preset's.
     """
 
     name: str
@@ -56,6 +57,7 @@ class Variant:
     primitives: bool
     preset: str
     user_options: bool = True
+    lr_meta: float | None = None
 
 
 #: The learners compared.
@@ -66,6 +68,10 @@ VARIANTS = (
     Variant("OI, user + primitive options, fourrooms rates", "oi", True, "fourrooms"),
     Variant("OI, primitive options only", "oi", True, "default", user_options=False),
     Variant("OI, primitive options only, fourrooms rates", "oi", True, "fourrooms", user_options=False),
+    Variant("OI, user options, lr_meta 0.1", "oi", False, "default", lr_meta=0.1),
+    Variant("OI, user + primitive options, lr_meta 0.1", "oi", True, "default", lr_meta=0.1),
+    Variant("OI, primitive options only, lr_meta 0.1", "oi", True, "default", user_options=False,
+            lr_meta=0.1),
     Variant("AC (primitive actions)", "ac", False, "default"),
 )
 
@@ -169,7 +175,8 @@ def ceilings(task: Task, start: int = 0) -> dict[str, float]:
 def _agent(variant: Variant, task: Task, seed: int) -> Any:
     from oi.agents.tabular import ActorCriticAgent, OptionInterruptionAgent
 
-    config = preset(variant.method, variant.preset)
+    overrides = {} if variant.lr_meta is None else {"lr_meta": variant.lr_meta}
+    config = preset(variant.method, variant.preset, **overrides)
     if variant.method == "ac":
         return ActorCriticAgent(task.n_states, task.n_actions, config, seed=seed)  # type: ignore[arg-type]
     return OptionInterruptionAgent(task.tables(), task.n_actions, config, seed=seed)  # type: ignore[arg-type]
