@@ -93,6 +93,9 @@ def test_the_command_writes_its_files_and_refuses_bad_counts(
         assert main(["reproduce", "frozenlake", "--episodes", bad, "--out", str(tmp_path / "x")]) == 2
         err = capsys.readouterr().err
         assert "--episodes" in err and err.count("\n") == 1
+    assert main(["reproduce", "frozenlake", "--seeds", "1000", "--out", str(tmp_path / "x")]) == 2
+    assert "more than the 10,000,000 this command runs" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
     argv = ["reproduce", "frozenlake", "--seeds", "1", "--episodes", "3", "--eval-episodes", "2",
             "--jobs", "1", "--no-progress", "--out", str(tmp_path)]
     assert main(argv) == 0

@@ -126,8 +126,8 @@ def _frozenlake_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.set_defaults(func=_frozenlake)
 
 
-#: Most training episodes one FrozenLake run may ask for.
-MAX_FROZENLAKE_EPISODES = 1_000_000
+#: Most training episodes one FrozenLake run, and the whole study, may ask for.
+MAX_FROZENLAKE_EPISODES, MAX_FROZENLAKE_TOTAL = 1_000_000, 10_000_000
 
 
 def _frozenlake(args: argparse.Namespace) -> int:
@@ -147,6 +147,11 @@ def _frozenlake(args: argparse.Namespace) -> int:
     if args.seeds > MAX_SEEDS or args.eval_episodes > MAX_EVAL_EPISODES:
         raise ConfigError(f"--seeds at most {MAX_SEEDS} and --eval-episodes at most "
                           f"{MAX_EVAL_EPISODES}, got {args.seeds} and {args.eval_episodes}")
+    total = len(VARIANTS) * args.seeds * checkpoints[-1]
+    if total > MAX_FROZENLAKE_TOTAL:
+        raise ConfigError(f"{len(VARIANTS)} learners x --seeds {args.seeds} x {checkpoints[-1]} "
+                          f"episodes = {total} training episodes, more than the "
+                          f"{MAX_FROZENLAKE_TOTAL:,} this command runs")
     check_output_dir(args.out)
     jobs = min(args.jobs or default_jobs(), len(VARIANTS) * args.seeds)
     doc = reproduce_frozenlake(range(args.seeds), checkpoints, args.eval_episodes, jobs,
