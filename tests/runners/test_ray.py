@@ -36,8 +36,9 @@ from oi.runners.ray_tune import run_grid
 from oi.runners.train import train
 
 TESTS = Path(__file__).resolve().parents[1]
+# The command lines run this tree's code (tests/ for the user modules), not the installed one.
 ENV = {**os.environ, "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
-       "PYTHONPATH": os.pathsep.join(p for p in (str(TESTS), os.environ.get("PYTHONPATH")) if p)}
+       "PYTHONPATH": os.pathsep.join([str(TESTS), str(TESTS.parent / "src")])}
 
 
 def documented_recipe() -> str:
@@ -220,7 +221,7 @@ def test_ray_a3c_survives_a_killed_worker(cluster: Cluster, tmp_path: Path) -> N
     argv = [sys.executable, "-m", "oi.cli.main", "train", "exploration", "--backend", "ray",
             "--address", cluster.address, "--mode", "async", "--agent", "ac", "--workers", "4",
             "--episodes-per-worker", "4", "--map", "small", "--max-episode-steps", "30",
-            "--no-progress", "--out", str(out)]
+            "--validation-starts", "0", "--no-progress", "--out", str(out)]
     process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     try:
         _wait_for(lambda: len(list(out.glob("*/workers.json"))) == 1)
@@ -273,8 +274,11 @@ def test_a_killed_ray_driver_resumes_from_its_checkpoint(cluster: Cluster, tmp_p
     _wait_for(lambda: not any(Path(f"/proc/{pid}").exists() for pid in pids), timeout=60)
     assert main(["train", "exploration", "--resume", str(run), "--backend", "ray", "--address",
                  cluster.address, "--no-progress"]) == 0
-    final = load_checkpoint(run, expected_agent="oi")["counters"]
+    state = load_checkpoint(run, expected_agent="oi")
+    final = state["counters"]
     assert 800 <= final["frames"] < 800 + 2 * 5
+    # A3C on Ray steps per worker, as here: the default rate 2.5e-4 over the 2 workers
+    assert state["optimizer"]["param_groups"][0]["lr"] == pytest.approx(2.5e-4 / 2)
     assert all(int(r["frames"]) <= final["frames"] for r in _episodes(run))
 
 

@@ -129,7 +129,8 @@ def frontier_episode(env: Any, seed: int, explorer: str = "frontier") -> dict[st
     }
 
 
-def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+def summarise_episodes(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Success rate and means of evaluation episodes (the ``summary`` of :func:`evaluate_run`)."""
     reached = [r["steps_to_threshold"] for r in rows if r["steps_to_threshold"] is not None]
     return {
         "episodes": len(rows),
@@ -161,6 +162,22 @@ def _maps_to_evaluate(run: RunConfig, map_file: str | None, maps_dir: str | None
     return [None]
 
 
+def check_eval_maps(run: RunConfig, map_file: str | None = None,
+                    maps_dir: str | None = None) -> list[str | None]:
+    """The maps an evaluation of ``run`` would use (the run's own: ``[None]``), each read once
+    now, so that a bad map is refused before any episode (and before ``oi eval`` chooses a
+    deployment).
+
+    Raises:
+        ConfigError: both or a bad ``map_file``/``maps_dir``, or a map that cannot be read.
+    """
+    maps = _maps_to_evaluate(run, map_file, maps_dir)
+    for map_name in maps:
+        if map_name is not None:
+            env_factory(_on_map(run, map_name))().close()
+    return maps
+
+
 def _on_map(run: RunConfig, map_name: str | None) -> RunConfig:
     if map_name is None:
         return run
@@ -181,6 +198,7 @@ def evaluate_run(
     maps_dir: str | None = None,
     greedy_termination: str | None = None,
     trust_code: bool = False,
+    deployment: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Evaluate a run folder and write ``eval.json`` into it.
 
@@ -196,9 +214,12 @@ def evaluate_run(
         maps_dir: Evaluate on every map file of this folder.
         greedy_termination: Deploy with this greedy rule instead of the run's own.
         trust_code: See :func:`load_policy`.
+        deployment: Why this policy is deployed (recorded as ``deployment``; ``oi eval`` passes
+            the run's ``deployment.json`` choice, :mod:`oi.experiments.run_deployment`).
 
     Returns:
-        ``{"agent": ..., "episodes": [...], "summary": {...}, "frontier": {...} | None}``.
+        ``{"agent": ..., "episodes": [...], "summary": {...}, "frontier": {...} | None,
+        "deployment": {...} | None}``.
     """
     episodes = check_integer("episodes", episodes, 1)
     seed = check_integer("seed", seed, 0, MAX_SEED)
@@ -211,12 +232,9 @@ def evaluate_run(
         if not agent.uses_options:
             raise ConfigError("greedy_termination is a setting of Option-Interruption runs, not of AC")
         agent = dataclasses.replace(agent, greedy_termination=greedy_termination)
-    maps = _maps_to_evaluate(run, map_file, maps_dir)
     cap = max_episode_steps if max_episode_steps is not None else run.max_episode_steps
     run = dataclasses.replace(run, max_episode_steps=cap)
-    for map_name in maps:  # every map is read before the first episode, not after the others
-        if map_name is not None:
-            env_factory(_on_map(run, map_name))().close()
+    maps = check_eval_maps(run, map_file, maps_dir)  # every map read before the first episode
     rows: list[dict[str, Any]] = []
     frontier_rows: list[dict[str, Any]] = []
     for map_name in maps:
@@ -236,9 +254,10 @@ def evaluate_run(
         "seed": seed,
         "max_episode_steps": cap,
         "episodes": rows,
-        "summary": _summary(rows),
-        "frontier": ({"episodes": frontier_rows, "summary": _summary(frontier_rows)}
+        "summary": summarise_episodes(rows),
+        "frontier": ({"episodes": frontier_rows, "summary": summarise_episodes(frontier_rows)}
                      if frontier_rows else None),
+        "deployment": deployment,
     }
     write_json(Path(path) / "eval.json", result)
     return result

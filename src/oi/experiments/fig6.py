@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from oi.agents.deep.config import RunConfig, agent_config, check_segment
+from oi.agents.deep.config import RunConfig, agent_config, check_segment, effective_optimizer
 from oi.experiments.budget import check_frames
 from oi.runners.metrics import read_episodes
 from oi.utils.atomic import save_figure, write_json, write_text
@@ -42,14 +43,15 @@ class Fig6Config:
         max_episode_steps: Step cap of an episode.
         threads: Torch threads of the sync learner (0: all cores).
         device: ``"cpu"`` or ``"cuda"``.
-        learning_rate: Adam step size of both agents (None: the agents' default, 2.5e-4, tuned
-            for A2C; in async mode divided by the workers, see below).
+        learning_rate: Adam step size of both agents per A2C update (None: the agents' default,
+            2.5e-4, tuned for A2C). It means the same in both modes: in async mode each of the
+            ``workers`` A3C workers steps with ``learning_rate / workers``.
 
     In async mode (A3C, ``--paper``) each of the ``workers`` Hogwild workers applies its own
-    update, ``workers`` times more updates per frame than A2C; the agents then use
-    :func:`oi.agents.deep.learner.per_worker_updates`: Adam's decays ``β ** (1 / workers)``
-    and, unless ``learning_rate`` is given, the learning rate divided by ``workers``. At A2C's
-    settings AC collapsed into walking into walls (entropy 1.39 → 0.0001 in 3,000 frames).
+    update, ``workers`` times more updates per frame than A2C; every runner then steps with
+    :func:`oi.agents.deep.config.effective_optimizer`: the learning rate divided by ``workers``
+    and Adam's decays ``β ** (1 / workers)``. At A2C's settings AC collapsed into walking into
+    walls (entropy 1.39 → 0.0001 in 3,000 frames).
     """
 
     episodes: int = 50
@@ -97,17 +99,11 @@ def fig6_run(config: Fig6Config, r: int) -> RunConfig:
 
 
 def fig6_agent(name: str, config: Fig6Config) -> Any:
-    """The config of agent ``name`` in the experiment: the defaults (tuned for A2C), the given
-    learning rate, and in async mode the optimiser made per-worker
-    (:func:`oi.agents.deep.learner.per_worker_updates`)."""
+    """The config of agent ``name`` in the experiment: the defaults (tuned for A2C) and the given
+    learning rate; the runner makes them per-worker in async mode
+    (:func:`oi.agents.deep.config.effective_optimizer`)."""
     fields = {} if config.learning_rate is None else {"learning_rate": config.learning_rate}
-    agent = agent_config(name, **fields)
-    if config.mode == "async":
-        from oi.agents.deep.learner import per_worker_updates
-
-        agent = per_worker_updates(agent, config.workers,
-                                   scale_learning_rate=config.learning_rate is None)
-    return agent
+    return agent_config(name, **fields)
 
 
 def episode_curve(rows: list[dict[str, float]], workers: int, episodes: int) -> np.ndarray:
@@ -173,6 +169,14 @@ def write_results(out: Path, curves: dict[str, np.ndarray], meta: dict[str, Any]
     return summary
 
 
+def _learner_threads(path: Path) -> int | None:
+    """The torch threads a sync run's learner used (its ``runtime.json``; None in async mode)."""
+    try:
+        return int(json.loads((path / "runtime.json").read_text())["threads"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool = True) -> dict[str, Any]:
     """Train both agents and write the figure, its curves and its largest gap into ``out``."""
     from oi.runners.train import train
@@ -180,6 +184,7 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
     out = Path(out)
     curves: dict[str, list[np.ndarray]] = {"oi": [], "ac": []}
     runs: dict[str, list[str]] = {"oi": [], "ac": []}
+    threads: dict[str, list[int | None]] = {"oi": [], "ac": []}
     for r in range(config.runs):
         for name in ("oi", "ac"):
             run = fig6_run(config, r)
@@ -188,6 +193,7 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
             rows = read_episodes(folder.episodes_csv)
             curves[name].append(episode_curve(rows, config.workers, config.episodes))
             runs[name].append(str(folder.path))
+            threads[name].append(_learner_threads(folder.path))
     mean = {name: np.mean(np.stack(c), axis=0) for name, c in curves.items()}
     meta = {
         "workers": config.workers,
@@ -198,7 +204,11 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
         "map": config.map_name,
         "max_episode_steps": config.max_episode_steps,
         "learning_rate": fig6_agent("oi", config).learning_rate,
+        # a sync run repeats only at the same thread count: the setting, and what each run used
+        "threads": {"setting": config.threads, **threads},
     }
     if config.mode == "async":
-        meta["adam_betas"] = [fig6_agent("oi", config).adam_beta1, fig6_agent("oi", config).adam_beta2]
+        effective = effective_optimizer(fig6_agent("oi", config), run)
+        meta["learning_rate_per_worker"] = effective.learning_rate
+        meta["adam_betas"] = [effective.adam_beta1, effective.adam_beta2]
     return write_results(out, mean, meta)

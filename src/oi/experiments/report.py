@@ -344,6 +344,28 @@ def deployment(docs: Sequence[Any]) -> str:
     return _table(["task (rewards)", *(h for _, h in DEPLOYMENT_COLUMNS)], rows)
 
 
+def frozenlake(docs: Sequence[Any]) -> str:
+    """Slippery FrozenLake (``frozenlake.json`` of ``oi reproduce frozenlake``): the exact
+    ceilings of the user's options, then success per learner
+    (:func:`oi.experiments.frozenlake.format_table`)."""
+    from oi.experiments.frozenlake import format_table
+
+    return format_table(_one(docs, "frozenlake"))
+
+
+def frozenlake_cell(variant: str, episodes: int, policy: str) -> Generator:
+    """One learner's mean success (``frozenlake.json``), inline."""
+    def cell(docs: Sequence[Any]) -> str:
+        v = _one(docs, "frozenlake")["summary"][variant][str(episodes)][policy]
+        return f"{v['mean']:.2f} [{v['ci95_low']:.2f}, {v['ci95_high']:.2f}]"
+    return cell
+
+
+def frozenlake_ceiling(options: str, key: str) -> Generator:
+    """One exact ceiling of ``frozenlake.json``, inline."""
+    return lambda docs: f"{_one(docs, 'frozenlake')['ceilings'][options][key]:.3f}"
+
+
 # ---------------------------------------------------------------------------------- the CLI
 def reproduce_options(commands: Mapping[str, tuple[str, Sequence[str]]]) -> str:
     """Every ``oi reproduce`` command, what it does and the options it takes
@@ -378,6 +400,14 @@ GENERATORS: dict[str, Generator] = {
     "explorer": explorer,
     "explorer-brief": explorer_brief,
     "deployment": deployment,
+    "frozenlake": frozenlake,
+    "frozenlake-user-oi": frozenlake_cell("OI, user options", 10000, "greedy"),
+    "frozenlake-both-oi": frozenlake_cell("OI, user + primitive options, lr_meta 0.1", 10000, "greedy"),
+    "frozenlake-primitives-oi": frozenlake_cell("OI, primitive options only, lr_meta 0.1", 10000, "greedy"),
+    "frozenlake-ac": frozenlake_cell("AC (primitive actions)", 10000, "greedy"),
+    "frozenlake-ceiling-any": frozenlake_ceiling("user options", "every_action"),
+    "frozenlake-ceiling-oi": frozenlake_ceiling("user options", "options_interrupted_at_every_step"),
+    "frozenlake-ceiling-noint": frozenlake_ceiling("user options", "options_to_their_end"),
 }
 
 

@@ -259,7 +259,7 @@ def train_ray(
     spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
     torch.manual_seed(run.seed)
     model = build_network(agent, *spec)
-    optimizer = make_optimizer(list(model.parameters()), agent)
+    optimizer = make_optimizer(list(model.parameters()), agent, run)
     frames, updates, episodes0 = 0, 0, [0] * run.workers
     if resume is not None:
         load_weights(model, resume, folder)

@@ -129,7 +129,7 @@ def check_resumable(agent: DeepActorCriticConfig, run: RunConfig, folder: RunFol
     model = build_network(agent, *network_spec(run, options=agent.uses_options,
                                                features=agent.uses_features))
     load_weights(model, state, folder)
-    optimizer = make_optimizer(list(model.parameters()), agent)
+    optimizer = make_optimizer(list(model.parameters()), agent, run)
     where = f"checkpoint {str(folder.checkpoint)!r}"
     try:
         optimizer.load_state_dict(state["optimizer"])

@@ -33,7 +33,7 @@ def trajectory(options: str, updates: int = 6) -> dict[str, Any]:
     envs = EnvBatch(run, env_seeds(run.seed, run.workers), options=True)
     torch.manual_seed(run.seed)
     model = build_network(agent, envs.n_choices, envs.observation_shape)
-    optimizer = make_optimizer(list(model.parameters()), agent)
+    optimizer = make_optimizer(list(model.parameters()), agent, run)
     actor = Actor(agent, run.workers, torch.Generator().manual_seed(run.seed + 1))
     collector = SegmentCollector(agent, envs, actor)
     digest = hashlib.sha256()

@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from typing import TypeVar
 
 import torch
 from torch import nn
 
 from oi.agents.deep.actor import evaluate_choices
 from oi.agents.deep.batch import Batch
-from oi.agents.deep.config import DeepActorCriticConfig, DeepOptionInterruptionConfig
+from oi.agents.deep.config import (
+    DeepActorCriticConfig,
+    DeepOptionInterruptionConfig,
+    RunConfig,
+    effective_optimizer,
+)
 from oi.errors import DivergenceError
 from oi.learn.torch_losses import (
     advantages,
@@ -21,8 +24,6 @@ from oi.learn.torch_losses import (
     termination_loss,
     value_loss,
 )
-
-Config = TypeVar("Config", bound=DeepActorCriticConfig)
 
 #: Scalar names of the update, as logged (``losses/...``).
 LOSS_NAMES = (
@@ -94,8 +95,12 @@ def check_update(config: DeepActorCriticConfig, total_loss: float, largest_logit
                           f"{config.learning_rate:g})")
 
 
-def make_optimizer(params: list[nn.Parameter], config: DeepActorCriticConfig) -> torch.optim.Adam:
-    """Adam over every head and the torso; the fused kernel wherever torch offers it."""
+def make_optimizer(params: list[nn.Parameter], config: DeepActorCriticConfig,
+                   run: RunConfig) -> torch.optim.Adam:
+    """Adam over every head and the torso, with the settings ``run``'s mode steps with
+    (:func:`oi.agents.deep.config.effective_optimizer`: per A3C worker in async mode); the
+    fused kernel wherever torch offers it."""
+    config = effective_optimizer(config, run)
     betas = (config.adam_beta1, config.adam_beta2)
     try:
         return torch.optim.Adam(params, lr=config.learning_rate, eps=config.adam_eps, betas=betas,
@@ -115,30 +120,3 @@ def clip_gradients(model: nn.Module, max_grad_norm: float) -> float:
         raise DivergenceError(f"training diverged: the gradient became non-finite ({norm}); lower "
                               "the learning rate or keep max_grad_norm on")
     return norm
-
-
-def per_worker_updates(config: Config, workers: int, *, scale_learning_rate: bool = True) -> Config:
-    """The optimiser settings that make ``workers`` Hogwild workers, each applying its own
-    update from its own segment (A3C), move the weights as fast per frame as one batched update
-    of the ``workers`` segments does (A2C): ``learning_rate / workers``, and Adam's decays
-    ``β ** (1 / workers)``, so that its running means average over as many frames.
-
-    Adam's step is about ``learning_rate`` per weight and update whatever the gradient's size
-    (its running means normalise it, and so does clipping), so A3C's ``workers`` times more
-    updates per frame move the weights ``workers`` times faster per frame than A2C's at the
-    same learning rate (``docs/deep.md`` has the measurements).
-
-    Args:
-        config: An agent's config tuned for A2C (one update per ``workers`` segments).
-        workers: The A3C workers.
-        scale_learning_rate: Also divide the learning rate (False: keep it, scale the decays).
-    """
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
-    rate = config.learning_rate / workers if scale_learning_rate else config.learning_rate
-    return dataclasses.replace(
-        config,
-        learning_rate=rate,
-        adam_beta1=config.adam_beta1 ** (1.0 / workers),
-        adam_beta2=config.adam_beta2 ** (1.0 / workers),
-    )
