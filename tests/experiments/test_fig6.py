@@ -61,3 +61,5 @@ def test_reproduce_tiny(tmp_path: Path) -> None:
     assert all(0 < x <= 60 for x in summary["curves"]["oi"] + summary["curves"]["ac"])
     assert len(list((tmp_path / "runs").iterdir())) == 2
     assert (tmp_path / "fig6.png").is_file() and (tmp_path / "curves.csv").is_file()
+    # the thread count a sync run repeats at is recorded with the results
+    assert summary["threads"] == {"setting": 1, "oi": [1], "ac": [1]}
