@@ -11,7 +11,7 @@ update in the changed box (:func:`oi.planning.frame.refresh`), the route's natur
 each decision the targets of the rule's candidate set, their gains from the cache, the rule's
 best and its A* route. Every piece is the kernel the Python path runs (or, for the environment's
 scan, a twin that also reports the changed box), in the same order with the same ties, so a
-rollout takes the same steps: ``tests/explorers/test_rollout.py`` compares them with the Python
+rollout takes the same steps: ``tests/explorers/test_classic_rollout.py`` compares them with the Python
 simulation, and the lookahead's recorded choices and simulated costs are unchanged.
 
 It works on copies: the environment and the planner it starts from are not touched (no snapshot
