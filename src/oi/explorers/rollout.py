@@ -163,8 +163,9 @@ def _grow(box, r, c):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def _scan_hashed(occupied, known, base, offset, skip, start, end, width, box, zobrist, key):  # type: ignore[no-untyped-def]
-    """:func:`oi.envs.exploration.kernels.scan_changes` (the same pixels change), also folding
-    each change into the moment's key (:func:`_zobrist_of`)."""
+    """:func:`oi.envs.exploration.kernels.scan_flat` (the same pixels change, in the same order),
+    also growing ``box`` over the changed pixels and folding each change into the moment's key
+    (:func:`_zobrist_of`)."""
     new = 0
     if known[base] == UNKNOWN:
         known[base] = FREE

@@ -68,45 +68,6 @@ def scan_flat(occupied, known, base, offset, skip, start, end):  # type: ignore[
 
 
 @njit(cache=True)
-def scan_changes(occupied, known, base, offset, skip, start, end, width, box):  # type: ignore[no-untyped-def]
-    """:func:`scan_flat`, also growing ``box`` (``int64[4]``: row_lo, row_hi, col_lo, col_hi,
-    half-open, on maps ``width`` pixels wide) over the pixels it changed (for planners that
-    update only there)."""
-    new = 0
-    if known[base] == UNKNOWN:
-        known[base] = FREE
-        new += 1
-        _grow(box, base // width, base % width)
-    i = start
-    while i < end:
-        q = base + offset[i]
-        if occupied[q]:
-            if known[q] == UNKNOWN:
-                known[q] = OBSTACLE
-                _grow(box, q // width, q % width)
-            i = skip[i]
-        else:
-            if known[q] == UNKNOWN:
-                known[q] = FREE
-                new += 1
-                _grow(box, q // width, q % width)
-            i += 1
-    return new
-
-
-@njit(cache=True)
-def _grow(box, r, c):  # type: ignore[no-untyped-def]
-    if r < box[0]:
-        box[0] = r
-    if r + 1 > box[1]:
-        box[1] = r + 1
-    if c < box[2]:
-        box[2] = c
-    if c + 1 > box[3]:
-        box[3] = c + 1
-
-
-@njit(cache=True)
 def advance(  # type: ignore[no-untyped-def]
     occupied,
     pose_free,
