@@ -13,6 +13,7 @@ from oi.envs.exploration.constants import FREE, OBSTACLE, UNKNOWN
 from oi.envs.exploration.env import ExplorationEnv
 from oi.envs.exploration.raycast import beam_angles, beam_cells, build_ray_tree
 from oi.envs.exploration.world import disk_offsets
+from oi.explorers.utility import UtilityExplorer
 from oi.planning.bfs import MOVES, move_distance_field
 from oi.planning.frontier import frontier_cells
 from oi.planning.kernels import (
@@ -37,6 +38,7 @@ from oi.planning.targets import (
     gain_minus_distance,
     gain_per_distance,
     in_direction,
+    in_directions,
     plan_route,
     remaining_gain,
     route_end,
@@ -371,3 +373,37 @@ def test_the_switch_floor_ends_a_route_whose_gain_left_is_small() -> None:
     assert route_end(view, route, switch_fraction=0.5, switch_below_pixels=left) is None
     assert route_end(view, route, switch_fraction=0.5, switch_below_pixels=left + 1) == "seen"
     assert route_end(view, route, switch_fraction=None, switch_below_pixels=left + 1) is None
+
+
+def test_the_planner_s_room_is_find_room_s_at_every_step() -> None:
+    # along a classic episode, with steps that see nothing new (the room is then reused where
+    # the robot stays in it) and steps back and forth between rooms
+    env = ExplorationEnv(map_name="apartment")
+    explorer = UtilityExplorer(env)
+    obs, info = env.reset(seed=1)
+    reused = 0
+    last = None
+    for _ in range(400):
+        a = explorer(obs, info)
+        if explorer.done:
+            break
+        obs, _, terminated, truncated, info = env.step(a)
+        if terminated or truncated:
+            break
+        view = explorer.planner.prepare(env.option_state().view())
+        room = explorer.planner.room(view)
+        want = find_room(view)
+        assert room.size == want.size
+        assert np.array_equal(room.mask, want.mask)
+        reused += room is last
+        last = room
+    assert reused > 0
+
+
+def test_the_four_sectors_at_once_are_each_sector() -> None:
+    _, view = _env_view("villa", moves=30)
+    targets = frontier_targets(view)
+    assert len(targets) > 4
+    both = in_directions(targets)
+    for d in range(4):
+        assert np.array_equal(both[d], in_direction(targets, d))

@@ -266,14 +266,40 @@ def update_frontier(frontier, known, free_value, unknown_value, row_lo, row_hi, 
 
 
 @njit(cache=True)
-def cluster_frontier(frontier, max_size):  # type: ignore[no-untyped-def]
-    """:func:`frontier_clusters` from a frontier mask: the same clusters and representatives."""
+def cluster_frontier(frontier, max_size, origin_row=0, origin_col=0):  # type: ignore[no-untyped-def]
+    """:func:`frontier_clusters` from a frontier mask: the same clusters and representatives.
+
+    ``origin_row``, ``origin_col``: the pixel of the mask that is the map's ``(0, 0)`` (on a
+    padded frame); the centroids are computed in map coordinates, so that the representatives
+    (nearest to the centroid, a floating-point comparison) are those of the bare map.
+    """
     h, w = frontier.shape
+    # the frontier's pixels in row-major order, eight at a time (most of a map is no frontier)
+    flat = np.ascontiguousarray(frontier).reshape(-1)
+    total = flat.shape[0]
+    n_words = total // 8
+    words = flat[: n_words * 8].view(np.uint64)
     count = 0
-    for r in range(h):
-        for c in range(w):
-            if frontier[r, c]:
-                count += 1
+    for q8 in range(n_words):
+        if words[q8] != 0:
+            for q in range(q8 * 8, q8 * 8 + 8):
+                if flat[q]:
+                    count += 1
+    for q in range(n_words * 8, total):
+        if flat[q]:
+            count += 1
+    order = np.empty(count, dtype=np.int64)
+    count = 0
+    for q8 in range(n_words):
+        if words[q8] != 0:
+            for q in range(q8 * 8, q8 * 8 + 8):
+                if flat[q]:
+                    order[count] = q
+                    count += 1
+    for q in range(n_words * 8, total):
+        if flat[q]:
+            order[count] = q
+            count += 1
     pixels = np.empty((count, 2), dtype=np.int64)
     cluster = np.empty(count, dtype=np.int64)
     reps = np.empty((count, 2), dtype=np.int64)
@@ -281,45 +307,45 @@ def cluster_frontier(frontier, max_size):  # type: ignore[no-untyped-def]
     done = np.zeros((h, w), dtype=np.bool_)
     n = 0
     k = 0
-    for r0 in range(h):
-        for c0 in range(w):
-            if not frontier[r0, c0] or done[r0, c0]:
-                continue
-            first = n
-            done[r0, c0] = True
-            pixels[n, 0], pixels[n, 1] = r0, c0
-            n += 1
-            head = first
-            while head < n:
-                r, c = pixels[head, 0], pixels[head, 1]
-                head += 1
-                for dr in range(-1, 2):
-                    for dc in range(-1, 2):
-                        rr, cc = r + dr, c + dc
-                        if 0 <= rr < h and 0 <= cc < w and frontier[rr, cc] and not done[rr, cc]:
-                            done[rr, cc] = True
-                            pixels[n, 0], pixels[n, 1] = rr, cc
-                            n += 1
-            size = n - first
-            pieces = (size + max_size - 1) // max_size
-            for p in range(pieces):
-                lo = first + (p * size) // pieces
-                hi = first + ((p + 1) * size) // pieces
-                sr = 0.0
-                sc = 0.0
-                for q in range(lo, hi):
-                    cluster[q] = k
-                    sr += pixels[q, 0]
-                    sc += pixels[q, 1]
-                mr, mc = sr / (hi - lo), sc / (hi - lo)
-                best = 1e300
-                for q in range(lo, hi):
-                    d = (pixels[q, 0] - mr) ** 2 + (pixels[q, 1] - mc) ** 2
-                    if d < best:
-                        best = d
-                        reps[k, 0], reps[k, 1] = pixels[q, 0], pixels[q, 1]
-                sizes[k] = hi - lo
-                k += 1
+    for o in range(count):
+        r0, c0 = order[o] // w, order[o] % w
+        if done[r0, c0]:
+            continue
+        first = n
+        done[r0, c0] = True
+        pixels[n, 0], pixels[n, 1] = r0, c0
+        n += 1
+        head = first
+        while head < n:
+            r, c = pixels[head, 0], pixels[head, 1]
+            head += 1
+            for dr in range(-1, 2):
+                for dc in range(-1, 2):
+                    rr, cc = r + dr, c + dc
+                    if 0 <= rr < h and 0 <= cc < w and frontier[rr, cc] and not done[rr, cc]:
+                        done[rr, cc] = True
+                        pixels[n, 0], pixels[n, 1] = rr, cc
+                        n += 1
+        size = n - first
+        pieces = (size + max_size - 1) // max_size
+        for p in range(pieces):
+            lo = first + (p * size) // pieces
+            hi = first + ((p + 1) * size) // pieces
+            sr = 0.0
+            sc = 0.0
+            for q in range(lo, hi):
+                cluster[q] = k
+                sr += pixels[q, 0] - origin_row
+                sc += pixels[q, 1] - origin_col
+            mr, mc = sr / (hi - lo), sc / (hi - lo)
+            best = 1e300
+            for q in range(lo, hi):
+                d = (pixels[q, 0] - origin_row - mr) ** 2 + (pixels[q, 1] - origin_col - mc) ** 2
+                if d < best:
+                    best = d
+                    reps[k, 0], reps[k, 1] = pixels[q, 0], pixels[q, 1]
+            sizes[k] = hi - lo
+            k += 1
     return pixels, cluster, reps[:k].copy(), sizes[:k].copy()
 
 
@@ -555,29 +581,35 @@ def update_unsafe(unsafe, known, free_value, trail, half_widths, row_lo, row_hi,
     # blocked counts per row over the columns the window's disks can touch
     a, b = col_lo - reach, col_hi + reach
     span = b - a
-    prefix = np.zeros((row_hi - row_lo + 2 * k, span + 1), dtype=np.int64)
+    prefix = np.empty((row_hi - row_lo + 2 * k, span + 1), dtype=np.int32)
     for q in range(row_hi - row_lo + 2 * k):
         r = row_lo - k + q
+        inside = 0 <= r < h
+        acc = 0
+        prefix[q, 0] = 0
         for t in range(span):
             c = a + t
-            blocked = r < 0 or r >= h or c < 0 or c >= w or known[r, c] != free_value
-            prefix[q, t + 1] = prefix[q, t] + (1 if blocked else 0)
+            if not inside or c < 0 or c >= w or known[r, c] != free_value:
+                acc += 1
+            prefix[q, t + 1] = acc
+    # row by row, the blocked pixels under the disk summed over its rows (branch-free over the
+    # columns, so that the compiler vectorises it): a pose is unsafe where the sum is positive
+    width = col_hi - col_lo
+    blocked = np.empty(width, dtype=np.int32)
     for r in range(row_lo, row_hi):
-        for c in range(col_lo, col_hi):
-            if trail[r, c]:
-                unsafe[r, c] = False
+        for t in range(width):
+            blocked[t] = 0
+        for i in range(2 * k + 1):
+            half = half_widths[i]
+            if half < 0:
                 continue
-            bad = False
-            for i in range(2 * k + 1):
-                half = half_widths[i]
-                if half < 0:
-                    continue
-                q = r - row_lo + i
-                lo, hi = c - half - a, c + half + 1 - a
-                if prefix[q, hi] - prefix[q, lo] > 0:
-                    bad = True
-                    break
-            unsafe[r, c] = bad
+            row = prefix[r - row_lo + i]
+            upper = row[col_lo + half + 1 - a: col_lo + half + 1 - a + width]
+            lower = row[col_lo - half - a: col_lo - half - a + width]
+            for t in range(width):
+                blocked[t] += upper[t] - lower[t]
+        for t in range(width):
+            unsafe[r, col_lo + t] = (blocked[t] > 0) & (not trail[r, col_lo + t])
 
 
 @njit(cache=True)
@@ -586,24 +618,50 @@ def _passable(value, free_value, unknown_value):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def room_at(known, free_value, unknown_value, row, col, width, stamps, runs, stack, mark):  # type: ignore[no-untyped-def]
+def _run_long(known, free_value, unknown_value, segments, axis, line, at, width, mark):  # type: ignore[no-untyped-def]
+    """Whether the run of passable pixels through pixel ``at`` of row (``axis`` 0) or column
+    (``axis`` 1) ``line`` is longer than ``width``; the run is measured once and remembered in
+    ``segments[axis, line]`` (``mark, lo, hi``) for the other pixels of the same run."""
+    seg = segments[axis, line]
+    if seg[0] == mark and seg[1] <= at <= seg[2]:
+        return seg[2] - seg[1] + 1 > width
+    h, w = known.shape
+    a = at
+    b = at
+    if axis == 0:
+        while a > 0 and _passable(known[line, a - 1], free_value, unknown_value):
+            a -= 1
+        while b + 1 < w and _passable(known[line, b + 1], free_value, unknown_value):
+            b += 1
+    else:
+        while a > 0 and _passable(known[a - 1, line], free_value, unknown_value):
+            a -= 1
+        while b + 1 < h and _passable(known[b + 1, line], free_value, unknown_value):
+            b += 1
+    seg[0], seg[1], seg[2] = mark, a, b
+    return b - a + 1 > width
+
+
+@njit(cache=True)
+def room_at(known, free_value, unknown_value, row, col, width, stamps, segments, stack, mark):  # type: ignore[no-untyped-def]
     """Mark the room of pixel ``(row, col)``: the 4-connected known free pixels reached from it
     without entering a passage at most ``width`` wide (see :func:`narrow_pixels`).
 
-    Only the room and its rim are visited, and the run lengths are measured where the search
-    goes, so the cost grows with the room, not with the map; the scratch arrays are reused
-    between calls (no allocation per call).
+    Only the room and its rim are visited, and a run is measured where the search meets it (once
+    per row or column while the search stays in one run of it; nothing is written per pixel of
+    a run), so the cost grows with the room's extent, not with the map; the scratch arrays are
+    reused between calls (no allocation per call).
 
     Args:
         known, free_value, unknown_value: The known map.
         row, col: Where the robot stands.
         width: Longest run, pixels, of a passage (a doorway).
-        stamps: ``int64[4, H, W]`` scratch: ``stamps[0] == mark`` where a pixel is in the room
-            (the result), ``stamps[1] == mark`` where it was queued, ``stamps[2]`` and
-            ``stamps[3] == mark`` where ``runs`` holds its horizontal and vertical run.
-        runs: ``int64[2, H, W]`` scratch: horizontal and vertical run lengths.
+        stamps: ``int32[2, H, W]`` scratch: ``stamps[0] == mark`` where a pixel is in the room
+            (the result), ``stamps[1] == mark`` where it was queued.
+        segments: ``int64[2, max(H, W), 3]`` scratch: per row (``[0]``) and column (``[1]``) the
+            last run measured (``mark, lo, hi``).
         stack: ``int64[H * W]`` scratch.
-        mark: A value not yet used in ``stamps``.
+        mark: A value not yet used in ``stamps`` and ``segments``.
 
     Returns:
         The number of pixels of the room (0 when ``(row, col)`` is in a doorway or not known free).
@@ -619,27 +677,8 @@ def room_at(known, free_value, unknown_value, row, col, width, stamps, runs, sta
         top -= 1
         cell = stack[top]
         r, c = cell // w, cell % w
-        if stamps[2, r, c] != mark:  # measure the row's run once for all its pixels
-            a = c
-            while a > 0 and _passable(known[r, a - 1], free_value, unknown_value):
-                a -= 1
-            b = c
-            while b + 1 < w and _passable(known[r, b + 1], free_value, unknown_value):
-                b += 1
-            for q in range(a, b + 1):
-                runs[0, r, q] = b - a + 1
-                stamps[2, r, q] = mark
-        if stamps[3, r, c] != mark:  # and the column's
-            a = r
-            while a > 0 and _passable(known[a - 1, c], free_value, unknown_value):
-                a -= 1
-            b = r
-            while b + 1 < h and _passable(known[b + 1, c], free_value, unknown_value):
-                b += 1
-            for q in range(a, b + 1):
-                runs[1, q, c] = b - a + 1
-                stamps[3, q, c] = mark
-        if runs[0, r, c] <= width or runs[1, r, c] <= width:
+        if not (_run_long(known, free_value, unknown_value, segments, 0, r, c, width, mark)
+                and _run_long(known, free_value, unknown_value, segments, 1, c, r, width, mark)):
             continue  # a doorway pixel: the room does not go on through it
         stamps[0, r, c] = mark
         size += 1
