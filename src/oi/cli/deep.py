@@ -135,6 +135,9 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--checkpoint-seconds", type=_positive_float, default=60.0,
                    help="also checkpoint whenever this many seconds have passed (60)")
     p.add_argument("--resume", metavar="RUN_DIR", default=None, help="continue a run folder")
+    p.add_argument("--init", metavar="RUN_DIR_OR_WEIGHTS", default=None,
+                   help="start the network from this run folder's or checkpoint's weights (e.g. "
+                   "oi train explorer-imitation's); its heads, options and observation must be this run's")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_backend_arguments(p)
     # Flags that --resume would silently ignore (the run's config.json rules): refused with it.
@@ -222,6 +225,7 @@ def _train(args: argparse.Namespace) -> int:
             checkpoint_every=args.checkpoint_every,
             log_every=args.log_every,
             threads=args.threads,
+            init=os.path.abspath(args.init) if args.init else "",
         )
         folder, counters = train(agent, run, args.out, show_progress=not args.no_progress)
     print(

@@ -261,8 +261,11 @@ def _episode_figures(path: Sequence[float], coverage: Sequence[float], steps: in
     }
 
 
-def classic_episode(name: str, map_name: str, start: int) -> dict[str, Any]:
-    """One episode of a classic explorer on ``map_name`` from ``reset(seed=start)``."""
+def classic_episode(name: str, map_name: str, start: int,
+                    factory: Callable[[Any, int], Any] | None = None) -> dict[str, Any]:
+    """One episode of a classic explorer on ``map_name`` from ``reset(seed=start)``
+    (``factory(env, start)``: another explorer than :func:`oi.explorers.registry.make_explorer`'s
+    ``name``, e.g. the imitation teacher)."""
     import gymnasium as gym
 
     import oi  # noqa: F401  (registers the environments)
@@ -270,7 +273,7 @@ def classic_episode(name: str, map_name: str, start: int) -> dict[str, Any]:
     from oi.explorers.registry import make_explorer
 
     env: Any = gym.make("oi/Exploration-v0", map_name=map_name).unwrapped
-    explorer = make_explorer(name, env, seed=start)
+    explorer = make_explorer(name, env, seed=start) if factory is None else factory(env, start)
     path: list[float] = []
     coverage: list[float] = []
 

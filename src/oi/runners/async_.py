@@ -46,7 +46,7 @@ from oi.runners.envs import EnvBatch, env_seeds, network_spec
 from oi.runners.metrics import RunLogger
 from oi.runners.progress import Progress, RestartLog, RunStoppedError, describe_exit
 from oi.runners.rollout import SegmentCollector
-from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, load_weights
+from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, init_weights, load_weights
 from oi.utils.workers import init_worker
 
 #: Seconds the main process waits for the workers to stop before terminating them.
@@ -302,6 +302,8 @@ def train_async(
     torch.manual_seed(run.seed)
     model = build_network(agent, *spec)
     frames0, updates0, episodes0 = 0, 0, [0] * run.workers
+    if resume is None and run.init:
+        init_weights(model, agent, run)
     if resume is not None:
         load_weights(model, resume, folder)
         counters0 = resume["counters"]

@@ -52,7 +52,7 @@ from oi.runners.metrics import RunLogger
 from oi.runners.progress import Progress, RestartLog, RunStoppedError
 from oi.runners.ray_cluster import Backend, require_ray
 from oi.runners.rollout import SegmentCollector
-from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, load_weights
+from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, init_weights, load_weights
 from oi.utils.atomic import write_json
 
 #: Seconds between checks of the stop rule while no worker reports.
@@ -195,6 +195,8 @@ def train_ray(
     spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
     torch.manual_seed(run.seed)
     model = build_network(agent, *spec)
+    if resume is None and run.init:
+        init_weights(model, agent, run)
     optimizer = make_optimizer(list(model.parameters()), agent)
     frames, updates, episodes0 = 0, 0, [0] * run.workers
     if resume is not None:

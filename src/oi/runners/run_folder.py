@@ -20,7 +20,7 @@ from oi.agents.deep.config import (
     run_config_from_dict,
 )
 from oi.errors import CheckpointError, ConfigError
-from oi.runners.checkpoint import CHECKPOINT_NAME
+from oi.runners.checkpoint import CHECKPOINT_NAME, checkpoint_config, load_checkpoint
 from oi.utils.atomic import write_json
 
 #: Environment id of the runs, and its short name in folder names.
@@ -134,3 +134,45 @@ def load_weights(model: Any, state: Mapping[str, Any], folder: RunFolder) -> Non
         raise CheckpointError(
             f"weights in {str(folder.checkpoint)!r} do not fit the network of this run: {err}"
         ) from err
+
+
+def init_weights(model: Any, agent: DeepActorCriticConfig, run: RunConfig) -> None:
+    """Load the weights ``run.init`` names (a run folder or a checkpoint file) into ``model``.
+
+    Only the network is taken, read weights-only. The source must be a network of this run's
+    kind: the same agent, heads (and their size), options and observation (and environment);
+    then its tensors must fit ``model`` exactly.
+
+    Raises:
+        CheckpointError: no readable checkpoint there, one of another kind (the message names
+            each difference), or weights that do not fit.
+    """
+    where = Path(run.init)
+    state = load_checkpoint(where / CHECKPOINT_NAME if where.is_dir() else where)
+    source = checkpoint_config(state)
+    theirs_agent: dict[str, Any] = source["agent"] if isinstance(source.get("agent"), dict) else {}
+    theirs_run: dict[str, Any] = source["run"] if isinstance(source.get("run"), dict) else {}
+    mine_agent = agent.to_dict()
+    differences = []
+    if state["agent"] != agent.agent:
+        differences.append(f"agent {state['agent']!r}, this run's {agent.agent!r}")
+    for key, default in (("heads", "per_option"), ("score_hidden", 64)):
+        if key in mine_agent and theirs_agent.get(key, default) != mine_agent[key]:
+            differences.append(f"{key} {theirs_agent.get(key, default)!r}, this run's {mine_agent[key]!r}")
+    for key, default in (("env_id", ENV_ID), ("options", "moves")):
+        if theirs_run.get(key, default) != getattr(run, key):
+            differences.append(f"{key} {theirs_run.get(key, default)!r}, this run's {getattr(run, key)!r}")
+    theirs_kwargs = theirs_run["env_kwargs"] if isinstance(theirs_run.get("env_kwargs"), dict) else {}
+    theirs_obs = theirs_kwargs.get("observation", "paper")
+    mine_obs = run.env_kwargs.get("observation", "paper")
+    if theirs_obs != mine_obs:
+        differences.append(f"observation {theirs_obs!r}, this run's {mine_obs!r}")
+    if differences:
+        raise CheckpointError(f"init {run.init!r} holds another kind of network than this run's: "
+                              f"{'; '.join(differences)}")
+    try:
+        model.load_state_dict(state["model"])
+    except RuntimeError as err:
+        first = str(err).strip().splitlines()
+        raise CheckpointError(f"the weights of init {run.init!r} do not fit this run's network: "
+                              f"{' '.join(x.strip() for x in first[:3])}") from err

@@ -23,7 +23,7 @@ from oi.runners.envs import EnvBatch, env_seeds
 from oi.runners.metrics import RunLogger
 from oi.runners.progress import Progress
 from oi.runners.rollout import SegmentCollector
-from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, load_weights
+from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, init_weights, load_weights
 from oi.utils.atomic import write_json
 from oi.utils.cores import default_jobs
 
@@ -105,7 +105,10 @@ def train_sync(
         episodes_done=episodes,
     )
     torch.manual_seed(run.seed)
-    model = build_network(agent, envs.n_choices, envs.observation_shape, envs.n_features).to(device)
+    model = build_network(agent, envs.n_choices, envs.observation_shape, envs.n_features)
+    if resume is None and run.init:
+        init_weights(model, agent, run)
+    model = model.to(device)
     threads, calibration = configure_threads(run.threads, model, run.workers * agent.rollout_steps,
                                              envs.observation_shape)
     write_json(

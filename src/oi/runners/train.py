@@ -78,6 +78,11 @@ def train(
         raise ConfigError(f"heads 'scored' score options by their features, and the options "
                           f"{run.options!r} do not describe themselves; choose options with features "
                           "(planners, planners-ranked, targets-K) or heads 'per_option'")
+    if run.init:  # a bad init fails before a folder
+        from oi.agents.deep.network import build_network
+        from oi.runners.run_folder import init_weights
+
+        init_weights(build_network(agent, *spec), agent, run)
     folder = create_run_folder(out, agent, run)
     return folder, _dispatch(agent, run, folder, None, backend, **kwargs)
 

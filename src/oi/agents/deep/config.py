@@ -201,6 +201,11 @@ class RunConfig:
             cores); async workers always use one thread each.
         vectorised_options: Run options with their vectorised implementation where they have
             one (the move options); False forces the general per-environment path.
+        init: Start the network from another run's weights: a run folder (its checkpoint) or a
+            checkpoint file, e.g. an imitation run's (``oi train explorer-imitation``). Only the
+            network's weights are taken (the optimiser, counters and draws start fresh), loaded
+            weights-only; its agent, heads, options and observation must be this run's
+            (:func:`oi.runners.run_folder.init_weights`). Empty: the paper's initialisation.
     """
 
     env_id: str = EXPLORATION_ID
@@ -219,6 +224,7 @@ class RunConfig:
     log_every: int = 10
     threads: int = 0
     vectorised_options: bool = True
+    init: str = ""
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -242,6 +248,9 @@ class RunConfig:
         if not isinstance(self.vectorised_options, bool):
             raise ConfigError(f"vectorised_options must be true or false, got "
                               f"{self.vectorised_options!r}")
+        if not isinstance(self.init, str):
+            raise ConfigError(f"init must be the path of a run folder or checkpoint (or empty), got "
+                              f"{self.init!r}")
 
     def make_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ``gymnasium.make``: ``env_kwargs``, the map for exploration, and

@@ -1,0 +1,287 @@
+"""The teacher of the learned explorer: what each first choice costs, found by simulation.
+
+At a moment of an exploration episode the teacher answers one question for each of the ``k``
+best frontier targets by the best classic rule (the targets of the options ``target_1`` ..
+``target_k``, :func:`oi.options.library.planners.target_options`): how many steps the rest of
+the episode takes to the coverage threshold if the robot heads for that target now and then
+explores by the best classic rule (:data:`CONTINUATION_RULE`, the ``frontier-gain``
+explorer). Where a route is being followed, it also answers what *continuing* that route to
+its natural end, then the classic rule, costs: an interruption is worth it where some start is
+shorter than that. The environment is deterministic, so each answer is exact: it is simulated
+on the environment itself (:meth:`oi.envs.exploration.env.ExplorationEnv.snapshot` and
+``restore``; nothing of a simulation is seen from outside).
+
+Simulations are bounded by the best so far plus ``slack`` steps: one that cannot come within
+``slack`` of the best is stopped, and its cost is then a lower bound (``exact`` false). With
+``slack`` 0 this is the lookahead planner's pruning (:mod:`oi.explorers.lookahead`); a few
+steps of slack keep every cost near the best exact, which soft imitation targets and a
+learned option-value critic need.
+
+The interface is narrow on purpose (another teacher can replace this one): a
+:class:`Teacher` has ``k`` and ``label(env, planner, running) -> TeacherLabel``.
+:class:`TeacherExplorer` is the teacher acting on its own answers, the reference a learner
+that imitates it is measured against.
+
+The continuation and the ranking follow :data:`CONTINUATION_RULE`, which *is*
+:data:`oi.planning.targets.BEST_CLASSIC_RULE`: a new best classic rule there changes the
+teacher, the target options and ``frontier-gain`` together.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+from oi.envs.exploration.env import ExplorationEnv
+from oi.errors import ConfigError
+from oi.explorers.episode import exploration_env
+from oi.explorers.utility import UtilityExplorer
+from oi.planning.targets import BEST_CLASSIC_RULE, FrontierPlanner, Route, SelectionRule, plan_route
+from oi.planning.view import RobotView
+
+#: The rule that ranks the candidates and that every simulation follows after its first choice:
+#: the best classic rule (the one constant every learned result is compared with).
+CONTINUATION_RULE: SelectionRule = BEST_CLASSIC_RULE
+
+
+@dataclass(frozen=True)
+class TeacherLabel:
+    """The teacher's answer at one moment.
+
+    Attributes:
+        costs: ``float64[k]``: steps to the coverage threshold after heading for the
+            ``i + 1``-th best target now, then the classic rule (inf: no such target, or the
+            episode could not reach the threshold that way).
+        exact: ``bool[k]``: the cost is exact (false: its simulation was stopped at the
+            bound, the true cost is at least ``costs[i]``).
+        continue_cost: Steps to the threshold when the running route is followed to its
+            natural end, then the classic rule (NaN: no route runs).
+        continue_exact: ``continue_cost`` is exact.
+        targets: ``(row, col, gain_pixels)`` of each candidate, best first.
+        simulated_steps: Environment steps simulated for this answer.
+        seconds: Wall time of this answer.
+    """
+
+    costs: np.ndarray
+    exact: np.ndarray
+    continue_cost: float
+    continue_exact: bool
+    targets: tuple[tuple[int, int, int], ...]
+    simulated_steps: int
+    seconds: float
+
+    @property
+    def best(self) -> float:
+        """The cheapest start (inf where none reaches the threshold)."""
+        return float(self.costs.min()) if self.costs.size else math.inf
+
+    @property
+    def choice(self) -> int | None:
+        """The index of the cheapest start (ties: the better-ranked), None where no start
+        reaches the threshold."""
+        if not self.costs.size or not np.isfinite(self.costs).any():
+            return None
+        return int(np.argmin(self.costs))
+
+    def switch(self, margin: float) -> bool:
+        """Whether the running route should be interrupted: the cheapest start is shorter than
+        continuing by more than ``margin`` steps (False where nothing runs)."""
+        if math.isnan(self.continue_cost) or self.choice is None:
+            return False
+        return self.best < self.continue_cost - margin
+
+
+class TeacherLike(Protocol):
+    """What a teacher offers the imitation learner (this module's :class:`Teacher` or a faster
+    one)."""
+
+    k: int
+
+    def label(self, env: Any, planner: FrontierPlanner, running: Route | None = None) -> TeacherLabel:
+        """The costs of the ``k`` starts (and of continuing ``running``) at ``env``'s moment."""
+        ...
+
+
+def fresh_planner(planner: FrontierPlanner) -> FrontierPlanner:
+    """A new planner that computes the same targets as ``planner`` (its settings, no state)."""
+    settings = getattr(planner, "settings", None)
+    if callable(settings):
+        return FrontierPlanner(**settings())
+    return FrontierPlanner(cluster_length_m=planner.cluster_length_m, goal_radius_m=planner.goal_radius_m,
+                           min_gain_pixels=planner.min_gain_pixels)
+
+
+class Teacher:
+    """Costs of the ``k`` best first choices (and of continuing), by bounded simulation.
+
+    Args:
+        k: Candidates: the ``k`` best targets by :data:`CONTINUATION_RULE`.
+        slack: Steps a simulation may run beyond the best so far before it is stopped.
+        rule: The ranking and continuation rule (default :data:`CONTINUATION_RULE`).
+
+    Attributes:
+        labels: Answers given; ``simulated_steps``: environment steps simulated in all.
+    """
+
+    def __init__(self, k: int = 4, *, slack: float = 10.0, rule: SelectionRule | None = None) -> None:
+        if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+            raise ConfigError(f"the teacher's k must be an integer >= 1, got {k!r}")
+        if not (isinstance(slack, (int, float)) and not isinstance(slack, bool) and slack >= 0
+                and math.isfinite(slack)):
+            raise ConfigError(f"the teacher's slack must be a finite number >= 0, got {slack!r}")
+        self.k = k
+        self.slack = float(slack)
+        self.rule = rule if rule is not None else CONTINUATION_RULE
+        self.labels = 0
+        self.simulated_steps = 0
+
+    def candidates(self, view: RobotView, planner: FrontierPlanner) -> tuple[tuple[int, int, int], ...]:
+        """``(row, col, gain_pixels)`` of the ``k`` best targets of ``view``'s moment, best first
+        (the targets of ``target_1`` .. ``target_k``)."""
+        targets = planner.targets(view)
+        order = planner.order(view, self.rule)[: self.k]
+        return tuple((int(targets.cells[i, 0]), int(targets.cells[i, 1]), int(targets.gain_pixels[i]))
+                     for i in order.tolist())
+
+    def label(self, env: gym.Env[Any, Any] | ExplorationEnv, planner: FrontierPlanner,
+              running: Route | None = None) -> TeacherLabel:
+        """The teacher's answer at ``env``'s current moment.
+
+        Args:
+            env: The exploration environment, at the moment to label; it is stepped for the
+                simulations and restored after each.
+            planner: The planner whose targets (and reached targets) define the candidates: the
+                environment's ``frontier_planner`` for its target options, an explorer's own
+                planner for that explorer.
+            running: The route being followed, if any (its continuation is simulated too; it is
+                not changed).
+        """
+        began = time.perf_counter()
+        base = exploration_env(env, "the teacher")
+        view = planner.prepare(base.option_state().view())
+        picks = self.candidates(view, planner)
+        reached = planner.reached
+        snapshot = base.snapshot()
+        simulated = 0
+        best = math.inf
+        continue_cost, continue_exact = math.nan, False
+        if running is not None:
+            continue_cost, continue_exact, n = self._simulate(base, planner, view, replace(running),
+                                                              reached, best)
+            simulated += n
+            base.restore(snapshot)
+            best = min(best, continue_cost)
+        costs = np.full(self.k, np.inf)
+        exact = np.ones(self.k, dtype=bool)
+        for i, (row, col, gain) in enumerate(picks):
+            route = plan_route(view, (row, col), gain)
+            if route is None:  # pragma: no cover - the targets are reachable by construction
+                continue
+            costs[i], exact[i], n = self._simulate(base, planner, view, route, reached, best + self.slack)
+            simulated += n
+            base.restore(snapshot)
+            best = min(best, costs[i])
+        self.labels += 1
+        self.simulated_steps += simulated
+        return TeacherLabel(costs, exact, continue_cost, continue_exact, picks, simulated,
+                            time.perf_counter() - began)
+
+    def _simulate(self, env: ExplorationEnv, planner: FrontierPlanner, view: RobotView, route: Route,
+                  reached: frozenset[tuple[int, int]], bound: float) -> tuple[float, bool, int]:
+        """``(cost, exact, steps simulated)`` of following ``route``, then the classic rule, from
+        the current moment (stopped at ``bound`` steps: then ``(bound, False)``)."""
+        own = fresh_planner(planner)
+        start = own.prepare(view)
+        for cell in reached:
+            own.note_reached(start, cell)
+        follower = UtilityExplorer(env, self.rule, own)
+        follower.follow(route)
+        steps = 0
+        while steps < bound:
+            action = follower.act(None, {})
+            if follower.done:
+                return math.inf, True, steps
+            _, _, terminated, truncated, _ = env.step(action)
+            steps += 1
+            if terminated:
+                return float(steps), True, steps
+            if truncated:
+                return math.inf, True, steps
+        return float(bound), False, steps
+
+
+
+class TeacherExplorer(UtilityExplorer):
+    """The teacher acting on its own answers: an explorer (policy ``teacher`` of the imitation
+    experiment), the reference a learner that imitates it is measured against.
+
+    At each decision (a route ended, or none yet) it heads for the cheapest of its ``k`` starts
+    (:meth:`Teacher.label`); while a route runs, at a share ``mid_route_rate`` of the states
+    (drawn from its own generator, seeded) it also asks what continuing costs and switches to
+    the cheapest start where that is shorter by more than ``margin`` steps. With
+    ``mid_route_rate`` 0 and ``k`` 4 it makes the lookahead planner's choices.
+
+    Args:
+        env: The exploration environment (wrapped or not).
+        teacher: The teacher (default: :class:`Teacher` with ``k`` 4).
+        margin: Steps a switch must save.
+        mid_route_rate: Share of the states along a route at which switching is considered.
+        seed: Seed of the draws that pick those states.
+
+    Attributes:
+        switches: Routes interrupted this episode; ``labels``: answers asked this episode.
+    """
+
+    def __init__(self, env: gym.Env[Any, Any] | ExplorationEnv, teacher: TeacherLike | None = None, *,
+                 margin: float = 2.0, mid_route_rate: float = 0.0, seed: int = 0) -> None:
+        super().__init__(env, CONTINUATION_RULE)
+        if not (isinstance(mid_route_rate, (int, float)) and 0 <= mid_route_rate <= 1):
+            raise ConfigError(f"mid_route_rate must lie in [0, 1], got {mid_route_rate!r}")
+        self.teacher: TeacherLike = teacher if teacher is not None else Teacher(4)
+        self.margin = float(margin)
+        self.mid_route_rate = float(mid_route_rate)
+        self.rng = np.random.default_rng(seed)
+        self.switches = 0
+        self.labels = 0
+
+    def reset(self) -> None:
+        """Forget the route and the counts (called on its own when a new episode starts)."""
+        super().reset()
+        self.switches = 0
+        self.labels = 0
+
+    def act(self, observation: Any, info: dict[str, Any]) -> int:
+        """The next move; see the class docstring."""
+        if self._episode != self.env.episode_index:
+            self.reset()
+        if self.route is not None and self.mid_route_rate > 0 and self.rng.random() < self.mid_route_rate:
+            view = self.planner.prepare(self.env.option_state().view())
+            if not self.route_ended(view):
+                label = self.teacher.label(self.env, self.planner, self.route)
+                self.labels += 1
+                if label.switch(self.margin):
+                    self.route = self._route_to(view, label)
+                    self.switches += 1
+                    self.decisions += 1
+        return super().act(observation, info)
+
+    __call__ = act
+
+    def choose(self, view: RobotView) -> Route | None:
+        """The route to the cheapest start, or None when no target is left."""
+        if not len(self.planner.targets(view)):
+            return None
+        label = self.teacher.label(self.env, self.planner, None)
+        self.labels += 1
+        self.decisions += 1
+        return self._route_to(view, label)
+
+    def _route_to(self, view: RobotView, label: TeacherLabel) -> Route | None:
+        choice = label.choice if label.choice is not None else 0
+        row, col, gain = label.targets[choice]
+        return plan_route(view, (row, col), gain)
