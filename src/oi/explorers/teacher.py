@@ -17,6 +17,16 @@ Simulations are bounded by the best so far plus ``slack`` steps: one that cannot
 steps of slack keep every cost near the best exact, which soft imitation targets and a
 learned option-value critic need.
 
+**Moments already simulated** (``memo``). From a moment where the classic rule chooses a new
+target, the rest of its episode depends on that moment alone (the known map, the trail, the
+pose and the targets already reached; the environment and the rule are deterministic). So every
+such moment a finished simulation passed through is remembered with the steps it still took,
+and a later simulation that reaches the same moment stops there with the remembered rest:
+exact, not a bound. Consecutive answers mostly share their classic continuation (the rest after
+the best start now is what the previous answer simulated after its choice), so the best start
+and the continuation of a running route usually cost a few steps. The table is kept for one
+episode.
+
 The interface is narrow on purpose (another teacher can replace this one): a
 :class:`Teacher` has ``k`` and ``label(env, planner, running) -> TeacherLabel``.
 :class:`TeacherExplorer` is the teacher acting on its own answers, the reference a learner
@@ -29,6 +39,7 @@ teacher, the target options and ``frontier-gain`` together.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import time
 from dataclasses import dataclass, replace
@@ -123,12 +134,16 @@ class Teacher:
         k: Candidates: the ``k`` best targets by :data:`CONTINUATION_RULE`.
         slack: Steps a simulation may run beyond the best so far before it is stopped.
         rule: The ranking and continuation rule (default :data:`CONTINUATION_RULE`).
+        memo: Remember the moments simulated this episode (see the module docstring; the same
+            answers, found faster).
 
     Attributes:
-        labels: Answers given; ``simulated_steps``: environment steps simulated in all.
+        labels: Answers given; ``simulated_steps``: environment steps simulated in all;
+        ``memo_hits``: simulations that ended at a remembered moment.
     """
 
-    def __init__(self, k: int = 4, *, slack: float = 10.0, rule: SelectionRule | None = None) -> None:
+    def __init__(self, k: int = 4, *, slack: float = 10.0, rule: SelectionRule | None = None,
+                 memo: bool = True) -> None:
         if isinstance(k, bool) or not isinstance(k, int) or k < 1:
             raise ConfigError(f"the teacher's k must be an integer >= 1, got {k!r}")
         if not (isinstance(slack, (int, float)) and not isinstance(slack, bool) and slack >= 0
@@ -139,6 +154,10 @@ class Teacher:
         self.rule = rule if rule is not None else CONTINUATION_RULE
         self.labels = 0
         self.simulated_steps = 0
+        self.memo_hits = 0
+        self.use_memo = bool(memo)
+        self.memo: dict[bytes, int] = {}
+        self._memo_episode: tuple[int, int] | None = None
 
     def candidates(self, view: RobotView, planner: FrontierPlanner) -> tuple[tuple[int, int, int], ...]:
         """``(row, col, gain_pixels)`` of the ``k`` best targets of ``view``'s moment, best first
@@ -163,6 +182,10 @@ class Teacher:
         """
         began = time.perf_counter()
         base = exploration_env(env, "the teacher")
+        episode = (id(base.world), base.episode_index)
+        if episode != self._memo_episode:
+            self.memo.clear()
+            self._memo_episode = episode
         view = planner.prepare(base.option_state().view())
         picks = self.candidates(view, planner)
         reached = planner.reached
@@ -199,20 +222,66 @@ class Teacher:
         start = own.prepare(view)
         for cell in reached:
             own.note_reached(start, cell)
-        follower = UtilityExplorer(env, self.rule, own)
+        follower = _Follower(env, self.rule, own, self.memo if self.use_memo else None)
         follower.follow(route)
         steps = 0
         while steps < bound:
+            follower.steps = steps
             action = follower.act(None, {})
+            if follower.remaining is not None:
+                self.memo_hits += 1
+                return self._finished(follower, steps + follower.remaining), True, steps
             if follower.done:
                 return math.inf, True, steps
             _, _, terminated, truncated, _ = env.step(action)
             steps += 1
             if terminated:
-                return float(steps), True, steps
+                return self._finished(follower, steps), True, steps
             if truncated:
                 return math.inf, True, steps
         return float(bound), False, steps
+
+    def _finished(self, follower: _Follower, cost: int) -> float:
+        """Remember the rest of the episode from each moment ``follower`` chose at."""
+        if self.use_memo:
+            for key, at in follower.visits:
+                self.memo[key] = cost - at
+        return float(cost)
+
+
+def moment_key(env: ExplorationEnv, reached: frozenset[tuple[int, int]]) -> bytes:
+    """What the classic rule's rest of the episode depends on at a moment where it chooses: the
+    known map, the trail, the pose and the targets already reached (a digest)."""
+    digest = hashlib.blake2b(digest_size=20)
+    digest.update(np.ascontiguousarray(env.known_map).tobytes())
+    digest.update(np.packbits(env.trail).tobytes())
+    digest.update(np.array([*env.robot_cell, env.heading, *sorted(c for cell in reached for c in cell)],
+                           dtype=np.int64).tobytes())
+    return digest.digest()
+
+
+class _Follower(UtilityExplorer):
+    """The classic rule inside a simulation: it notes the moments it chooses at, and stops at
+    one already remembered (``remaining``: the steps still taken from there)."""
+
+    def __init__(self, env: ExplorationEnv, rule: SelectionRule, planner: FrontierPlanner,
+                 memo: dict[bytes, int] | None) -> None:
+        super().__init__(env, rule, planner)
+        self.memo = memo
+        self.steps = 0
+        self.visits: list[tuple[bytes, int]] = []
+        self.remaining: int | None = None
+
+    def choose(self, view: RobotView) -> Route | None:
+        """The classic choice, unless this moment is remembered (then None, and ``remaining``)."""
+        if self.memo is not None:
+            key = moment_key(self.env, self.planner.reached)
+            known = self.memo.get(key)
+            if known is not None and self.env.elapsed_steps + known <= self.env.max_steps:
+                self.remaining = known
+                return None
+            self.visits.append((key, self.steps))
+        return super().choose(view)
 
 
 

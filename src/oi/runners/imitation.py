@@ -45,7 +45,7 @@ from oi.agents.deep.imitation import (
 from oi.agents.deep.network import build_network
 from oi.envs.exploration.observation import parse_observation
 from oi.errors import CheckpointError, ConfigError
-from oi.explorers.teacher import Teacher
+from oi.explorers.teacher import Teacher, TeacherLike
 from oi.runners.checkpoint import load_checkpoint, save_checkpoint
 from oi.runners.dagger import CollectSettings, collect_episode, episode_seed
 from oi.runners.envs import network_spec
@@ -91,6 +91,9 @@ class ImitationConfig:
             the fine-tuning's reward.
         gamma: Discount of the critic's target (the fine-tuning's γ).
         score_hidden: Hidden units of the scored heads.
+        maps: Where the episodes run: ``"generated"`` (a new training house each episode, the
+            default), a folder of map files (one drawn each episode), or one map (a built-in
+            name, ``house-SEED`` or a file; small tests).
         seed: The master seed.
     """
 
@@ -109,6 +112,7 @@ class ImitationConfig:
     reward: str = "eq8"
     gamma: float = 0.99
     score_hidden: int = 64
+    maps: str = "generated"
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -136,10 +140,14 @@ class ImitationConfig:
     def run_config(self, **fields: Any) -> RunConfig:
         """The run the learner is trained, fine-tuned and deployed in: a new generated house
         every episode, the ``targets-K`` options, this observation."""
+        env_kwargs: dict[str, Any] = {"observation": self.observation, **REWARDS[self.reward]}
+        if self.maps == "generated" or Path(self.maps).is_dir():
+            env_kwargs["maps"] = self.maps
+        else:
+            env_kwargs["map_name"] = self.maps
         settings: dict[str, Any] = {
-            "env_kwargs": {"maps": "generated", "observation": self.observation, **REWARDS[self.reward]},
-            "options": f"targets-{self.k}", "max_episode_steps": 0, "mode": "sync", "seed": self.seed,
-            "threads": 1}
+            "env_kwargs": env_kwargs, "options": f"targets-{self.k}", "max_episode_steps": 0, "mode": "sync",
+            "seed": self.seed, "threads": 1}
         settings.update(fields)
         return RunConfig(**settings)
 
@@ -276,8 +284,12 @@ def _check_settings(folder: Path, config: ImitationConfig) -> dict[str, Any]:
 
 
 def train_imitation(config: ImitationConfig, out: str | Path, *, show_progress: bool = True,
-                    log: Callable[[str], None] | None = None) -> dict[str, Any]:
+                    log: Callable[[str], None] | None = None, teacher: TeacherLike | None = None
+                    ) -> dict[str, Any]:
     """Run (or finish) the imitation of the teacher into the run folder ``out``.
+
+    ``teacher``: another teacher than :class:`oi.explorers.teacher.Teacher` with the config's
+    ``k`` and ``slack`` (its ``k`` must be the config's).
 
     Returns:
         ``imitation.json``'s content: the settings and one record per iteration (labelled
@@ -295,7 +307,10 @@ def train_imitation(config: ImitationConfig, out: str | Path, *, show_progress: 
     agent = config.agent_config()
     document = {**config_document(agent, run), "imitation": config.to_dict()}
     write_json(folder / "config.json", document)
-    teacher = Teacher(config.k, slack=config.slack)
+    if teacher is None:
+        teacher = Teacher(config.k, slack=config.slack)
+    elif teacher.k != config.k:
+        raise ConfigError(f"the teacher labels {teacher.k} targets; this run's options are targets-{config.k}")
     model = _new_model(config, run)
     say = log if log is not None else (lambda line: None)
     iterations: list[dict[str, Any]] = list(record["iterations"])

@@ -1,0 +1,128 @@
+"""Imitation losses: the targets against hand-worked numbers, the parts reach the right heads,
+and behaviour cloning on a small synthetic data set reaches the teacher's choices."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from oi.agents.deep.imitation import (
+    ImitationBatch,
+    ImitationLoss,
+    choice_regret,
+    imitation_loss,
+    policy_targets,
+    switch_labels,
+)
+from oi.agents.deep.network import OptionInterruptionNet
+from oi.errors import ConfigError
+
+INF = math.inf
+
+
+def test_hard_and_soft_targets_by_hand() -> None:
+    costs = torch.tensor([[12.0, 10.0, 10.0, INF], [5.0, 7.0, INF, INF], [INF, INF, INF, INF]])
+    available = torch.tensor([[True, True, True, True], [True, False, True, True], [True, True, True, True]])
+    hard = policy_targets(costs, available, ImitationLoss(target="hard"))
+    assert hard.tolist() == [[0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0]]
+    soft = policy_targets(costs, available, ImitationLoss(target="soft", temperature=2.0))
+    e = math.exp(-1.0)  # 12 is 2 steps above the best at temperature 2
+    assert soft[0].tolist() == pytest.approx([e / (e + 2), 1 / (e + 2), 1 / (e + 2), 0.0])
+    assert soft[1].tolist() == pytest.approx([1.0, 0.0, 0.0, 0.0])  # 7 is not available there
+    assert soft[2].sum() == 0
+
+
+def test_switch_labels_by_hand() -> None:
+    costs = torch.tensor([[10.0, 12.0], [10.0, 12.0], [10.0, 12.0], [INF, INF]])
+    available = torch.ones(4, 2, dtype=torch.bool)
+    cont = torch.tensor([13.0, 11.0, math.nan, 30.0])
+    y, labelled = switch_labels(costs, available, cont, margin=2.0)
+    assert labelled.tolist() == [True, True, False, False]
+    assert y.tolist() == [1.0, 0.0, 0.0, 0.0]
+
+
+def test_regret_of_greedy_choices() -> None:
+    logits = torch.tensor([[0.0, 3.0, 1.0], [5.0, 0.0, 0.0]])
+    available = torch.tensor([[True, True, True], [False, True, True]])
+    costs = torch.tensor([[10.0, 14.0, INF], [INF, 8.0, 6.0]])
+    agree, regret, labelled = choice_regret(logits, available, costs)
+    assert agree.tolist() == [False, False]
+    assert regret.tolist() == [4.0, 2.0]
+    assert labelled.tolist() == [True, True]
+
+
+@pytest.mark.parametrize("kwargs", [{"target": "argmax"}, {"temperature": 0.0}, {"switch_margin": -1.0},
+                                    {"value_coef": math.nan}])
+def test_bad_loss_settings_are_refused(kwargs: dict) -> None:
+    with pytest.raises(ConfigError):
+        ImitationLoss(**kwargs)
+
+
+def _synthetic(n: int, generator: torch.Generator) -> ImitationBatch:
+    """States where the teacher's best option is the one whose first feature is largest (the
+    options' order is random), and it says to interrupt where the running option's second
+    feature is above 0.5."""
+    options, d = 5, 3
+    features = torch.rand(n, options, d, generator=generator)
+    score = features[:, :, 0]
+    costs = 20.0 - 10.0 * score
+    running = torch.randint(-1, options, (n,), generator=generator)
+    rows = torch.arange(n)
+    interrupt = features[rows, running.clamp(min=0), 1] > 0.5
+    best = costs.min(dim=1).values
+    cont = torch.where(interrupt, best + 5.0, best)
+    cont = torch.where(running >= 0, cont, torch.full_like(cont, math.nan))
+    return ImitationBatch(
+        observation=torch.zeros(n, 1, 36, 36, dtype=torch.uint8),
+        features=features,
+        available=torch.ones(n, options, dtype=torch.bool),
+        running=running,
+        costs=costs,
+        continue_cost=cont,
+        value_target=torch.zeros(n),
+    )
+
+
+def test_behaviour_cloning_reaches_the_teachers_choices_and_interruptions() -> None:
+    torch.manual_seed(0)
+    generator = torch.Generator().manual_seed(1)
+    model = OptionInterruptionNet(5, (1, 36, 36), heads="scored", n_features=3, hidden=32)
+    train, held_out = _synthetic(512, generator), _synthetic(256, generator)
+    loss = ImitationLoss(target="hard", switch_margin=2.0)
+    optimizer = torch.optim.Adam(model.parameters(), lr=5e-3)
+    for _ in range(200):
+        index = torch.randint(0, 512, (32,), generator=generator)
+        batch = ImitationBatch(*(None if x is None else x[index] for x in train))
+        total, parts = imitation_loss(model, batch, loss)
+        optimizer.zero_grad()
+        total.backward()
+        optimizer.step()
+    with torch.no_grad():
+        out = model(held_out.observation, held_out.features)
+    agree, regret, _ = choice_regret(out.logits, held_out.available, held_out.costs)
+    assert agree.float().mean() > 0.9
+    assert regret.mean() < 0.3  # of up to 10 steps
+    y, labelled = switch_labels(held_out.costs, held_out.available, held_out.continue_cost, 2.0)
+    beta = out.termination_prob.gather(1, held_out.running.clamp(min=0).unsqueeze(1)).squeeze(1)
+    assert ((beta > 0.5) == (y > 0.5))[labelled].float().mean() > 0.85  # chance: 0.5
+    assert set(parts) == {"imitation/policy_loss", "imitation/termination_loss", "imitation/value_loss",
+                          "imitation/total_loss"}
+
+
+def test_policy_part_reaches_theta_and_termination_part_reaches_vartheta() -> None:
+    torch.manual_seed(0)
+    model = OptionInterruptionNet(5, (1, 36, 36), heads="scored", n_features=3, hidden=8)
+    batch = _synthetic(16, torch.Generator().manual_seed(2))
+    policy_only, _ = imitation_loss(model, batch, ImitationLoss(termination_coef=0.0))
+    both, parts = imitation_loss(model, batch, ImitationLoss(termination_coef=1.0))
+    assert parts["imitation/termination_loss"] > 0
+    theta = list(model.meta_policy_scorer.parameters())
+    vartheta = list(model.termination_scorer.parameters())
+    g_policy = torch.autograd.grad(policy_only, theta + vartheta, allow_unused=True, retain_graph=True)
+    g_termination = torch.autograd.grad(both - policy_only, theta + vartheta, allow_unused=True)
+    assert any(g is not None and g.abs().sum() > 0 for g in g_policy[: len(theta)])
+    assert all(g is None or g.abs().sum() == 0 for g in g_policy[len(theta):])
+    assert all(g is None or g.abs().sum() == 0 for g in g_termination[: len(theta)])
+    assert any(g is not None and g.abs().sum() > 0 for g in g_termination[len(theta):])
