@@ -91,6 +91,8 @@ class ImitationConfig:
             the fine-tuning's reward.
         gamma: Discount of the critic's target (the fine-tuning's γ).
         score_hidden: Hidden units of the scored heads.
+        max_steps: Step cap of the labelled episodes (a lost learner's episode would otherwise
+            run to the environment's cap, labelled at every decision); not the deployed cap.
         maps: Where the episodes run: ``"generated"`` (a new training house each episode, the
             default), a folder of map files (one drawn each episode), or one map (a built-in
             name, ``house-SEED`` or a file; small tests).
@@ -112,6 +114,7 @@ class ImitationConfig:
     reward: str = "eq8"
     gamma: float = 0.99
     score_hidden: int = 64
+    max_steps: int = 600
     maps: str = "generated"
     seed: int = 0
 
@@ -119,7 +122,7 @@ class ImitationConfig:
         if isinstance(self.loss, dict):
             object.__setattr__(self, "loss", ImitationLoss(**self.loss))
         for name, low in (("k", 1), ("houses", 1), ("dagger_iterations", 0), ("epochs", 1),
-                          ("batch_size", 1), ("score_hidden", 1), ("seed", 0)):
+                          ("batch_size", 1), ("score_hidden", 1), ("max_steps", 1), ("seed", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
@@ -306,11 +309,13 @@ def train_imitation(config: ImitationConfig, out: str | Path, *, show_progress: 
     run = config.run_config()
     agent = config.agent_config()
     document = {**config_document(agent, run), "imitation": config.to_dict()}
+    capped = dataclasses.replace(run, env_kwargs={**run.env_kwargs, "max_steps": config.max_steps})
     write_json(folder / "config.json", document)
     if teacher is None:
         teacher = Teacher(config.k, slack=config.slack)
     elif teacher.k != config.k:
-        raise ConfigError(f"the teacher labels {teacher.k} targets; this run's options are targets-{config.k}")
+        raise ConfigError(f"the teacher labels {teacher.k} targets; this run's options are "
+                          f"targets-{config.k}")
     model = _new_model(config, run)
     say = log if log is not None else (lambda line: None)
     iterations: list[dict[str, Any]] = list(record["iterations"])
@@ -329,7 +334,7 @@ def train_imitation(config: ImitationConfig, out: str | Path, *, show_progress: 
             path = shard_path(data, j)
             if not path.is_file():
                 seed = episode_seed(config.seed, iteration, j)
-                rows, episode = collect_episode(run, teacher, seed, settings,
+                rows, episode = collect_episode(capped, teacher, seed, settings,
                                                 model=model if learner else None,
                                                 agent=agent if learner else None)
                 write_shard(path, rows, episode)
