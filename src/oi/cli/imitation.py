@@ -16,6 +16,8 @@ from oi.cli.common import check_output_dir, non_negative_int, positive_int
 _IMITATION_FLAGS: dict[str, tuple[str, Any, str]] = {
     "--houses": ("houses", positive_int,
                  "labelled episodes, each on a new generated house, per iteration (16)"),
+    "--teacher-houses": ("teacher_houses", non_negative_int,
+                         "labelled episodes of the teacher's own (iteration 0; 0: --houses) (0)"),
     "--dagger-iterations": ("dagger_iterations", non_negative_int,
                             "iterations on the learner's own states after the teacher's (2)"),
     "--k": ("k", positive_int, "target options targets-K and the teacher's candidates (4)"),
@@ -29,6 +31,7 @@ _IMITATION_FLAGS: dict[str, tuple[str, Any, str]] = {
     "--epochs": ("epochs", positive_int, "passes over the data per iteration (30)"),
     "--batch-size": ("batch_size", positive_int, "states per update (64)"),
     "--lr": ("learning_rate", float, "Adam step size of the imitation (0.001)"),
+    "--weight-decay": ("weight_decay", float, "Adam's L2 penalty of the imitation (0)"),
     "--reward": ("reward", str, "eq8 (the paper's) or steps (minus the steps to 95% coverage) (eq8)"),
     "--gamma": ("gamma", float, "discount of the critic's target and the fine-tuning (0.99)"),
     "--seed": ("seed", non_negative_int, "master seed (0)"),
@@ -36,8 +39,10 @@ _IMITATION_FLAGS: dict[str, tuple[str, Any, str]] = {
 #: Flags of the imitation loss: flag -> (ImitationLoss field, type, help with its default).
 _LOSS_FLAGS: dict[str, tuple[str, Any, str]] = {
     "--target": ("target", str,
-                 "hard: the teacher's choice; soft: softmax(-(cost - min) / temperature) (soft)"),
+                 "hard: the teacher's choice; soft: softmax(-(cost - min) / temperature) (hard)"),
     "--temperature": ("temperature", float, "of the soft target, steps (2)"),
+    "--tie-margin": ("tie_margin", float,
+                     "steps a start must save over a better-ranked one to be taught (2)"),
     "--switch-margin": ("switch_margin", float, "steps a start must save over continuing to interrupt (2)"),
     "--termination-coef": ("termination_coef", float, "weight of the interruption loss (1)"),
     "--value-coef": ("value_coef", float, "weight of the critic's loss (0)"),

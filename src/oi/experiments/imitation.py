@@ -59,7 +59,10 @@ class ImitationExperiment:
         imitation: The imitation run (:class:`oi.runners.imitation.ImitationConfig`).
         fine_tune_frames: Frames of each Eq. 6/7 fine-tuning run (0: no fine-tuning).
         fine_tune_workers: Environments of the A2C fine-tuning.
-        fine_tune_fields: Settings of the fine-tuning agent (its learning rate, entropy weight).
+        fine_tune_fields: Settings of the fine-tuning agent (its learning rate, entropy weight;
+            ``gamma`` for another discount than the imitation's).
+        fine_tune_reward: The fine-tuning's reward (a key of
+            :data:`oi.runners.imitation.REWARDS`; empty: the imitation run's, Eq. 8 by default).
         pure_frames: Frames of Eq. 6/7 alone over the same options (0: not run).
         eval_maps: Evaluation houses (or the first files of ``maps_dir``).
         eval_starts: Starts per map (reset seeds ``0 .. eval_starts - 1``).
@@ -76,6 +79,7 @@ class ImitationExperiment:
     fine_tune_workers: int = 16
     fine_tune_fields: dict[str, Any] = field(default_factory=lambda: {"learning_rate": 5e-5,
                                                                         "entropy_coef": 0.01})
+    fine_tune_reward: str = ""
     pure_frames: int = 0
     eval_maps: int = 20
     eval_starts: int = 5
@@ -93,6 +97,11 @@ class ImitationExperiment:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
+        from oi.runners.imitation import REWARDS
+
+        if self.fine_tune_reward and self.fine_tune_reward not in REWARDS:
+            raise ConfigError(f"fine_tune_reward must be one of {sorted(REWARDS)} (or empty), got "
+                              f"{self.fine_tune_reward!r}")
         if not isinstance(self.fine_tune_fields, dict):
             raise ConfigError(f"fine_tune_fields must be a dict of agent settings, got "
                               f"{self.fine_tune_fields!r}")
@@ -105,7 +114,8 @@ class ImitationExperiment:
 #: Named sizes: ``small`` runs in minutes (a smoke test of every stage), ``default`` is the
 #: measurement.
 SIZES: dict[str, ImitationExperiment] = {
-    "small": ImitationExperiment(ImitationConfig(houses=2, dagger_iterations=1, epochs=2),
+    "small": ImitationExperiment(ImitationConfig(houses=1, teacher_houses=1, dagger_iterations=1, epochs=2,
+                                                 max_steps=300),
                                  fine_tune_frames=800, fine_tune_workers=4, eval_maps=2, eval_starts=1,
                                  teacher_maps=1, sampled=False),
     "default": ImitationExperiment(ImitationConfig(), fine_tune_frames=200_000),
@@ -133,8 +143,11 @@ def fine_tune(imitation_dir: str | Path, experiment: ImitationExperiment, out: s
     from oi.runners.train import resume, train
 
     config = experiment.imitation
+    if experiment.fine_tune_reward:
+        config = dataclasses.replace(config, reward=experiment.fine_tune_reward)
     frames = experiment.fine_tune_frames if frames is None else frames
     name = ("eq67" if from_scratch else "fine-tune") + ("" if interruption else "-no-interruption")
+    name += f"-{config.reward}-gamma-{experiment.fine_tune_fields.get('gamma', config.gamma)}"
     marker = Path(out) / f"{name}.json"
     if marker.is_file():
         folder = Path(json.loads(marker.read_text())["folder"])
@@ -283,6 +296,12 @@ def format_stage_table(summary: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _reward_note(experiment: ImitationExperiment) -> str:
+    reward = experiment.fine_tune_reward or experiment.imitation.reward
+    gamma = experiment.fine_tune_fields.get("gamma", experiment.imitation.gamma)
+    return f" ({'Eq. 8' if reward == 'eq8' else reward} reward, γ {gamma})"
+
+
 def reproduce_imitation(experiment: ImitationExperiment, out: str | Path, *, show_progress: bool = True,
                         log: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Train every stage, evaluate them with the classic explorer and the teacher, write
@@ -311,11 +330,13 @@ def reproduce_imitation(experiment: ImitationExperiment, out: str | Path, *, sho
             folder = fine_tune(imitation_dir, experiment, runs, interruption=interruption,
                                show_progress=show_progress)
             label = "imitation + Eq. 6/7" + ("" if interruption else ", no interruption")
+            label += _reward_note(experiment)
             stages.append((label, folder / "checkpoint.pt", {}))
     if experiment.pure_frames:
         folder = fine_tune(imitation_dir, experiment, runs, frames=experiment.pure_frames, from_scratch=True,
                            show_progress=show_progress)
-        stages.append(("Eq. 6/7 alone (no imitation)", folder / "checkpoint.pt", {}))
+        label = "Eq. 6/7 alone (no imitation)" + _reward_note(experiment)
+        stages.append((label, folder / "checkpoint.pt", {}))
     torch.set_num_threads(1)
     maps = maps_of(ExplorerSettings(eval_maps=experiment.eval_maps, maps_dir=experiment.maps_dir))
     teacher_maps = maps[: experiment.teacher_maps]

@@ -75,7 +75,8 @@ class ImitationConfig:
     Attributes:
         k: Target options (``targets-K``) and the teacher's candidates.
         observation: What the network sees (the exploration environment's ``observation``).
-        houses: Labelled episodes (each on a new generated training house) per iteration.
+        houses: Labelled episodes (each on a new generated training house) per DAgger iteration.
+        teacher_houses: Labelled episodes of the teacher's own (iteration 0; 0: ``houses``).
         dagger_iterations: Iterations after the teacher's own (0: behaviour cloning only).
         mid_route_rate: Share of the states along routes that are labelled.
         slack: The teacher's simulation slack, steps (:class:`oi.explorers.teacher.Teacher`).
@@ -86,6 +87,7 @@ class ImitationConfig:
         epochs: Passes over the aggregated data per iteration.
         batch_size: States per update.
         learning_rate: Adam's step size.
+        weight_decay: Adam's L2 penalty on the weights (the data sets are small).
         loss: How the teacher's answers become targets.
         reward: The reward of the episodes (a key of :data:`REWARDS`): the critic's target and
             the fine-tuning's reward.
@@ -102,6 +104,7 @@ class ImitationConfig:
     k: int = 4
     observation: str = "paper+global+trail"
     houses: int = 16
+    teacher_houses: int = 0
     dagger_iterations: int = 2
     mid_route_rate: float = 0.25
     slack: float = 10.0
@@ -110,6 +113,7 @@ class ImitationConfig:
     epochs: int = 30
     batch_size: int = 64
     learning_rate: float = 1e-3
+    weight_decay: float = 0.0
     loss: ImitationLoss = field(default_factory=ImitationLoss)
     reward: str = "eq8"
     gamma: float = 0.99
@@ -121,8 +125,9 @@ class ImitationConfig:
     def __post_init__(self) -> None:
         if isinstance(self.loss, dict):
             object.__setattr__(self, "loss", ImitationLoss(**self.loss))
-        for name, low in (("k", 1), ("houses", 1), ("dagger_iterations", 0), ("epochs", 1),
-                          ("batch_size", 1), ("score_hidden", 1), ("max_steps", 1), ("seed", 0)):
+        for name, low in (("k", 1), ("houses", 1), ("teacher_houses", 0), ("dagger_iterations", 0),
+                          ("epochs", 1), ("batch_size", 1), ("score_hidden", 1), ("max_steps", 1),
+                          ("seed", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
@@ -135,6 +140,9 @@ class ImitationConfig:
         if not (isinstance(self.learning_rate, (int, float)) and self.learning_rate > 0
                 and math.isfinite(self.learning_rate)):
             raise ConfigError(f"learning_rate must be a finite number > 0, got {self.learning_rate!r}")
+        if not (isinstance(self.weight_decay, (int, float)) and self.weight_decay >= 0
+                and math.isfinite(self.weight_decay)):
+            raise ConfigError(f"weight_decay must be a finite number >= 0, got {self.weight_decay!r}")
         if self.reward not in REWARDS:
             raise ConfigError(f"reward must be one of {sorted(REWARDS)}, got {self.reward!r}")
         Teacher(self.k, slack=self.slack)  # checks the slack
@@ -189,10 +197,11 @@ def batch_of(rows: dict[str, np.ndarray], index: np.ndarray, device: torch.devic
 
 def fit(model: torch.nn.Module, rows: dict[str, np.ndarray], loss: ImitationLoss, *, epochs: int,
         batch_size: int, learning_rate: float, seed: int, channels: tuple[int, ...] | None = None,
+        weight_decay: float = 0.0,
         on_epoch: Callable[[int, dict[str, float]], None] | None = None) -> dict[str, float]:
     """Train ``model`` to imitate the labelled states ``rows`` (Adam, shuffled minibatches
     drawn from ``seed``); returns the last epoch's mean losses."""
-    optimizer = torch.optim.Adam(model.parameters(), lr=learning_rate)
+    optimizer = torch.optim.Adam(model.parameters(), lr=learning_rate, weight_decay=weight_decay)
     generator = torch.Generator().manual_seed(seed)
     n = len(rows["kind"])
     model.train()
@@ -218,13 +227,17 @@ def fit(model: torch.nn.Module, rows: dict[str, np.ndarray], loss: ImitationLoss
 
 def imitation_figures(model: torch.nn.Module, rows: dict[str, np.ndarray], loss: ImitationLoss, *,
                       channels: tuple[int, ...] | None = None, batch_size: int = 256) -> dict[str, float]:
-    """How well ``model`` imitates the labelled states ``rows``, greedily: the share of states
-    where its most probable option is the teacher's choice, the mean steps its choice loses
-    against the teacher's (regret; a lower bound where its choice's cost is one), and the
-    accuracy of its interruptions (``β > 0.5`` against the teacher's label) at states where an
-    option runs."""
+    """How well ``model`` imitates the labelled states ``rows``, greedily, at its decisions
+    (states where no option runs): the share where its most probable option is the teacher's
+    choice, the mean steps its choice loses against the teacher's (regret; a lower bound where
+    its choice's cost is one) beside the regret of always taking the first option (for
+    ``targets-K``: the classic rule), the share of decisions where it departs from the first
+    option; and the accuracy of its interruptions (``β > 0.5`` against the teacher's label) at
+    states where an option runs."""
     agree: list[np.ndarray] = []
     regret: list[np.ndarray] = []
+    first: list[np.ndarray] = []
+    departs: list[np.ndarray] = []
     beta_right: list[np.ndarray] = []
     switch_share: list[np.ndarray] = []
     n = len(rows["kind"])
@@ -234,14 +247,21 @@ def imitation_figures(model: torch.nn.Module, rows: dict[str, np.ndarray], loss:
             batch = batch_of(rows, index, channels=channels)
             out = model(batch.observation, batch.features)
             a, r, labelled = choice_regret(out.logits, batch.available, batch.costs)
-            agree.append(a[labelled].numpy())
-            regret.append(r[labelled].numpy())
+            deciding = labelled & (batch.running < 0)
+            agree.append(a[deciding].numpy())
+            regret.append(r[deciding].numpy())
+            _, r0, _ = choice_regret(torch.where(torch.arange(batch.costs.shape[1]) == 0, 1.0, 0.0).expand_as(
+                out.logits), batch.available, batch.costs)
+            first.append(r0[deciding].numpy())
+            choice = torch.where(batch.available, out.logits, torch.full_like(out.logits, -1e9)).argmax(-1)
+            departs.append((choice != 0)[deciding].numpy())
             y, has = switch_labels(batch.costs, batch.available, batch.continue_cost, loss.switch_margin)
             if out.termination_prob is not None and has.any():
                 beta = out.termination_prob.gather(1, batch.running.clamp(min=0).unsqueeze(1)).squeeze(1)
                 beta_right.append(((beta > 0.5) == (y > 0.5))[has].numpy())
                 switch_share.append(y[has].numpy())
     agree_a, regret_a = np.concatenate(agree), np.concatenate(regret)
+    first_a = np.concatenate(first)
     finite = np.isfinite(regret_a)
     beta_a = np.concatenate(beta_right) if beta_right else np.zeros(0, bool)
     y_a = np.concatenate(switch_share) if switch_share else np.zeros(0)
@@ -249,6 +269,9 @@ def imitation_figures(model: torch.nn.Module, rows: dict[str, np.ndarray], loss:
         "states": int(agree_a.size),
         "agreement": float(agree_a.mean()) if agree_a.size else math.nan,
         "regret_steps": float(regret_a[finite].mean()) if finite.any() else math.nan,
+        "first_option_regret_steps": (float(first_a[np.isfinite(first_a)].mean())
+                                      if np.isfinite(first_a).any() else math.nan),
+        "departures": float(np.concatenate(departs).mean()) if agree_a.size else math.nan,
         "unlabelled_choices": float(1 - finite.mean()) if finite.size else math.nan,
         "termination_states": int(beta_a.size),
         "termination_accuracy": float(beta_a.mean()) if beta_a.size else math.nan,
@@ -327,10 +350,11 @@ def train_imitation(config: ImitationConfig, out: str | Path, *, show_progress: 
             mid_route_rate=config.mid_route_rate, switch_margin=config.loss.switch_margin,
             teacher_share=config.teacher_share if learner else 1.0, greedy=config.greedy_rollouts,
             gamma=config.gamma)
-        bar = tqdm(total=config.houses, desc=f"iteration {iteration}: labelling", unit="house",
+        houses = config.teacher_houses if not learner and config.teacher_houses else config.houses
+        bar = tqdm(total=houses, desc=f"iteration {iteration}: labelling", unit="house",
                    disable=not show_progress)
         began = time.perf_counter()
-        for j in range(config.houses):
+        for j in range(houses):
             path = shard_path(data, j)
             if not path.is_file():
                 seed = episode_seed(config.seed, iteration, j)
@@ -362,7 +386,8 @@ def train_imitation(config: ImitationConfig, out: str | Path, *, show_progress: 
 
             began_fit = time.perf_counter()
             means = fit(model, rows, config.loss, epochs=config.epochs, batch_size=config.batch_size,
-                        learning_rate=config.learning_rate, seed=config.seed * 1000 + iteration,
+                        learning_rate=config.learning_rate, weight_decay=config.weight_decay,
+                        seed=config.seed * 1000 + iteration,
                         on_epoch=on_epoch)
             bar.close()
             fitted = imitation_figures(model, rows, config.loss)
@@ -410,9 +435,10 @@ def _describe(r: dict[str, Any]) -> str:
     line = (f"iteration {r['iteration']} ({r['acting']} acting): {r['episodes']} houses, success "
             f"{r['success_rate']:.0%}, {r['mean_steps']:.0f} steps ({vs} against the classic), {r['labels']} "
             f"labels at {r['seconds_per_label']:.2f} s; {r['dataset_states']} states in all; fit: agreement "
-            f"{r['fit']['agreement']:.2f}, regret {r['fit']['regret_steps']:.2f} steps")
+            f"{r['fit']['agreement']:.2f}, regret {r['fit']['regret_steps']:.2f} steps per decision "
+            f"(the first option's {r['fit']['first_option_regret_steps']:.2f})")
     if r["visited_before_training"]:
         v = r["visited_before_training"]
         line += (f"; on its own states before training: agreement {v['agreement']:.2f}, "
-                 f"regret {v['regret_steps']:.2f}")
+                 f"regret {v['regret_steps']:.2f} (the first option's {v['first_option_regret_steps']:.2f})")
     return line

@@ -25,13 +25,27 @@ INF = math.inf
 def test_hard_and_soft_targets_by_hand() -> None:
     costs = torch.tensor([[12.0, 10.0, 10.0, INF], [5.0, 7.0, INF, INF], [INF, INF, INF, INF]])
     available = torch.tensor([[True, True, True, True], [True, False, True, True], [True, True, True, True]])
-    hard = policy_targets(costs, available, ImitationLoss(target="hard"))
+    hard = policy_targets(costs, available, ImitationLoss(target="hard", tie_margin=0.0))
     assert hard.tolist() == [[0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0]]
-    soft = policy_targets(costs, available, ImitationLoss(target="soft", temperature=2.0))
+    soft = policy_targets(costs, available, ImitationLoss(target="soft", temperature=2.0, tie_margin=0.0))
     e = math.exp(-1.0)  # 12 is 2 steps above the best at temperature 2
     assert soft[0].tolist() == pytest.approx([e / (e + 2), 1 / (e + 2), 1 / (e + 2), 0.0])
     assert soft[1].tolist() == pytest.approx([1.0, 0.0, 0.0, 0.0])  # 7 is not available there
     assert soft[2].sum() == 0
+
+
+def test_tie_margin_and_the_running_option_by_hand() -> None:
+    costs = torch.tensor([[12.0, 10.0, 10.0, INF], [13.0, 10.0, 9.0, INF]])
+    available = torch.ones(2, 4, dtype=torch.bool)
+    hard = policy_targets(costs, available, ImitationLoss(target="hard", tie_margin=2.0))
+    assert hard.tolist() == [[1, 0, 0, 0], [0, 1, 0, 0]]  # 12 is within 2 of 10; 10 within 2 of 9
+    soft = policy_targets(costs, available, ImitationLoss(target="soft", temperature=1.0, tie_margin=2.0))
+    # c' = [13 + 2, 10, 9 + 2]: the kept option is the second
+    z = [math.exp(-5.0), 1.0, math.exp(-1.0)]
+    assert soft[1, :3].tolist() == pytest.approx([v / sum(z) for v in z])
+    running = torch.tensor([1, -1])
+    hard = policy_targets(costs, available, ImitationLoss(target="hard", tie_margin=0.0), running)
+    assert hard.tolist() == [[0, 0, 1, 0], [0, 0, 1, 0]]  # the running option's own start is left out
 
 
 def test_switch_labels_by_hand() -> None:
@@ -90,7 +104,7 @@ def test_behaviour_cloning_reaches_the_teachers_choices_and_interruptions() -> N
     generator = torch.Generator().manual_seed(1)
     model = OptionInterruptionNet(5, (1, 36, 36), heads="scored", n_features=3, hidden=32)
     train, held_out = _synthetic(512, generator), _synthetic(256, generator)
-    loss = ImitationLoss(target="hard", switch_margin=2.0)
+    loss = ImitationLoss(target="hard", switch_margin=2.0, tie_margin=0.0)
     optimizer = torch.optim.Adam(model.parameters(), lr=5e-3)
     for _ in range(200):
         index = torch.randint(0, 512, (32,), generator=generator)

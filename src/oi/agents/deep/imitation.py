@@ -6,9 +6,15 @@ start) and, where an option ``ω_run`` runs, what continuing it costs (``c_cont(
 Option-Interruption network is taught both of its learned parts from these answers:
 
 * the meta-policy ``π_Ω(·|s)`` (the logits Eq. 6 later moves) by cross-entropy, over the
-  available options, to the teacher's choice ``argmin_ω c_ω(s)`` (``target="hard"``) or to
-  ``softmax_ω(−(c_ω(s) − min c(s)) / τ)`` (``target="soft"``: nearly as good starts keep some
-  probability, ``τ`` in steps);
+  available options, to the teacher's choice ``argmin_ω c'_ω(s)`` (``target="hard"``) or to
+  ``softmax_ω(−(c'_ω(s) − min c'(s)) / τ)`` (``target="soft"``: nearly as good starts keep some
+  probability, ``τ`` in steps). ``c' = c`` but for a tie margin ``m`` (``tie_margin``): the
+  lowest-index option within ``m`` steps of the best, ``ω*``, keeps its cost and every other
+  is charged ``m`` more, so a start that saves less than ``m`` steps over a better-ranked one
+  is not taught (for ranked options such as ``targets-K``, index 0 is the classic rule's
+  choice: the learner departs from it only where the teacher found it worth ``m`` steps).
+  Where an option runs, its own start is left out of the target: its features describe the
+  route it follows, not the fresh start the teacher costed;
 * the termination ``β_ω_run(s)`` (the function Eq. 7 later moves) by binary cross-entropy, at
   states where an option runs, to the teacher's interruption label ``y(s) = 1`` iff
   ``min_ω c_ω(s) < c_cont(s) − margin``;
@@ -53,13 +59,15 @@ class ImitationLoss:
         target: ``"hard"`` (the teacher's choice) or ``"soft"`` (a Boltzmann target over its
             costs with temperature ``temperature``).
         temperature: ``τ`` of the soft target, in steps.
+        tie_margin: ``m`` (see the module docstring), steps; 0: the costs as they are.
         switch_margin: Steps a start must save over continuing for the interruption label.
         termination_coef: Weight of the termination loss.
         value_coef: Weight of the critic's loss (0: the critic is not taught).
     """
 
-    target: ImitationTarget = "soft"
+    target: ImitationTarget = "hard"
     temperature: float = 2.0
+    tie_margin: float = 2.0
     switch_margin: float = 2.0
     termination_coef: float = 1.0
     value_coef: float = 0.0
@@ -72,7 +80,7 @@ class ImitationLoss:
             if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0
                     and math.isfinite(value)):
                 raise ConfigError(f"{name} must be a finite number > 0, got {value!r}")
-        for name in ("switch_margin", "termination_coef", "value_coef"):
+        for name in ("tie_margin", "switch_margin", "termination_coef", "value_coef"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0
                     and math.isfinite(value)):
@@ -101,14 +109,32 @@ class ImitationBatch(NamedTuple):
     value_target: torch.Tensor
 
 
-def policy_targets(costs: torch.Tensor, available: torch.Tensor, loss: ImitationLoss) -> torch.Tensor:
+def tie_broken(costs: torch.Tensor, labelled: torch.Tensor, margin: float) -> torch.Tensor:
+    """``c'``: every labelled start but the lowest-index one within ``margin`` of the best is
+    charged ``margin`` more (the module docstring; unlabelled entries as they were)."""
+    if not margin:
+        return costs
+    filled = torch.where(labelled, costs, torch.full_like(costs, math.inf))
+    best = filled.min(dim=-1, keepdim=True).values
+    within = labelled & (filled <= best + margin)
+    first = within.to(torch.int8).argmax(dim=-1, keepdim=True)
+    keep = torch.arange(costs.shape[-1], device=costs.device) == first
+    return torch.where(labelled & ~keep, costs + margin, costs)
+
+
+def policy_targets(costs: torch.Tensor, available: torch.Tensor, loss: ImitationLoss,
+                   running: torch.Tensor | None = None) -> torch.Tensor:
     """``float[N, n]``: the target distribution over options at each state (rows without a
     labelled start are zeros).
 
-    Hard: one-hot at ``argmin c`` (ties: the lowest index, the better-ranked target). Soft:
-    ``softmax(−(c − min c) / τ)`` over the labelled, available starts.
+    Hard: one-hot at ``argmin c'`` (ties: the lowest index, the better-ranked target). Soft:
+    ``softmax(−(c' − min c') / τ)`` over the labelled, available starts. ``running``
+    (``int64[N]``, −1: none): the option running at each state, left out of its target.
     """
     labelled = available & torch.isfinite(costs)
+    if running is not None:
+        labelled = labelled & (torch.arange(costs.shape[-1], device=costs.device) != running.unsqueeze(-1))
+    costs = tie_broken(costs, labelled, loss.tie_margin)
     filled = torch.where(labelled, costs, torch.full_like(costs, math.inf))
     best, index = filled.min(dim=-1)
     has = torch.isfinite(best)
@@ -144,7 +170,7 @@ def imitation_loss(model: nn.Module, batch: ImitationBatch, loss: ImitationLoss
     """
     out = model(batch.observation, batch.features)
     log_p = torch.log_softmax(masked_logits(out.logits, batch.available), dim=-1)
-    target = policy_targets(batch.costs, batch.available, loss)
+    target = policy_targets(batch.costs, batch.available, loss, batch.running)
     rows = target.sum(dim=-1) > 0
     # masked options have log p of about -1e9 and target 0: leave them out of the product
     picked = torch.where(target > 0, target * log_p, torch.zeros_like(log_p)).sum(dim=-1)
