@@ -78,6 +78,23 @@ def _imitation_config(args: argparse.Namespace, base: Any = None) -> Any:
     return dataclasses.replace(base, **changes)
 
 
+def _add_fine_tune_reward(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--fine-tune-reward", choices=("eq8", "steps"), default=None,
+                   help="the fine-tuning's reward (the imitation's: --reward)")
+    p.add_argument("--fine-tune-gamma", type=float, default=None,
+                   help="the fine-tuning's discount (the imitation's: --gamma)")
+
+
+def _fine_tune_changes(args: argparse.Namespace, fields: dict[str, Any]) -> dict[str, Any]:
+    """The experiment's fine-tuning settings the flags change."""
+    changes: dict[str, Any] = {}
+    if args.fine_tune_reward is not None:
+        changes["fine_tune_reward"] = args.fine_tune_reward
+    if args.fine_tune_gamma is not None:
+        changes["fine_tune_fields"] = {**fields, "gamma": args.fine_tune_gamma}
+    return changes
+
+
 def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p = groups["train"].add_parser(
         "explorer-imitation",
@@ -96,6 +113,7 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--fine-tune-frames", type=non_negative_int, default=0,
                    help="then Eq. 6/7 fine-tuning for this many frames into OUT/runs (0: none)")
     p.add_argument("--fine-tune-workers", type=positive_int, default=16, help="A2C environments (16)")
+    _add_fine_tune_reward(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=_train)
 
@@ -116,6 +134,7 @@ def _train(args: argparse.Namespace) -> int:
     if args.fine_tune_frames:
         experiment = ImitationExperiment(config, fine_tune_frames=args.fine_tune_frames,
                                          fine_tune_workers=args.fine_tune_workers)
+        experiment = dataclasses.replace(experiment, **_fine_tune_changes(args, experiment.fine_tune_fields))
         folder = fine_tune(args.out, experiment, os.path.join(args.out, "runs"),
                            show_progress=not args.no_progress)
         print(f"fine-tuned run {folder}")
@@ -136,6 +155,7 @@ def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--size", choices=("small", "default"), default="default", help="(default)")
     _add_imitation_arguments(p)
     p.add_argument("--fine-tune-frames", type=non_negative_int, default=None, help="(the size's)")
+    _add_fine_tune_reward(p)
     p.add_argument("--pure-frames", type=non_negative_int, default=None,
                    help="also Eq. 6/7 alone over the same options for this many frames (the size's: 0)")
     p.add_argument("--eval-maps", type=positive_int, default=None, help="(the size's)")
@@ -155,6 +175,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     changes: dict[str, Any] = {k: getattr(args, k) for k in ("fine_tune_frames", "pure_frames", "eval_maps",
                                                              "eval_starts", "teacher_maps", "maps_dir")
                                if getattr(args, k) is not None}
+    changes.update(_fine_tune_changes(args, experiment.fine_tune_fields))
     experiment = dataclasses.replace(experiment, imitation=_imitation_config(args, experiment.imitation),
                                      **changes)
     check_output_dir(args.out)
