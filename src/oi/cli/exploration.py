@@ -8,7 +8,15 @@ import json
 import sys
 from typing import Any
 
-from oi.cli.common import check_output_dir, check_output_file, non_negative_int, positive_int
+from oi.cli.common import (
+    MIN_FREE_BYTES,
+    check_output_dir,
+    check_output_file,
+    non_negative_int,
+    positive_int,
+    seed_int,
+)
+from oi.cli.trust import add_trust_argument
 
 #: Policies the exploration commands can run (``oi.explorers.registry.EXPLORERS`` and
 #: ``VARIANTS``; written out here because building the parser must not import numpy).
@@ -22,6 +30,8 @@ POLICIES = (
     "nearest-switch",
     "gain-minus-distance",
     "gain-per-distance",
+    "frontier-gain-clusters",
+    "frontier-gain-nodes",
 )
 
 #: The map names the help texts list (``oi.envs.exploration.world.map_names_help``).
@@ -31,6 +41,10 @@ MAP_HELP = (
     "house-1000000 on), or a .json/.png/.txt file"
 )
 
+#: Bytes of one generated house's HouseExpo file at most (a few kB: 2.3 kB measured for 5 rooms).
+HOUSE_FILE_BYTES = 16 * 1024
+#: Longest episode of ``oi bench explorers`` (its planners are slow: a reference, not a product).
+MAX_EXPLORERS_STEPS = 100_000
 #: Widest frame ``oi render exploration`` draws, pixels per side.
 MAX_FRAME_SIDE = 4096
 #: Most bytes the frames of one rendered episode may take in memory (checked before the episode).
@@ -65,12 +79,16 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     generate.add_argument("--height", type=_metres, default=9.0, help="outer height, m (9)")
     generate.add_argument("--rooms", type=positive_int, default=5, help="rooms, corridor included (5)")
     generate.add_argument("--no-corridor", action="store_true", help="no corridor strip")
-    generate.add_argument("--seed", type=non_negative_int, default=0, help="seed (0)")
+    generate.add_argument("--seed", type=seed_int, default=0, help="seed (0)")
     generate.add_argument("--out", required=True, help="output .json file (a folder with --eval-set)")
     generate.add_argument("--png", default=None, help="also write the rasterised map as a PNG")
     generate.add_argument(
         "--eval-set", type=positive_int, default=None, metavar="N",
         help="write the first N evaluation houses as HouseExpo JSON files into the folder --out",
+    )
+    generate.add_argument(
+        "--large-set", type=positive_int, default=None, metavar="N",
+        help="write the first N large houses (irregular, 10-24 rooms) as HouseExpo JSON files into --out",
     )
     generate.set_defaults(func=_generate)
 
@@ -82,7 +100,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
         "reset that generates a new house (generation, rasterising, preparation included).",
     )
     bench.add_argument("--steps", type=positive_int, default=20000, help="steps per map (20000)")
-    bench.add_argument("--seed", type=non_negative_int, default=0, help="seed (0)")
+    bench.add_argument("--seed", type=seed_int, default=0, help="seed (0)")
     bench.add_argument(
         "--houses", type=positive_int, default=20, help="generated houses of the reset timing (20)"
     )
@@ -91,21 +109,31 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
 
     explorers = groups["bench"].add_parser(
         "explorers",
-        help="path length to 95% coverage of the classic explorers against nearest frontier",
+        help="path length to 95% coverage of the classic explorers against the strongest",
         description="Run the classic explorers (nearest frontier, nearest + early switch, "
-        "gain - 0.5 distance, gain / distance, gain / distance + early switch) and the lookahead "
-        "planner on the evaluation houses from the same starts; print the per-episode path "
-        "reduction against nearest frontier with paired bootstrap 95% intervals, and the "
-        "steps per second of each explorer, of the environment alone and under planner options.",
+        "gain - 0.5 distance, gain / distance, gain / distance + early switch on cluster targets and "
+        "on frontier nodes) and the lookahead planner (on a subset) on the evaluation houses, the "
+        "large houses and a folder of maps, from the same starts; print, per set, each rule's path "
+        "against the strongest rule's (paired, per episode and in total, bootstrap 95% intervals), "
+        "success, collisions and wall time per episode, and the steps per second of each explorer, "
+        "of the environment alone and under planner options.",
     )
-    explorers.add_argument("--houses", type=positive_int, default=20, help="evaluation houses (20)")
+    explorers.add_argument("--houses", type=non_negative_int, default=20,
+                           help="evaluation houses (20; 0: none)")
     explorers.add_argument("--starts", type=positive_int, default=3, help="starts per house (3)")
     explorers.add_argument("--max-steps", type=positive_int, default=10000, help="step cap (10000)")
     explorers.add_argument(
         "--lookahead-episodes", type=non_negative_int, default=10,
         help="episodes the lookahead planner runs on (the first ones; 10)",
     )
-    explorers.add_argument("--seed", type=non_negative_int, default=0, help="bootstrap seed (0)")
+    explorers.add_argument("--large-houses", type=non_negative_int, default=10,
+                           help="large houses (10-24 rooms, 420-1,160 m2; 0: none) (10)")
+    explorers.add_argument("--large-starts", type=positive_int, default=1, help="starts per large house (1)")
+    explorers.add_argument("--large-lookahead-episodes", type=non_negative_int, default=1,
+                           help="large-house episodes the lookahead runs on (1; minutes each)")
+    explorers.add_argument("--maps", default=None, metavar="DIR",
+                           help="also run on this folder of map files (e.g. HouseExpo JSON), one start each")
+    explorers.add_argument("--seed", type=seed_int, default=0, help="bootstrap seed (0)")
     explorers.add_argument("--json", action="store_true", help="print JSON")
     explorers.add_argument("--out", default=None, help="also write the report to this JSON file")
     explorers.set_defaults(func=_bench_explorers)
@@ -133,13 +161,14 @@ def _add_episode_arguments(parser: argparse.ArgumentParser) -> None:
                         "`oi reproduce explorer`'s runs/)")
     parser.add_argument("--sample", action="store_true",
                         help="with --policy oi: sample the policy instead of deploying it greedily")
+    add_trust_argument(parser, "run folder of --run")
     parser.add_argument("--map", default=None, help=f"{MAP_HELP} (apartment)")
     parser.add_argument(
         "--maps", default=None, metavar="DIR|generated",
         help="instead of --map, a map per episode: a folder of map files, or 'generated' (a new "
         "training house each episode)",
     )
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of the first episode")
+    parser.add_argument("--seed", type=seed_int, default=0, help="seed of the first episode")
     parser.add_argument(
         "--max-steps", type=positive_int, default=None,
         help="step cap (the environment's: 8 per m² of reachable area, 1000 to 10000)",
@@ -159,8 +188,12 @@ def _metres(text: str) -> float:
 def _generate(args: argparse.Namespace) -> int:
     from oi.errors import ConfigError
 
+    if args.eval_set is not None and args.large_set is not None:
+        raise ConfigError("give --eval-set or --large-set, not both")
     if args.eval_set is not None:
         return _write_eval_set(args)
+    if args.large_set is not None:
+        return _write_large_set(args)
     import numpy as np
     from PIL import Image
 
@@ -177,7 +210,7 @@ def _generate(args: argparse.Namespace) -> int:
             f"rooms of at least {spec.min_room:g} m a side; ask for at most {most} or a larger house"
         )
     check_output_file(args.out, "--out")
-    if args.png:
+    if args.png is not None:
         check_output_file(args.png, "--png")
     layout = generate_house(spec, args.seed, name=f"house-{args.seed}")
     if layout.room_num < args.rooms:
@@ -188,7 +221,7 @@ def _generate(args: argparse.Namespace) -> int:
         )
     write_houseexpo(layout, args.out)
     plan = rasterise(layout)
-    if args.png:
+    if args.png is not None:
         with atomic_open(args.png, "wb") as handle:
             Image.fromarray(np.where(plan.occupied, 0, 255).astype(np.uint8)).save(handle, "PNG")
     print(
@@ -202,10 +235,21 @@ def _write_eval_set(args: argparse.Namespace) -> int:
     from oi.envs.exploration.maps import evaluation_seeds, write_evaluation_set
 
     evaluation_seeds(args.eval_set)  # checks the size before anything is written
-    check_output_dir(args.out)
+    check_output_dir(args.out, need=MIN_FREE_BYTES + HOUSE_FILE_BYTES * args.eval_set)
     paths = write_evaluation_set(args.out, args.eval_set)
     seeds = evaluation_seeds(args.eval_set)
     print(f"wrote {len(paths)} evaluation houses (house-{seeds[0]} to house-{seeds[-1]}) to {args.out}")
+    return 0
+
+
+def _write_large_set(args: argparse.Namespace) -> int:
+    from oi.envs.exploration.generator import large_house_seeds
+    from oi.experiments.explorers import write_large_houses
+
+    seeds = large_house_seeds(args.large_set)  # checks the size before anything is written
+    check_output_dir(args.out)
+    paths = write_large_houses(args.out, args.large_set)
+    print(f"wrote {len(paths)} large houses (large-{seeds[0]} to large-{seeds[-1]}) to {args.out}")
     return 0
 
 
@@ -216,11 +260,32 @@ def _make_env(args: argparse.Namespace, render_mode: str | None = None) -> Any:
     return ExplorationEnv(map_name=args.map, maps=args.maps, render_mode=render_mode, **config)
 
 
+def _step_cap(args: argparse.Namespace) -> int:
+    """The episodes' step cap at most: ``--max-steps``, else the environment's largest."""
+    from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
+
+    return int(args.max_steps) if args.max_steps is not None else EXPLORATION_MAX_EPISODE_STEPS
+
+
+def _check_max_steps(args: argparse.Namespace) -> None:
+    from oi.envs.exploration.config import MAX_STEP_CAP
+    from oi.errors import ConfigError
+
+    if args.max_steps is not None and args.max_steps > MAX_STEP_CAP:
+        raise ConfigError(f"--max-steps {args.max_steps:,} is beyond the largest step cap of "
+                          f"{MAX_STEP_CAP:,} (oi.envs.exploration.config.MAX_STEP_CAP)")
+
+
 def _explore(args: argparse.Namespace) -> int:
+    from oi.experiments.budget import check_exploration_steps
     from oi.explorers.episode import run_episode
     from oi.explorers.registry import make_explorer
 
-    if args.out:
+    _check_max_steps(args)
+    check_exploration_steps(args.episodes * _step_cap(args),
+                            f"--episodes {args.episodes:,} x a step cap of {_step_cap(args):,}",
+                            "lower --episodes or --max-steps")
+    if args.out is not None:
         check_output_file(args.out, "--out")
     if args.policy == "oi":
         return _explore_learned(args)
@@ -242,7 +307,7 @@ def _report(args: argparse.Namespace, report: dict[str, Any], title: str, last: 
     last column the episodes' ``last`` field)."""
     from oi.utils.atomic import write_json
 
-    if args.out:
+    if args.out is not None:
         write_json(args.out, report)
     if args.json:
         print(json.dumps(report, indent=2, sort_keys=True))
@@ -268,8 +333,8 @@ def _learned_run(args: argparse.Namespace) -> str:
 def _refuse_run_flags(args: argparse.Namespace) -> None:
     from oi.errors import ConfigError
 
-    if args.run or args.sample:
-        raise ConfigError("--run and --sample go with --policy oi")
+    if args.run is not None or args.sample or args.trust_code:
+        raise ConfigError("--run, --sample and --trust-code go with --policy oi")
 
 
 def _explore_learned(args: argparse.Namespace) -> int:
@@ -280,7 +345,7 @@ def _explore_learned(args: argparse.Namespace) -> int:
     for k in range(args.episodes):
         seed = args.seed + k
         row = learned_episode_on(run_dir, args.map, seed, greedy=not args.sample,
-                                 max_steps=args.max_steps)
+                                 max_steps=args.max_steps, trust_code=args.trust_code)
         results.append({"seed": seed, **row, "map": args.map or "(the run's)"})
     report = {"map": args.map, "policy": "oi", "run": run_dir,
               "deployment": "sampled" if args.sample else "greedy", "episodes": results}
@@ -289,7 +354,14 @@ def _explore_learned(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
+    from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
     from oi.experiments.bench_exploration import bench_exploration
+    from oi.experiments.budget import check_exploration_steps
+
+    check_exploration_steps(3 * args.steps + args.houses * EXPLORATION_MAX_EPISODE_STEPS,
+                            f"--steps {args.steps:,} on 3 maps and --houses {args.houses:,} "
+                            f"episodes of up to {EXPLORATION_MAX_EPISODE_STEPS:,} steps",
+                            "lower --steps or --houses")
 
     report = bench_exploration(steps=args.steps, seed=args.seed, houses=args.houses)
     if args.json:
@@ -313,17 +385,30 @@ def _bench(args: argparse.Namespace) -> int:
 
 
 def _bench_explorers(args: argparse.Namespace) -> int:
+    from oi.envs.exploration.maps import EVAL_SET_SIZE
+    from oi.errors import ConfigError
+    from oi.experiments.budget import check_exploration_steps
     from oi.experiments.explorers import compare_explorers, format_report
     from oi.utils.atomic import write_json
 
-    if args.out:
+    if args.houses > EVAL_SET_SIZE:
+        raise ConfigError(f"--houses {args.houses:,}: the evaluation set has {EVAL_SET_SIZE:,} houses")
+    if args.max_steps > MAX_EXPLORERS_STEPS:
+        raise ConfigError(f"--max-steps {args.max_steps:,} is beyond the limit of "
+                          f"{MAX_EXPLORERS_STEPS:,} steps per episode")
+    check_exploration_steps(args.houses * args.starts * 6 * args.max_steps,
+                            f"--houses {args.houses:,} x --starts {args.starts:,} x 6 explorers x "
+                            f"--max-steps {args.max_steps:,}", "lower --houses, --starts or --max-steps")
+    if args.out is not None:
         check_output_file(args.out, "--out")
     progress = None if args.json else (lambda line: print(line, file=sys.stderr, flush=True))
     report = compare_explorers(
         houses=args.houses, starts=args.starts, max_steps=args.max_steps,
         lookahead_episodes=args.lookahead_episodes, seed=args.seed, progress=progress,
+        large_houses=args.large_houses, large_starts=args.large_starts,
+        large_lookahead_episodes=args.large_lookahead_episodes, maps=args.maps,
     )
-    if args.out:
+    if args.out is not None:
         write_json(args.out, report)
     if args.json:
         print(json.dumps(report, indent=2, sort_keys=True))
@@ -333,15 +418,13 @@ def _bench_explorers(args: argparse.Namespace) -> int:
 
 
 def _render(args: argparse.Namespace) -> int:
-    from pathlib import Path
 
-    from oi.envs.exploration.video import ANIMATION_SUFFIXES, write_animation
-    from oi.errors import ConfigError
+    from oi.envs.exploration.video import check_animation, write_animation
     from oi.explorers.episode import run_episode
     from oi.explorers.registry import make_explorer
 
-    if Path(args.out).suffix.lower() not in ANIMATION_SUFFIXES:  # before the episode, not after
-        raise ConfigError(f"--out {args.out}: expected a file ending in {' or '.join(ANIMATION_SUFFIXES)}")
+    check_animation(args.out, args.fps, args.scale)  # before the episode, not after
+    _check_max_steps(args)
     check_output_file(args.out, "--out")
     if args.policy == "oi":
         return _render_learned(args)
@@ -376,7 +459,7 @@ def _render_learned(args: argparse.Namespace) -> int:
         frames.append(env.frame(scale=1))
 
     row = learned_episode_on(run_dir, args.map, args.seed, greedy=not args.sample, render=True,
-                             max_steps=args.max_steps, on_step=grab)
+                             max_steps=args.max_steps, on_step=grab, trust_code=args.trust_code)
     write_animation(frames, args.out, fps=args.fps, scale=args.scale)
     print(f"wrote {args.out}: {len(frames)} frames, {row['steps']} steps, coverage {row['coverage']:.3f}")
     return 0

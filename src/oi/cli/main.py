@@ -11,6 +11,7 @@ become one line on stderr and exit code 2, never a traceback.
 from __future__ import annotations
 
 import argparse
+import functools
 import importlib
 import re
 import sys
@@ -23,7 +24,8 @@ from oi.errors import OIError
 
 #: Modules that add commands; each defines ``register(groups: dict[str, argparse._SubParsersAction])``.
 COMMAND_MODULES = ("oi.cli.fourrooms", "oi.cli.exploration", "oi.cli.deep", "oi.cli.agents",
-                   "oi.cli.explorer", "oi.cli.sweep", "oi.cli.options", "oi.cli.imitation")
+                   "oi.cli.explorer", "oi.cli.sweep", "oi.cli.options", "oi.cli.results",
+                   "oi.cli.imitation")
 
 #: Verbs under which concerns add named sub-commands.
 GROUPS = {
@@ -79,13 +81,21 @@ def build_parser() -> argparse.ArgumentParser:
         groups[verb] = inner
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(groups)
+    from oi.cli.results import complete_reproduce_commands
+
+    complete_reproduce_commands(groups)  # every reproduce command says when its --out is complete
     return parser
+
+
+@functools.lru_cache(maxsize=1)
+def _parser() -> argparse.ArgumentParser:
+    """The parser, built once per process (a parser is not changed by parsing)."""
+    return build_parser()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    args = _parser().parse_args(argv)
     try:
         with backend_scope(args):
             return int(args.func(args) or 0)

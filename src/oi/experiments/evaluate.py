@@ -17,23 +17,30 @@ import numpy as np
 import torch
 
 from oi.agents.deep.actor import Actor
-from oi.agents.deep.config import EXPLORATION_ID, RunConfig
+from oi.agents.deep.config import EXPLORATION_ID, MAX_EPISODE_STEPS, RunConfig
 from oi.agents.deep.network import build_network
 from oi.errors import ConfigError
 from oi.runners.checkpoint import load_checkpoint
 from oi.runners.envs import EnvBatch, env_factory, network_spec
 from oi.runners.run_folder import load_weights, open_run_folder
 from oi.utils.atomic import write_json
+from oi.utils.numbers import MAX_SEED, check_integer
 
 
-def load_policy(path: str | Path) -> tuple[Any, Any, Any]:
+def load_policy(path: str | Path, *, trust_code: bool = False) -> tuple[Any, Any, Any]:
     """The network of a run folder, its agent config and run config, weights from its checkpoint.
+
+    Args:
+        path: The run folder.
+        trust_code: Allow its config.json to name modules to import (its own options factory
+            or environment module; :mod:`oi.runners.trust`).
 
     Raises:
         CheckpointError: no run or checkpoint, a checkpoint of another agent than the run's
             config.json, or weights that do not fit the agent's network.
+        UntrustedCodeError: the folder names a module to import and ``trust_code`` is false.
     """
-    folder, agent, run = open_run_folder(path)
+    folder, agent, run = open_run_folder(path, trust_code=trust_code)
     state = load_checkpoint(folder.checkpoint, expected_agent=agent.agent)
     spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
     model = build_network(agent, *spec)
@@ -173,6 +180,7 @@ def evaluate_run(
     map_file: str | None = None,
     maps_dir: str | None = None,
     greedy_termination: str | None = None,
+    trust_code: bool = False,
 ) -> dict[str, Any]:
     """Evaluate a run folder and write ``eval.json`` into it.
 
@@ -187,12 +195,18 @@ def evaluate_run(
             run's own.
         maps_dir: Evaluate on every map file of this folder.
         greedy_termination: Deploy with this greedy rule instead of the run's own.
+        trust_code: See :func:`load_policy`.
 
     Returns:
         ``{"agent": ..., "episodes": [...], "summary": {...}, "frontier": {...} | None}``.
     """
+    episodes = check_integer("episodes", episodes, 1)
+    seed = check_integer("seed", seed, 0, MAX_SEED)
+    if max_episode_steps is not None:
+        max_episode_steps = check_integer("max_episode_steps", max_episode_steps, 1,
+                                          MAX_EPISODE_STEPS)
     torch.set_num_threads(1)
-    model, agent, run = load_policy(path)
+    model, agent, run = load_policy(path, trust_code=trust_code)
     if greedy_termination is not None:
         if not agent.uses_options:
             raise ConfigError("greedy_termination is a setting of Option-Interruption runs, not of AC")
@@ -200,6 +214,9 @@ def evaluate_run(
     maps = _maps_to_evaluate(run, map_file, maps_dir)
     cap = max_episode_steps if max_episode_steps is not None else run.max_episode_steps
     run = dataclasses.replace(run, max_episode_steps=cap)
+    for map_name in maps:  # every map is read before the first episode, not after the others
+        if map_name is not None:
+            env_factory(_on_map(run, map_name))().close()
     rows: list[dict[str, Any]] = []
     frontier_rows: list[dict[str, Any]] = []
     for map_name in maps:
@@ -230,7 +247,8 @@ def evaluate_run(
 def learned_episode_on(path: str | Path, map_name: str | None, seed: int, *, greedy: bool = True,
                        greedy_termination: str | None = None, render: bool = False,
                        max_steps: int | None = None,
-                       on_step: Callable[[Any], None] | None = None) -> dict[str, Any]:
+                       on_step: Callable[[Any], None] | None = None,
+                       trust_code: bool = False) -> dict[str, Any]:
     """One episode of a trained run on a map of the user's choice (``oi explore --policy oi``,
     ``oi render exploration --policy oi``).
 
@@ -243,8 +261,9 @@ def learned_episode_on(path: str | Path, map_name: str | None, seed: int, *, gre
         render: Make the environment with ``render_mode="rgb_array"``.
         max_steps: Another step cap than the run's.
         on_step: See :func:`policy_episode`.
+        trust_code: See :func:`load_policy`.
     """
-    model, agent, run = load_policy(path)
+    model, agent, run = load_policy(path, trust_code=trust_code)
     if greedy_termination is not None:
         if not agent.uses_options:
             raise ConfigError("greedy_termination is a setting of Option-Interruption runs, not of AC")

@@ -70,6 +70,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from functools import partial
 from typing import Any
 
@@ -123,8 +124,11 @@ class SharedPlanner:
     kept up to date incrementally (:class:`FrontierPlanner`).
     """
 
-    def __init__(self, planner: FrontierPlanner | None = None) -> None:
+    def __init__(
+        self, planner: FrontierPlanner | None = None, rule: SelectionRule = BEST_CLASSIC_RULE
+    ) -> None:
         self.planner = planner if planner is not None else FrontierPlanner()
+        self.rule = rule  # its candidate set is the options' targets, its order the ranked options'
         self._state: ExplorationState | None = None
         self._view: RobotView | None = None
         self._table: TargetTable | None = None
@@ -139,17 +143,17 @@ class SharedPlanner:
         return self._view
 
     def targets(self, state: ExplorationState) -> Targets:
-        """The frontier targets of ``state``."""
-        return self.planner.targets(self.view(state))
+        """The frontier targets of ``state`` (from the rule's candidate set)."""
+        return self.planner.targets(self.view(state), self.rule.candidates)
 
     def table(self, state: ExplorationState) -> TargetTable:
         """The candidates of ``state`` described (:func:`target_table`; once per moment and set
         of targets)."""
         view = self.view(state)
-        targets = self.planner.targets(view)
+        targets = self.planner.targets(view, self.rule.candidates)
         table = self._table
         if table is None or table.targets is not targets or table.heading != state.heading:
-            table = target_table(view, targets, self.planner.order(view),
+            table = target_table(view, targets, self.planner.order(view, self.rule),
                                  self.planner.room(view, DOOR_WIDTH_M), int(state.heading))
             self._table = table
         return table
@@ -224,7 +228,7 @@ class PlannerOption:
     def begin(self, state: ExplorationState) -> None:
         """Choose the target and plan the route to it (A* on the known map with clearance)."""
         view = self.shared.view(state)
-        targets = self.shared.planner.targets(view)
+        targets = self.shared.targets(state)
         self.route = self.shared.planner.choose(view, self.rule, self._keep(state, targets))
         self.plans += 1
 
@@ -255,7 +259,7 @@ class PlannerOption:
             return None
         if self.rank is not None:  # the ranking of ``_ranked``: the table's
             return int(table.order[self.rank - 1]) if len(targets) >= self.rank else None
-        order = table.order if self.rule == BEST_CLASSIC_RULE else self.shared.planner.order(view, self.rule)
+        order = table.order if self.rule == self.shared.rule else self.shared.planner.order(view, self.rule)
         keep = self._keep(state, targets)
         if keep is None:
             return int(order[0])
@@ -285,7 +289,7 @@ class PlannerOption:
             self.last_end = ("no route", None)
             return True
         view = self.shared.view(state)
-        end = self.shared.planner.route_end(view, route, self.rule.switch_fraction)
+        end = self.shared.planner.end_of(view, route, self.rule)
         if end == "reached":
             self.shared.planner.note_reached(view, route.target)
         if end is not None:
@@ -340,7 +344,7 @@ def _ranked(rank: int) -> Callable[[SharedPlanner, ExplorationState, Targets], n
     def kind(shared: SharedPlanner, state: ExplorationState, targets: Targets) -> np.ndarray:
         keep = np.zeros(len(targets), dtype=bool)
         if len(targets) >= rank:
-            keep[shared.planner.order(shared.view(state))[rank - 1]] = True
+            keep[shared.planner.order(shared.view(state), shared.rule)[rank - 1]] = True
         return keep
 
     return kind
@@ -352,6 +356,7 @@ def planner_options(
     switch_fraction: float | None = None,
     moves: bool = True,
     names: tuple[str, ...] | None = None,
+    rule: SelectionRule | None = None,
 ) -> OptionSet:
     """The planner options of one exploration environment (see the module docstring).
 
@@ -366,13 +371,16 @@ def planner_options(
             ``straight`` mode), described in the planner options' terms (:func:`described_moves`).
         names: The planner options to build, in this order (default: all,
             :data:`PLANNER_OPTIONS`).
+        rule: The rule of ``gain_rate`` (default :data:`oi.planning.targets.BEST_CLASSIC_RULE`,
+            with ``switch_fraction`` when given): every planner option draws its targets from
+            the rule's candidate set and shares its switch floor; the others differ from it in
+            their utility or their kind of target.
 
     Raises:
         ConfigError: not an exploration environment, an unknown option name, or a bad
             ``switch_fraction``.
     """
-    base, shared, rate = _planner_parts(env, switch_fraction)
-    switch_fraction = rate.switch_fraction
+    base, shared, rate = _planner_parts(env, switch_fraction, rule)
     chosen = PLANNER_OPTIONS if names is None else tuple(names)
     known = PLANNER_OPTIONS + RANKED_OPTIONS
     unknown = [n for n in chosen if n not in known]
@@ -380,8 +388,8 @@ def planner_options(
         raise ConfigError(f"unknown planner option(s) {unknown}; expected some of {list(known)}")
     specs: dict[str, tuple[SelectionRule, Any]] = {
         "gain_rate": (rate, None),
-        "nearest": (SelectionRule("nearest", switch_fraction=switch_fraction), None),
-        "largest": (SelectionRule("largest", switch_fraction=switch_fraction), None),
+        "nearest": (replace(rate, utility="nearest"), None),
+        "largest": (replace(rate, utility="largest"), None),
         "finish_room": (rate, _in_room),
         "frontier_up": (rate, _in_sector(0)),
         "frontier_down": (rate, _in_sector(1)),
@@ -428,17 +436,19 @@ def target_options(
     return OptionSet(options, feature_names=PLANNER_FEATURES)
 
 
-def _planner_parts(env: gym.Env[Any, Any] | ExplorationEnv, switch_fraction: float | None
-                   ) -> tuple[ExplorationEnv, SharedPlanner, SelectionRule]:
-    """The environment, its shared planner and the gain / distance rule with ``switch_fraction``."""
+def _planner_parts(env: gym.Env[Any, Any] | ExplorationEnv, switch_fraction: float | None,
+                   rule: SelectionRule | None = None) -> tuple[ExplorationEnv, SharedPlanner, SelectionRule]:
+    """The environment, its shared planner and the gain / distance rule (``rule``, default
+    :data:`BEST_CLASSIC_RULE`) with ``switch_fraction``."""
     base = env.unwrapped if isinstance(env, gym.Env) else env
     if not isinstance(base, ExplorationEnv):
         raise ConfigError(f"planner options need an ExplorationEnv, got {type(base).__name__}")
+    base_rule = BEST_CLASSIC_RULE if rule is None else rule
     if switch_fraction is None:
-        switch_fraction = BEST_CLASSIC_RULE.switch_fraction
+        switch_fraction = base_rule.switch_fraction
     if not (isinstance(switch_fraction, (int, float)) and math.isfinite(switch_fraction)
             and 0 <= switch_fraction < 1):
         raise ConfigError(f"switch_fraction must be in [0, 1), got {switch_fraction!r}")
-    shared = SharedPlanner(base.frontier_planner)  # the env's: its targets channel shows these
-    rate = SelectionRule(BEST_CLASSIC_RULE.utility, BEST_CLASSIC_RULE.cost_per_m, switch_fraction)
+    rate = replace(base_rule, switch_fraction=switch_fraction)
+    shared = SharedPlanner(base.frontier_planner, rate)  # the env's: its targets channel shows these
     return base, shared, rate
