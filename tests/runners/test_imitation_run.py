@@ -77,6 +77,31 @@ def test_other_settings_are_refused(tmp_path: Path) -> None:
                         teacher=RankTeacher(2))
     with pytest.raises(ConfigError, match="targets-2"):
         train_imitation(_config(dagger_iterations=0), tmp_path, show_progress=False, teacher=RankTeacher(3))
+    from oi.agents.deep.imitation import ImitationLoss
+
+    weighted = ImitationLoss(departure_weight=4.0)
+    with pytest.raises(ConfigError, match="loss"):
+        train_imitation(_config(dagger_iterations=0, loss=weighted), tmp_path, show_progress=False,
+                        teacher=RankTeacher(2))
+
+
+def test_a_folder_from_before_a_new_setting_counts_it_at_its_default(tmp_path: Path) -> None:
+    """A run written before ``departure_weight`` and ``switch_weight`` existed goes on with them at
+    their defaults (1: unweighted) and is refused with others."""
+    from oi.agents.deep.imitation import ImitationLoss
+
+    train_imitation(_config(dagger_iterations=0), tmp_path, show_progress=False, teacher=RankTeacher(2))
+    path = tmp_path / "imitation.json"
+    record = json.loads(path.read_text())
+    for key in ("departure_weight", "switch_weight"):
+        del record["settings"]["loss"][key]
+    path.write_text(json.dumps(record))
+    again = train_imitation(_config(dagger_iterations=0), tmp_path, show_progress=False,
+                            teacher=RankTeacher(2))
+    assert again["iterations"] == record["iterations"]
+    with pytest.raises(ConfigError, match="loss"):
+        train_imitation(_config(dagger_iterations=0, loss=ImitationLoss(switch_weight=2.0)), tmp_path,
+                        show_progress=False, teacher=RankTeacher(2))
 
 
 def test_the_run_folder_deploys(tmp_path: Path) -> None:

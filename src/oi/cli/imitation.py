@@ -46,6 +46,9 @@ _LOSS_FLAGS: dict[str, tuple[str, Any, str]] = {
     "--switch-margin": ("switch_margin", float, "steps a start must save over continuing to interrupt (2)"),
     "--termination-coef": ("termination_coef", float, "weight of the interruption loss (1)"),
     "--value-coef": ("value_coef", float, "weight of the critic's loss (0)"),
+    "--departure-weight": ("departure_weight", float,
+                           "weight of the states where the teacher departs from the first option (1)"),
+    "--switch-weight": ("switch_weight", float, "weight of the states where the teacher interrupts (1)"),
 }
 
 
@@ -162,27 +165,35 @@ def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--eval-starts", type=positive_int, default=None, help="(the size's)")
     p.add_argument("--teacher-maps", type=non_negative_int, default=None, help="(the size's)")
     p.add_argument("--maps", dest="maps_dir", default=None, help="evaluate on this folder of map files")
+    p.add_argument("--large-maps", type=non_negative_int, default=None,
+                   help="also evaluate on this many large houses, the teacher left out (the size's)")
     p.add_argument("--out", default="results/imitation", help="output folder (results/imitation)")
+    p.add_argument("--results", default=None, metavar="FILE",
+                   help="also write the results JSON here (e.g. docs/results/imitation.json)")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=_reproduce)
 
 
 def _reproduce(args: argparse.Namespace) -> int:
     os.environ.setdefault("GOMP_SPINCOUNT", "10000")
-    from oi.experiments.imitation import SIZES, format_stage_table, reproduce_imitation
+    from oi.experiments.imitation import SIZES, format_tables, reproduce_imitation
 
     experiment = SIZES[args.size]
     changes: dict[str, Any] = {k: getattr(args, k) for k in ("fine_tune_frames", "pure_frames", "eval_maps",
-                                                             "eval_starts", "teacher_maps", "maps_dir")
+                                                             "eval_starts", "teacher_maps", "maps_dir",
+                                                             "large_maps")
                                if getattr(args, k) is not None}
     changes.update(_fine_tune_changes(args, experiment.fine_tune_fields))
     experiment = dataclasses.replace(experiment, imitation=_imitation_config(args, experiment.imitation),
                                      **changes)
     check_output_dir(args.out)
+    if args.results is not None:
+        check_output_dir(os.path.dirname(os.path.abspath(args.results)), "--results")
     summary = reproduce_imitation(experiment, args.out, show_progress=not args.no_progress,
-                                  log=lambda line: print(line, flush=True))
-    print(format_stage_table(summary))
-    print(f"wrote imitation_stages.json and imitation_stages.md to {args.out}", file=sys.stderr)
+                                  log=lambda line: print(line, flush=True), results=args.results)
+    print(format_tables(summary))
+    also = f" and {args.results}" if args.results else ""
+    print(f"wrote imitation_stages.json and imitation_stages.md to {args.out}{also}", file=sys.stderr)
     return 0
 
 

@@ -14,13 +14,17 @@ agent's own greedy rule) and sampled:
 * **imitation + Eq. 6/7, no interruption**: the same fine-tuning with interruption off;
 * **Eq. 6/7 alone** (when asked, ``pure_frames``): the same A2C from the paper's initialisation.
 
-Beside them, on the same maps and starts: the best classic explorer (``frontier-gain``,
-:data:`oi.experiments.explorer.BEST_CLASSIC`), against which every stage's path is paired, and
-the teacher acting on its own answers (:class:`oi.explorers.teacher.TeacherExplorer`, on the
-first ``teacher_maps`` maps: it simulates whole episodes at every decision). The table gives
-success, path and steps to 95% coverage with bootstrap intervals, collisions, the paired
-difference with the classic, the share of the teacher's own reduction each stage keeps (on the
-teacher's episodes) and the wall time per episode against the classic's.
+Beside them, on the same maps and starts: the strongest classic explorer measured
+(``frontier-gain-nodes``, ``oi bench explorers``), against which every stage's path is paired,
+the cluster rule ``frontier-gain`` (the rule the ``targets-K`` options rank by and the teacher
+continues with), and the teacher acting on its own answers
+(:class:`oi.explorers.teacher.TeacherExplorer`, on the first ``teacher_maps`` maps: it simulates
+whole episodes at every decision). The table gives success, path and steps to 95% coverage with
+bootstrap intervals, collisions, the paired difference with the reference, the share of the
+teacher's own reduction each stage keeps (on the teacher's episodes) and the wall time per
+episode against the reference's. With ``large_maps``, the same rows (the teacher left out) also
+run on the first large houses (:func:`oi.experiments.explorers.write_large_houses`), a table of
+their own.
 
 Started again on the same output folder it goes on from its files (the imitation run folder,
 the fine-tuning run folders, one JSON per stage and map of evaluation episodes).
@@ -43,8 +47,14 @@ from oi.errors import ConfigError
 from oi.runners.imitation import ImitationConfig
 from oi.utils.atomic import write_json, write_text
 
-#: The table's label of the best classic explorer (as :mod:`oi.experiments.explorer` names it).
-CLASSIC_LABEL = "gain / distance + early switch (best classic)"
+#: The classic explorer every row is paired with: the strongest measured (``oi bench explorers``).
+REFERENCE = "frontier-gain-nodes"
+#: The table's label of the reference.
+CLASSIC_LABEL = "frontier-gain-nodes (strongest classic, reference)"
+#: The cluster rule: the rule the ``targets-K`` options rank by, and the teacher's continuation.
+CLUSTER = "frontier-gain"
+#: The table's label of the cluster rule.
+CLUSTER_LABEL = "frontier-gain (clusters: the options' ranking rule)"
 #: The table's label of the teacher.
 TEACHER_LABEL = "teacher (simulates its starts, reference)"
 #: Suffix of the sampled rows.
@@ -72,6 +82,8 @@ class ImitationExperiment:
         sampled: Also deploy every learned stage with its sampled behaviour.
         iterations: Evaluate every DAgger iteration (else the last only).
         maps_dir: Evaluate on this folder of map files instead of the evaluation set.
+        large_maps: Also evaluate every row but the teacher on this many large houses
+            (``eval_starts`` starts each; 0: none).
     """
 
     imitation: ImitationConfig = field(default_factory=ImitationConfig)
@@ -88,12 +100,14 @@ class ImitationExperiment:
     sampled: bool = True
     iterations: bool = True
     maps_dir: str | None = None
+    large_maps: int = 0
 
     def __post_init__(self) -> None:
         if isinstance(self.imitation, dict):
             object.__setattr__(self, "imitation", ImitationConfig(**self.imitation))
         for name, low in (("fine_tune_frames", 0), ("fine_tune_workers", 1), ("pure_frames", 0),
-                          ("eval_maps", 1), ("eval_starts", 1), ("teacher_maps", 0)):
+                          ("eval_maps", 1), ("eval_starts", 1), ("teacher_maps", 0),
+                          ("large_maps", 0)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ConfigError(f"{name} must be an integer >= {low}, got {value!r}")
@@ -278,9 +292,9 @@ def format_stage_table(summary: dict[str, dict[str, Any]]) -> str:
     def pct(x: Any) -> str:
         return "-" if x is None else f"{100 * x:+.1f}%"
 
-    lines = ["| policy | episodes | success | path to 95% (m) | collisions | shorter than gain / distance "
-             "(paired, 95% CI) | on the teacher's episodes | of the teacher's reduction | s per episode "
-             "(x classic) |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| policy | episodes | success | path to 95% (m) | collisions | shorter than "
+             f"{REFERENCE} (paired, 95% CI) | on the teacher's episodes | of the teacher's reduction | "
+             f"s per episode (x {REFERENCE}) |", "|---|---|---|---|---|---|---|---|---|"]
     for name, s in summary.items():
         path = "-" if s["path_to_95_m"] is None else (
             f"{s['path_to_95_m']:.1f} [{s['path_to_95_ci'][0]:.1f}, {s['path_to_95_ci'][1]:.1f}]")
@@ -302,22 +316,23 @@ def _reward_note(experiment: ImitationExperiment) -> str:
     return f" ({'Eq. 8' if reward == 'eq8' else reward} reward, γ {gamma})"
 
 
-def reproduce_imitation(experiment: ImitationExperiment, out: str | Path, *, show_progress: bool = True,
-                        log: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Train every stage, evaluate them with the classic explorer and the teacher, write
-    ``imitation_stages.json`` and ``imitation_stages.md`` into ``out``; returns the summary."""
-    import torch
-    from tqdm import tqdm
+def _large_maps(out: Path, count: int) -> list[str]:
+    """The first ``count`` large houses, written once into ``out/large-houses``."""
+    from oi.envs.exploration.generator import large_house_seeds
+    from oi.experiments.explorers import write_large_houses
 
-    from oi.experiments.explorer import ExplorerSettings, maps_of
-    from oi.runners.imitation import train_imitation
+    folder = out / "large-houses"
+    paths = [folder / f"large-{seed}.json" for seed in large_house_seeds(count)]
+    if not all(p.is_file() for p in paths):
+        paths = write_large_houses(folder, count)
+    return [str(p) for p in paths]
 
-    out = Path(out)
-    config = experiment.imitation
-    imitation_dir = out / "imitation"
-    record = train_imitation(config, imitation_dir, show_progress=show_progress, log=log)
+
+def _stages(experiment: ImitationExperiment, imitation_dir: Path, out: Path, show_progress: bool
+            ) -> list[tuple[str, Path, dict[str, Any]]]:
+    """``(label, weights, agent changes)`` of every learned stage, training what is missing."""
     stages: list[tuple[str, Path, dict[str, Any]]] = []
-    last = config.dagger_iterations
+    last = experiment.imitation.dagger_iterations
     chosen = range(last + 1) if experiment.iterations else [last]
     for i in chosen:
         what = "behaviour cloning" if i == 0 else f"DAgger iteration {i}"
@@ -329,7 +344,7 @@ def reproduce_imitation(experiment: ImitationExperiment, out: str | Path, *, sho
         for interruption in (True, False):
             folder = fine_tune(imitation_dir, experiment, runs, interruption=interruption,
                                show_progress=show_progress)
-            label = "imitation + Eq. 6/7" + ("" if interruption else ", no interruption")
+            label = "imitation + Eq. 6/7" + (" (OI)" if interruption else ", no interruption (NI)")
             label += _reward_note(experiment)
             stages.append((label, folder / "checkpoint.pt", {}))
     if experiment.pure_frames:
@@ -337,16 +352,23 @@ def reproduce_imitation(experiment: ImitationExperiment, out: str | Path, *, sho
                            show_progress=show_progress)
         label = "Eq. 6/7 alone (no imitation)" + _reward_note(experiment)
         stages.append((label, folder / "checkpoint.pt", {}))
-    torch.set_num_threads(1)
-    maps = maps_of(ExplorerSettings(eval_maps=experiment.eval_maps, maps_dir=experiment.maps_dir))
-    teacher_maps = maps[: experiment.teacher_maps]
+    return stages
+
+
+def _evaluate_set(experiment: ImitationExperiment, stages: list[tuple[str, Path, dict[str, Any]]],
+                  maps: list[str], teacher_maps: list[str], out: Path, show_progress: bool
+                  ) -> list[dict[str, Any]]:
+    from tqdm import tqdm
+
     learned_rows = len(stages) * (2 if experiment.sampled else 1)
-    total = experiment.eval_starts * (len(maps) * (learned_rows + 1) + len(teacher_maps))
+    total = experiment.eval_starts * (len(maps) * (learned_rows + 2) + len(teacher_maps))
     bar = tqdm(total=total, desc="evaluation episodes", unit="ep", disable=not show_progress)
     rows: list[dict[str, Any]] = []
     try:
         rows += _evaluate(CLASSIC_LABEL, maps, experiment.eval_starts,
-                          partial(_explorer_row, "frontier-gain", None), out, bar)
+                          partial(_explorer_row, REFERENCE, None), out, bar)
+        rows += _evaluate(CLUSTER_LABEL, maps, experiment.eval_starts,
+                          partial(_explorer_row, CLUSTER, None), out, bar)
         if teacher_maps:
             rows += _evaluate(TEACHER_LABEL, teacher_maps, experiment.eval_starts,
                               partial(_explorer_row, "teacher", _teacher_factory(experiment)), out, bar)
@@ -361,9 +383,52 @@ def reproduce_imitation(experiment: ImitationExperiment, out: str | Path, *, sho
                                   partial(_learned_row, model, agent, run, False), out, bar)
     finally:
         bar.close()
-    summary = stage_summary(rows)
-    document = {"settings": experiment.to_dict(), "maps": maps, "imitation": record, "summary": summary,
-                "episodes": [{k: v for k, v in r.items() if k != "curve"} for r in rows]}
+    return rows
+
+
+def reproduce_imitation(experiment: ImitationExperiment, out: str | Path, *, show_progress: bool = True,
+                        log: Callable[[str], None] | None = None,
+                        results: str | Path | None = None) -> dict[str, Any]:
+    """Train every stage, evaluate them with the classic explorers and the teacher, write
+    ``imitation_stages.json`` and ``imitation_stages.md`` into ``out`` (and the JSON to
+    ``results`` too, when given); returns the summary (``{"evaluation": ..., "large": ...}``
+    by map set, the large houses only with ``large_maps``)."""
+    import torch
+
+    from oi.experiments.explorer import ExplorerSettings, maps_of
+    from oi.runners.imitation import train_imitation
+
+    began = time.perf_counter()
+    out = Path(out)
+    imitation_dir = out / "imitation"
+    record = train_imitation(experiment.imitation, imitation_dir, show_progress=show_progress, log=log)
+    stages = _stages(experiment, imitation_dir, out, show_progress)
+    trained = time.perf_counter() - began
+    torch.set_num_threads(1)
+    maps = maps_of(ExplorerSettings(eval_maps=experiment.eval_maps, maps_dir=experiment.maps_dir))
+    sets: dict[str, list[dict[str, Any]]] = {
+        "evaluation": _evaluate_set(experiment, stages, maps, maps[: experiment.teacher_maps], out,
+                                    show_progress)}
+    if experiment.large_maps:
+        large = _large_maps(out, experiment.large_maps)
+        sets["large"] = _evaluate_set(experiment, stages, large, [], out / "large", show_progress)
+    summary = {name: stage_summary(rows) for name, rows in sets.items()}
+    document = {"settings": experiment.to_dict(), "maps": maps, "imitation": record,
+                "reference": REFERENCE, "summary": summary,
+                "seconds": {"training": trained, "all": time.perf_counter() - began},
+                "stages": [{"label": label, "weights": str(weights), "changes": changes}
+                           for label, weights, changes in stages],
+                "episodes": {name: [{k: v for k, v in r.items() if k != "curve"} for r in rows]
+                             for name, rows in sets.items()}}
     write_json(out / "imitation_stages.json", document)
-    write_text(out / "imitation_stages.md", format_stage_table(summary))
+    if results is not None:
+        write_json(Path(results), document)
+    write_text(out / "imitation_stages.md", format_tables(summary))
     return summary
+
+
+def format_tables(summary: dict[str, dict[str, dict[str, Any]]]) -> str:
+    """Every map set's table (:func:`format_stage_table`) under its name."""
+    titles = {"evaluation": "evaluation houses", "large": "large houses"}
+    return "\n".join(f"### {titles.get(name, name)}\n\n{format_stage_table(table)}"
+                      for name, table in summary.items())

@@ -292,7 +292,9 @@ def _save(path: Path, model: torch.nn.Module, document: dict[str, Any], updates:
 
 
 def _check_settings(folder: Path, config: ImitationConfig) -> dict[str, Any]:
-    """The folder's ``imitation.json`` (new where none): refuses other settings."""
+    """The folder's ``imitation.json`` (new where none): refuses other settings. Settings added
+    since the folder was written count as their defaults (a folder without ``departure_weight``
+    was trained unweighted)."""
     path = folder / IMITATION_FILE
     if not path.is_file():
         return {"settings": config.to_dict(), "iterations": []}
@@ -302,6 +304,11 @@ def _check_settings(folder: Path, config: ImitationConfig) -> dict[str, Any]:
     except (json.JSONDecodeError, KeyError, TypeError) as err:
         raise CheckpointError(f"{str(path)!r} is malformed: {err}") from err
     mine = json.loads(json.dumps(config.to_dict()))
+    if isinstance(settings, dict):
+        defaults = json.loads(json.dumps(ImitationConfig().to_dict()))
+        settings = {**{k: v for k, v in defaults.items() if k != "loss"}, **settings}
+        if isinstance(settings.get("loss"), dict):
+            settings["loss"] = {**defaults["loss"], **settings["loss"]}
     if settings != mine:
         changed = sorted(k for k in set(settings) | set(mine) if settings.get(k) != mine.get(k))
         raise ConfigError(f"{str(folder)!r} holds an imitation run with other settings "

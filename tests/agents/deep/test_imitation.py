@@ -140,3 +140,42 @@ def test_policy_part_reaches_theta_and_termination_part_reaches_vartheta() -> No
     assert all(g is None or g.abs().sum() == 0 for g in g_policy[len(theta):])
     assert all(g is None or g.abs().sum() == 0 for g in g_termination[: len(theta)])
     assert any(g is not None and g.abs().sum() > 0 for g in g_termination[len(theta):])
+
+
+def test_departure_and_switch_weights_are_weighted_means_by_hand() -> None:
+    """The policy part weighs states whose target is not option 0 ``departure_weight`` times, the
+    termination part states the teacher interrupts at ``switch_weight`` times (weighted means)."""
+    torch.manual_seed(0)
+    model = OptionInterruptionNet(5, (1, 36, 36), heads="scored", n_features=3, hidden=8)
+    batch = _synthetic(32, torch.Generator().manual_seed(3))
+    with torch.no_grad():
+        for p in model.parameters():  # far from uniform, so that the weights change the means
+            p.add_(0.5 * torch.randn_like(p))
+        out = model(batch.observation, batch.features)
+        plain = ImitationLoss(tie_margin=0.0)
+        weighted = ImitationLoss(tie_margin=0.0, departure_weight=3.0, switch_weight=5.0)
+        _, p_plain = imitation_loss(model, batch, plain)
+        _, p_weighted = imitation_loss(model, batch, weighted)
+        target = policy_targets(batch.costs, batch.available, plain, batch.running)
+        nll = -(target * torch.log_softmax(out.logits, dim=-1)).sum(dim=-1)
+        w = torch.where(target.argmax(dim=-1) != 0, 3.0, 1.0)
+        y, labelled = switch_labels(batch.costs, batch.available, batch.continue_cost, plain.switch_margin)
+        beta = out.termination_prob.gather(1, batch.running.clamp(min=0).unsqueeze(1)).squeeze(1)
+        beta = beta.clamp(1e-6, 1 - 1e-6)
+        bce = -(y * torch.log(beta) + (1 - y) * torch.log(1 - beta))
+        wt = labelled.float() * torch.where(y > 0.5, 5.0, 1.0)
+    assert 0 < (target.argmax(dim=-1) != 0).float().mean() < 1 and 0 < y[labelled].mean() < 1
+    assert p_plain["imitation/policy_loss"] == pytest.approx(float(nll.mean()), rel=1e-5)
+    assert p_weighted["imitation/policy_loss"] == pytest.approx(float((w * nll).sum() / w.sum()), rel=1e-5)
+    assert p_weighted["imitation/termination_loss"] == pytest.approx(float((wt * bce).sum() / wt.sum()),
+                                                                     rel=1e-5)
+    assert p_weighted["imitation/policy_loss"] != pytest.approx(p_plain["imitation/policy_loss"], rel=1e-3)
+    assert p_weighted["imitation/termination_loss"] != pytest.approx(p_plain["imitation/termination_loss"],
+                                                                     rel=1e-2)
+
+
+@pytest.mark.parametrize("kwargs", [{"departure_weight": 0.0}, {"switch_weight": -1.0},
+                                    {"departure_weight": math.inf}])
+def test_bad_weights_are_refused(kwargs: dict) -> None:
+    with pytest.raises(ConfigError, match="must be a finite number > 0"):
+        ImitationLoss(**kwargs)

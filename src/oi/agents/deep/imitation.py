@@ -18,6 +18,12 @@ Option-Interruption network is taught both of its learned parts from these answe
 * the termination ``β_ω_run(s)`` (the function Eq. 7 later moves) by binary cross-entropy, at
   states where an option runs, to the teacher's interruption label ``y(s) = 1`` iff
   ``min_ω c_ω(s) < c_cont(s) − margin``;
+* the two rare answers may weigh more: a state whose target's first choice is not option 0 (for
+  ``targets-K``: a departure from the classic rule; about one decision in ten of the teacher's)
+  counts ``departure_weight`` times in the policy part, and a state where the teacher
+  interrupts (a few in a hundred) ``switch_weight`` times in the termination part. With both at
+  1 (the default) the losses are the plain means; with more, a learner that otherwise always
+  takes the majority answer (the classic's) is pushed to depart where it is confident;
 * optionally the critic ``V_Ω(s)`` (the baseline of Eq. 6 and 7 in fine-tuning) by squared
   error to the return that followed ``s`` in the labelled episode (``value_coef``).
 
@@ -63,6 +69,10 @@ class ImitationLoss:
         switch_margin: Steps a start must save over continuing for the interruption label.
         termination_coef: Weight of the termination loss.
         value_coef: Weight of the critic's loss (0: the critic is not taught).
+        departure_weight: Weight, in the policy part, of states whose target's first choice is
+            not option 0 (1: unweighted).
+        switch_weight: Weight, in the termination part, of states the teacher interrupts at
+            (1: unweighted).
     """
 
     target: ImitationTarget = "hard"
@@ -71,6 +81,8 @@ class ImitationLoss:
     switch_margin: float = 2.0
     termination_coef: float = 1.0
     value_coef: float = 0.0
+    departure_weight: float = 1.0
+    switch_weight: float = 1.0
 
     def __post_init__(self) -> None:
         if self.target not in ("hard", "soft"):
@@ -85,6 +97,11 @@ class ImitationLoss:
             if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0
                     and math.isfinite(value)):
                 raise ConfigError(f"{name} must be a finite number >= 0, got {value!r}")
+        for name in ("departure_weight", "switch_weight"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0
+                    and math.isfinite(value)):
+                raise ConfigError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 class ImitationBatch(NamedTuple):
@@ -174,7 +191,11 @@ def imitation_loss(model: nn.Module, batch: ImitationBatch, loss: ImitationLoss
     rows = target.sum(dim=-1) > 0
     # masked options have log p of about -1e9 and target 0: leave them out of the product
     picked = torch.where(target > 0, target * log_p, torch.zeros_like(log_p)).sum(dim=-1)
-    policy = -(picked * rows).sum() / rows.sum().clamp(min=1)
+    weight = rows.to(picked.dtype)
+    if loss.departure_weight != 1.0:
+        departing = target.argmax(dim=-1) != 0
+        weight = weight * torch.where(departing, loss.departure_weight, 1.0)
+    policy = -(picked * weight).sum() / weight.sum().clamp(min=1e-12)
     termination = torch.zeros((), device=policy.device)
     y, labelled = switch_labels(batch.costs, batch.available, batch.continue_cost, loss.switch_margin)
     if out.termination_prob is not None and labelled.any():
@@ -182,7 +203,8 @@ def imitation_loss(model: nn.Module, batch: ImitationBatch, loss: ImitationLoss
         beta = out.termination_prob.gather(1, running.unsqueeze(1)).squeeze(1)
         beta = beta.clamp(1e-6, 1 - 1e-6)
         bce = F.binary_cross_entropy(beta, y, reduction="none")
-        termination = (bce * labelled).sum() / labelled.sum()
+        weight_t = labelled.to(bce.dtype) * torch.where(y > 0.5, loss.switch_weight, 1.0)
+        termination = (bce * weight_t).sum() / weight_t.sum()
     value = torch.zeros((), device=policy.device)
     if loss.value_coef:
         value = F.mse_loss(out.value, batch.value_target)
