@@ -43,6 +43,7 @@ from typing import Any
 
 import numpy as np
 
+from oi.agents.deep.imitation import ImitationLoss
 from oi.errors import ConfigError
 from oi.runners.imitation import ImitationConfig
 from oi.utils.atomic import write_json, write_text
@@ -126,13 +127,22 @@ class ImitationExperiment:
 
 
 #: Named sizes: ``small`` runs in minutes (a smoke test of every stage), ``default`` is the
-#: measurement.
+#: measurement, sized from the costs measured on 2 shared cores (docs/explorer.md): the teacher
+#: labels about 99 decisions per training house at 0.77 s each (16 houses: 20 min), DAgger about
+#: 113 of the learner's decisions per house at 0.24 s (8 houses: 4 min), fitting costs 3 ms per
+#: state and epoch (4 min), A2C fine-tuning runs at 145-320 frames/s (3 x 60,000 frames: 9-21
+#: min), evaluation 12 learned rows x 60 episodes at 1.1-2 s, the classics, and the teacher on 8
+#: houses x 3 starts at 5-13 s (15-27 min): about 55 minutes on a quiet machine, 90 under a load
+#: of 4.
 SIZES: dict[str, ImitationExperiment] = {
     "small": ImitationExperiment(ImitationConfig(houses=1, teacher_houses=1, dagger_iterations=1, epochs=2,
                                                  max_steps=300),
                                  fine_tune_frames=800, fine_tune_workers=4, eval_maps=2, eval_starts=1,
                                  teacher_maps=1, sampled=False),
-    "default": ImitationExperiment(ImitationConfig(), fine_tune_frames=200_000),
+    "default": ImitationExperiment(ImitationConfig(houses=8, teacher_houses=16, dagger_iterations=1,
+                                                   epochs=20, loss=ImitationLoss(value_coef=0.1)),
+                                   fine_tune_frames=60_000, pure_frames=60_000, eval_starts=3,
+                                   teacher_maps=8),
 }
 
 
@@ -287,6 +297,18 @@ def stage_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     return summary
 
 
+#: The table's order of rows, by the start of their labels (a sampled row after its greedy one).
+ROW_ORDER = (CLASSIC_LABEL, CLUSTER_LABEL, TEACHER_LABEL, "imitation (behaviour cloning)",
+             "imitation (DAgger", "imitation, no interruption", "imitation + Eq. 6/7 (OI)",
+             "imitation + Eq. 6/7, no interruption", "Eq. 6/7 alone")
+
+
+def _row_order(name: str) -> tuple[int, str, bool]:
+    rank = next((i for i, start in enumerate(ROW_ORDER) if name.startswith(start)), len(ROW_ORDER))
+    sampled = name.endswith(SAMPLED)
+    return rank, name.removesuffix(SAMPLED), sampled
+
+
 def format_stage_table(summary: dict[str, dict[str, Any]]) -> str:
     """The summary as a Markdown table."""
     def pct(x: Any) -> str:
@@ -295,7 +317,7 @@ def format_stage_table(summary: dict[str, dict[str, Any]]) -> str:
     lines = ["| policy | episodes | success | path to 95% (m) | collisions | shorter than "
              f"{REFERENCE} (paired, 95% CI) | on the teacher's episodes | of the teacher's reduction | "
              f"s per episode (x {REFERENCE}) |", "|---|---|---|---|---|---|---|---|---|"]
-    for name, s in summary.items():
+    for name, s in sorted(summary.items(), key=lambda item: _row_order(item[0])):
         path = "-" if s["path_to_95_m"] is None else (
             f"{s['path_to_95_m']:.1f} [{s['path_to_95_ci'][0]:.1f}, {s['path_to_95_ci'][1]:.1f}]")
         ci = s["shorter_than_best_classic_ci"]

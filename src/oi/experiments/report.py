@@ -344,6 +344,18 @@ def deployment(docs: Sequence[Any]) -> str:
     return _table(["task (rewards)", *(h for _, h in DEPLOYMENT_COLUMNS)], rows)
 
 
+# ---------------------------------------------------------------------------------- imitation stages
+def imitation(docs: Sequence[Any]) -> str:
+    """The learned explorer's stages against the strongest classic and the teacher
+    (``imitation.json`` of ``oi reproduce imitation``): its own tables, one per map set."""
+    from oi.experiments.imitation import format_tables
+
+    summary = _one(docs, "imitation").get("summary")
+    if not isinstance(summary, dict) or "evaluation" not in summary:
+        raise ReportError("imitation needs a results file of oi reproduce imitation (summary by map set)")
+    return format_tables(summary)
+
+
 # ---------------------------------------------------------------------------------- the CLI
 def reproduce_options(commands: Mapping[str, tuple[str, Sequence[str]]]) -> str:
     """Every ``oi reproduce`` command, what it does and the options it takes
@@ -378,6 +390,7 @@ GENERATORS: dict[str, Generator] = {
     "explorer": explorer,
     "explorer-brief": explorer_brief,
     "deployment": deployment,
+    "imitation": imitation,
 }
 
 
