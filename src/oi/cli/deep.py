@@ -126,6 +126,9 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--checkpoint-seconds", type=positive_float, default=60.0,
                    help="also checkpoint whenever this many seconds have passed (60)")
     p.add_argument("--resume", metavar="RUN_DIR", default=None, help="continue a run folder")
+    p.add_argument("--init", metavar="RUN_DIR_OR_WEIGHTS", default=None,
+                   help="start the network from this run folder's or checkpoint's weights (e.g. "
+                   "oi train explorer-imitation's); its heads, options and observation must be this run's")
     add_trust_argument(p, "run folder of --resume")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--validation-starts", type=non_negative_int, default=10,
@@ -236,6 +239,7 @@ def _train(args: argparse.Namespace) -> int:
             checkpoint_every=args.checkpoint_every,
             log_every=args.log_every,
             threads=args.threads,
+            init=os.path.abspath(args.init) if args.init else "",
         )
         check_segment(agent, run)
         print(f"preparing {args.agent} on {args.env_id} (map {args.map_name}, {args.workers} workers, "

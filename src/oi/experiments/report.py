@@ -366,6 +366,18 @@ def frozenlake_ceiling(options: str, key: str) -> Generator:
     return lambda docs: f"{_one(docs, 'frozenlake')['ceilings'][options][key]:.3f}"
 
 
+# ---------------------------------------------------------------------------------- imitation stages
+def imitation(docs: Sequence[Any]) -> str:
+    """The learned explorer's stages against the strongest classic and the teacher
+    (``imitation.json`` of ``oi reproduce imitation``): its own tables, one per map set."""
+    from oi.experiments.imitation import format_tables
+
+    summary = _one(docs, "imitation").get("summary")
+    if not isinstance(summary, dict) or "evaluation" not in summary:
+        raise ReportError("imitation needs a results file of oi reproduce imitation (summary by map set)")
+    return format_tables(summary)
+
+
 # ---------------------------------------------------------------------------------- the CLI
 def reproduce_options(commands: Mapping[str, tuple[str, Sequence[str]]]) -> str:
     """Every ``oi reproduce`` command, what it does and the options it takes
@@ -408,6 +420,7 @@ GENERATORS: dict[str, Generator] = {
     "frozenlake-ceiling-any": frozenlake_ceiling("user options", "every_action"),
     "frozenlake-ceiling-oi": frozenlake_ceiling("user options", "options_interrupted_at_every_step"),
     "frozenlake-ceiling-noint": frozenlake_ceiling("user options", "options_to_their_end"),
+    "imitation": imitation,
 }
 
 
