@@ -17,7 +17,7 @@ FLOORS: dict[str, int] = {
     "options": 2, "explorers": 2,
     "agents": 3,
     "runners": 4,
-    "experiments": 5,
+    "experiments": 5, "models": 5,
     "cli": 6,
 }
 

@@ -43,6 +43,25 @@ def _map_for_config(map_name: str) -> str:
     return os.path.abspath(map_name)
 
 
+def _maps_for_config(maps: str, env_id: str) -> str:
+    """``--maps`` of ``oi train exploration``: ``generated``, or a folder's absolute path (a run
+    folder is evaluated and resumed from any directory; its maps are read when the first
+    environment is made, before any training).
+
+    Raises:
+        ConfigError: another environment than oi/Exploration-v0, or not a folder of map files.
+    """
+    from oi.errors import ConfigError
+
+    if env_id != "oi/Exploration-v0":
+        raise ConfigError(f"--maps is a setting of oi/Exploration-v0, not of {env_id}")
+    if maps == "generated":
+        return maps
+    if not os.path.isdir(maps):
+        raise ConfigError(f"--maps {maps!r}: expected 'generated' or a folder of map files")
+    return os.path.abspath(maps)
+
+
 def _add_env_arguments(
     parser: argparse.ArgumentParser, *, workers: int = 16, map_name: str = "default"
 ) -> None:
@@ -108,6 +127,10 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
                    help="oi only: the paper's heads, one per option, or heads that score each option "
                    "from the observation and the option's features, weights shared across options "
                    "(needs options that describe themselves: planners, targets-K) (per_option)")
+    p.add_argument("--maps", dest="train_maps", default=None, metavar="generated|DIR",
+                   help="oi/Exploration-v0 only: instead of --map, a map per episode: 'generated' "
+                   "(a new training house each episode, seeds disjoint from the evaluation set) or "
+                   "a folder of map files")
     p.add_argument("--env", dest="env_id", default="oi/Exploration-v0",
                    help="a registered Gymnasium id with image observations (oi/Exploration-v0)")
     p.add_argument("--observation", default=None,
@@ -219,6 +242,8 @@ def _train(args: argparse.Namespace) -> int:
                 raise ConfigError(f"--observation is a setting of oi/Exploration-v0, not of {args.env_id}")
             parse_observation(args.observation)
             env_kwargs["observation"] = args.observation
+        if args.train_maps is not None:
+            env_kwargs["maps"] = _maps_for_config(args.train_maps, args.env_id)
         agent = agent_config(args.agent, **fields)
         run = RunConfig(
             env_id=args.env_id,
@@ -261,6 +286,10 @@ def _choose_deployment(path: Any, starts: int) -> None:
     print(f"{describe(doc)}; recorded in {os.path.join(str(path), DEPLOYMENT_NAME)}")
 
 
+#: The name ``oi eval`` takes for the shipped explorer, in the place of a run folder.
+SHIPPED = "learned"
+
+
 def _eval_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p = groups["top"].add_parser(
         "eval",
@@ -271,8 +300,9 @@ def _eval_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
         "--sample, --greedy and --greedy-termination choose instead.",
     )
     p.add_argument("run_dirs", metavar="RUN_DIR", nargs="+",
-                   help="run folders of `oi train exploration` (several: one table each and a "
-                   "combined line)")
+                   help="run folders of `oi train exploration`, or learned: the pretrained explorer "
+                   f"shipped with oi (a folder named {SHIPPED!r} is ./{SHIPPED}) (several: one table "
+                   "each and a combined line)")
     p.add_argument("--episodes", type=positive_int, default=5, help="evaluation episodes (5)")
     p.add_argument("--seed", type=seed_int, default=10_000, help="first start seed")
     p.add_argument("--max-episode-steps", type=positive_int, default=None, help="(the run's)")
@@ -314,6 +344,13 @@ def _deployment_of(run_dir: str, args: argparse.Namespace) -> tuple[bool, dict[s
         return True, {"policy": "greedy", "source": flag}
     from oi.experiments.run_deployment import DEPLOYMENT_NAME, VALIDATION_STARTS, describe, run_deployment
 
+    if run_dir == SHIPPED:
+        from oi.models import read_deployment
+
+        shipped = read_deployment()
+        return shipped["policy"] == "greedy", {**shipped, "source": f"the shipped {DEPLOYMENT_NAME}",
+                                               "line": describe(shipped)}
+
     doc, measured = run_deployment(run_dir, starts=VALIDATION_STARTS, trust_code=args.trust_code)
     if measured:
         print(f"oi eval: {run_dir} had no {DEPLOYMENT_NAME} for its checkpoint; chose on "
@@ -353,28 +390,35 @@ def _eval(args: argparse.Namespace) -> int:
                             f"{runs} run(s) x --episodes {args.episodes:,} x {maps} map(s) x "
                             f"{policies} policies x a step cap of {cap:,}",
                             "lower --episodes or --max-episode-steps")
+    shipped = None
     for run_dir in args.run_dirs:  # every folder and map is checked before any work
-        _, _, run = open_run_folder(run_dir, trust_code=args.trust_code)
+        if run_dir == SHIPPED:
+            from oi.models import load_explorer
+
+            shipped = load_explorer()
+            run = shipped[2]
+        else:
+            _, _, run = open_run_folder(run_dir, trust_code=args.trust_code)
         check_eval_maps(run, args.map_file, args.maps_dir)
     several = len(args.run_dirs) > 1
     results = []
     for run_dir in args.run_dirs:
         greedy, deployment = _deployment_of(run_dir, args)
-        result = evaluate_run(
-            run_dir,
-            episodes=args.episodes,
-            seed=args.seed,
-            frontier=not args.no_frontier,
-            max_episode_steps=args.max_episode_steps,
-            greedy=greedy,
-            map_file=args.map_file,
-            maps_dir=args.maps_dir,
-            greedy_termination=args.greedy_termination,
-            deployment=deployment,
-            trust_code=args.trust_code,
-        )
+        how = {"episodes": args.episodes, "seed": args.seed, "frontier": not args.no_frontier,
+               "max_episode_steps": args.max_episode_steps, "greedy": greedy,
+               "map_file": args.map_file, "maps_dir": args.maps_dir,
+               "greedy_termination": args.greedy_termination, "deployment": deployment}
+        if run_dir == SHIPPED and shipped is not None:
+            from oi.experiments.evaluate import evaluate_policy
+            from oi.models import deployed_agent
+
+            model, agent, run = shipped
+            agent, _ = deployed_agent(agent)
+            result = evaluate_policy(model, agent, run, **how)  # nothing written into the package
+        else:
+            result = evaluate_run(run_dir, **how, trust_code=args.trust_code)
+            print(f"wrote {os.path.join(run_dir, 'eval.json')}", file=sys.stderr)
         results.append({"run": run_dir, **result} if several else result)
-        print(f"wrote {os.path.join(run_dir, 'eval.json')}", file=sys.stderr)
         if args.json:
             continue
         if several:

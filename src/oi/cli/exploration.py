@@ -23,6 +23,7 @@ from oi.cli.trust import add_trust_argument
 POLICIES = (
     "frontier",
     "oi",
+    "learned",
     "frontier-gain",
     "frontier-nearest",
     "lookahead",
@@ -155,12 +156,15 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
 def _add_episode_arguments(parser: argparse.ArgumentParser) -> None:
     # The map names are not imported here: building the parser must not load numpy.
     parser.add_argument("--policy", choices=POLICIES, default="frontier",
-                        help="policy (frontier); oi: a trained run (--run RUN_DIR)")
+                        help="policy (frontier); oi: a trained run (--run RUN_DIR); learned: the "
+                        "pretrained explorer shipped with oi, deployed as it was chosen "
+                        "(`oi ship`; its provenance: oi.models.read_provenance())")
     parser.add_argument("--run", default=None, metavar="RUN_DIR",
                         help="with --policy oi: the run folder of `oi train exploration` (or of "
                         "`oi reproduce explorer`'s runs/)")
     parser.add_argument("--sample", action="store_true",
-                        help="with --policy oi: sample the policy instead of deploying it greedily")
+                        help="with --policy oi or learned: sample the policy instead of deploying "
+                        "it greedily (learned: as its deployment.json says)")
     add_trust_argument(parser, "run folder of --run")
     parser.add_argument("--map", default=None, help=f"{MAP_HELP} (apartment)")
     parser.add_argument(
@@ -289,6 +293,8 @@ def _explore(args: argparse.Namespace) -> int:
         check_output_file(args.out, "--out")
     if args.policy == "oi":
         return _explore_learned(args)
+    if args.policy == "learned":
+        return _explore_shipped(args)
     _refuse_run_flags(args)
     env = _make_env(args)
     results = []
@@ -330,11 +336,50 @@ def _learned_run(args: argparse.Namespace) -> str:
     return str(args.run)
 
 
-def _refuse_run_flags(args: argparse.Namespace) -> None:
+def _refuse_run_flags(args: argparse.Namespace, *, sample: bool = False) -> None:
     from oi.errors import ConfigError
 
-    if args.run is not None or args.sample or args.trust_code:
-        raise ConfigError("--run, --sample and --trust-code go with --policy oi")
+    if args.policy == "learned" and (args.run is not None or args.trust_code):
+        raise ConfigError("--policy learned runs the shipped model: --run and --trust-code go with "
+                          "--policy oi (built-in options need no --trust-code)")
+    if args.run is not None or (args.sample and not sample) or args.trust_code:
+        raise ConfigError("--run, --sample and --trust-code go with --policy oi (--sample also with "
+                          "--policy learned)")
+
+
+def _shipped(args: argparse.Namespace) -> tuple[Any, Any, Any, bool]:
+    """The shipped explorer as deployed: ``(model, agent, run, greedy)`` (``--sample``: sampled)."""
+    from oi.errors import ConfigError
+    from oi.models import deployed_agent, load_explorer
+
+    _refuse_run_flags(args, sample=True)
+    if args.maps is not None:
+        raise ConfigError("--policy learned runs on --map (studio, a house-SEED, a map file), not --maps")
+    model, agent, run = load_explorer()
+    agent, greedy = deployed_agent(agent)
+    return model, agent, run, greedy and not args.sample
+
+
+def _explore_shipped(args: argparse.Namespace) -> int:
+    from oi.experiments.evaluate import learned_episode_with
+    from oi.models import read_provenance
+
+    model, agent, run, greedy = _shipped(args)
+    map_name = args.map or "apartment"
+    results = []
+    for k in range(args.episodes):
+        seed = args.seed + k
+        row = learned_episode_with(model, agent, run, map_name, seed, greedy=greedy,
+                                   max_steps=args.max_steps)
+        results.append({"seed": seed, **row, "map": map_name})
+    deployment = f"greedy ({agent.greedy_termination})" if greedy else "sampled"
+    made = read_provenance()
+    report = {"map": map_name, "policy": "learned", "deployment": deployment,
+              "model": {"date": made.get("date"), "git_commit": made.get("git_commit"),
+                        "training": made.get("training")},
+              "episodes": results}
+    title = f"map {map_name}, policy learned (the shipped explorer, {deployment})"
+    return _report(args, report, title, "options")
 
 
 def _explore_learned(args: argparse.Namespace) -> int:
@@ -426,7 +471,7 @@ def _render(args: argparse.Namespace) -> int:
     check_animation(args.out, args.fps, args.scale)  # before the episode, not after
     _check_max_steps(args)
     check_output_file(args.out, "--out")
-    if args.policy == "oi":
+    if args.policy in ("oi", "learned"):
         return _render_learned(args)
     _refuse_run_flags(args)
     env = _make_env(args, render_mode="rgb_array")
@@ -448,9 +493,8 @@ def _render(args: argparse.Namespace) -> int:
 
 def _render_learned(args: argparse.Namespace) -> int:
     from oi.envs.exploration.video import write_animation
-    from oi.experiments.evaluate import learned_episode_on
+    from oi.experiments.evaluate import learned_episode_on, learned_episode_with
 
-    run_dir = _learned_run(args)
     frames: list[Any] = []
 
     def grab(env: Any) -> None:
@@ -458,8 +502,14 @@ def _render_learned(args: argparse.Namespace) -> int:
             _check_frame_budget(args, env, reset=False)
         frames.append(env.frame(scale=1))
 
-    row = learned_episode_on(run_dir, args.map, args.seed, greedy=not args.sample, render=True,
-                             max_steps=args.max_steps, on_step=grab, trust_code=args.trust_code)
+    if args.policy == "learned":
+        model, agent, run, greedy = _shipped(args)
+        row = learned_episode_with(model, agent, run, args.map or "apartment", args.seed,
+                                   greedy=greedy, render=True, max_steps=args.max_steps, on_step=grab)
+    else:
+        row = learned_episode_on(_learned_run(args), args.map, args.seed, greedy=not args.sample,
+                                 render=True, max_steps=args.max_steps, on_step=grab,
+                                 trust_code=args.trust_code)
     write_animation(frames, args.out, fps=args.fps, scale=args.scale)
     print(f"wrote {args.out}: {len(frames)} frames, {row['steps']} steps, coverage {row['coverage']:.3f}")
     return 0

@@ -24,7 +24,8 @@ from oi.errors import OIError
 
 #: Modules that add commands; each defines ``register(groups: dict[str, argparse._SubParsersAction])``.
 COMMAND_MODULES = ("oi.cli.fourrooms", "oi.cli.exploration", "oi.cli.deep", "oi.cli.agents",
-                   "oi.cli.explorer", "oi.cli.sweep", "oi.cli.options", "oi.cli.results")
+                   "oi.cli.explorer", "oi.cli.sweep", "oi.cli.options", "oi.cli.results",
+                   "oi.cli.ship")
 
 #: Verbs under which concerns add named sub-commands.
 GROUPS = {

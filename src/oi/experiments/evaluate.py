@@ -228,6 +228,37 @@ def evaluate_run(
                                           MAX_EPISODE_STEPS)
     torch.set_num_threads(1)
     model, agent, run = load_policy(path, trust_code=trust_code)
+    result = evaluate_policy(model, agent, run, episodes=episodes, seed=seed, frontier=frontier,
+                             max_episode_steps=max_episode_steps, greedy=greedy, map_file=map_file,
+                             maps_dir=maps_dir, greedy_termination=greedy_termination,
+                             deployment=deployment)
+    write_json(Path(path) / "eval.json", result)
+    return result
+
+
+def evaluate_policy(
+    model: torch.nn.Module,
+    agent: Any,
+    run: RunConfig,
+    *,
+    episodes: int = 5,
+    seed: int = 10_000,
+    frontier: bool = True,
+    max_episode_steps: int | None = None,
+    greedy: bool = True,
+    map_file: str | None = None,
+    maps_dir: str | None = None,
+    greedy_termination: str | None = None,
+    deployment: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Evaluate a loaded policy (:func:`load_policy`, :func:`oi.models.load_explorer`), as
+    :func:`evaluate_run` does, without writing a file (arguments as there)."""
+    episodes = check_integer("episodes", episodes, 1)
+    seed = check_integer("seed", seed, 0, MAX_SEED)
+    if max_episode_steps is not None:
+        max_episode_steps = check_integer("max_episode_steps", max_episode_steps, 1,
+                                          MAX_EPISODE_STEPS)
+    torch.set_num_threads(1)
     if greedy_termination is not None:
         if not agent.uses_options:
             raise ConfigError("greedy_termination is a setting of Option-Interruption runs, not of AC")
@@ -246,7 +277,7 @@ def evaluate_run(
             reference = env_factory(here)().unwrapped
             frontier_rows += [{"map": label, **frontier_episode(reference, seed + k)}
                               for k in range(episodes)]
-    result: dict[str, Any] = {
+    return {
         "agent": agent.agent,
         "policy": "greedy" if greedy else "sampled",
         "greedy_termination": getattr(agent, "greedy_termination", None),
@@ -259,8 +290,6 @@ def evaluate_run(
                      if frontier_rows else None),
         "deployment": deployment,
     }
-    write_json(Path(path) / "eval.json", result)
-    return result
 
 
 def learned_episode_on(path: str | Path, map_name: str | None, seed: int, *, greedy: bool = True,
@@ -283,6 +312,17 @@ def learned_episode_on(path: str | Path, map_name: str | None, seed: int, *, gre
         trust_code: See :func:`load_policy`.
     """
     model, agent, run = load_policy(path, trust_code=trust_code)
+    return learned_episode_with(model, agent, run, map_name, seed, greedy=greedy,
+                                greedy_termination=greedy_termination, render=render,
+                                max_steps=max_steps, on_step=on_step)
+
+
+def learned_episode_with(model: torch.nn.Module, agent: Any, run: RunConfig, map_name: str | None,
+                         seed: int, *, greedy: bool = True, greedy_termination: str | None = None,
+                         render: bool = False, max_steps: int | None = None,
+                         on_step: Callable[[Any], None] | None = None) -> dict[str, Any]:
+    """One episode of a loaded policy (:func:`load_policy`, :func:`oi.models.load_explorer`) on a
+    map of the user's choice; the arguments as :func:`learned_episode_on`'s."""
     if greedy_termination is not None:
         if not agent.uses_options:
             raise ConfigError("greedy_termination is a setting of Option-Interruption runs, not of AC")
