@@ -297,7 +297,9 @@ def _eval_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
         description="Load each RUN_DIR's checkpoint (weights only) and run the policy the run "
         "deploys: the greedy or the sampled one, whichever did better on the run's validation "
         "starts (deployment.json, written by `oi train exploration`, measured now if missing). "
-        "--sample, --greedy and --greedy-termination choose instead.",
+        "--sample, --greedy and --greedy-termination choose instead. `oi eval learned` evaluates "
+        "the pretrained explorer shipped with oi the same way (as its shipped deployment.json "
+        "says; nothing is written into the package).",
     )
     p.add_argument("run_dirs", metavar="RUN_DIR", nargs="+",
                    help="run folders of `oi train exploration`, or learned: the pretrained explorer "
@@ -425,7 +427,8 @@ def _eval(args: argparse.Namespace) -> int:
             print(run_dir)
         if "line" in deployment:
             print(deployment["line"])
-        print(_format_summary(f"{result['agent']} ({result['policy']})", result["summary"]))
+        name = "learned" if run_dir == SHIPPED else result["agent"]
+        print(_format_summary(f"{name} ({result['policy']})", result["summary"]))
         if result["frontier"] is not None:
             print(_format_summary("frontier (gain/distance)", result["frontier"]["summary"]))
     pooled, pooled_frontier = _pooled(results, "policy"), _pooled(results, "frontier")
