@@ -65,7 +65,8 @@ def make_run_folder(path: Path, *, options: str = "targets-2", seed: int = 3, bi
 def test_ship_copies_the_weights_only_and_records_provenance(tmp_path: Path) -> None:
     run_dir = make_run_folder(tmp_path / "run")
     dest = tmp_path / "model"
-    made = ship(run_dir, dest=dest, made_by="by hand", evaluation={"figure": 1.0}, command="test")
+    figures = {"reference": "frontier-gain-nodes", "episodes": 1, "paired_path_to_95": None}
+    made = ship(run_dir, dest=dest, made_by="by hand", evaluation=figures, command="test")
     assert sorted(p.name for p in dest.iterdir()) == sorted(
         [WEIGHTS_NAME, CONFIG_NAME, DEPLOYMENT_NAME, PROVENANCE_NAME])
     weights = torch.load(dest / WEIGHTS_NAME, weights_only=True)
@@ -77,7 +78,9 @@ def test_ship_copies_the_weights_only_and_records_provenance(tmp_path: Path) -> 
     assert set(provenance) >= PROVENANCE_FIELDS
     assert provenance["seed"] == 3 and provenance["made_by"] == "by hand"
     assert provenance["training"]["frames"] == 80 and provenance["training"]["options"] == "targets-2"
-    assert provenance["evaluation"] == {"figure": 1.0} and made == provenance
+    assert provenance["evaluation"] == figures and made == provenance
+    with pytest.raises(ConfigError, match="compared with"):
+        ship(run_dir, dest=dest, evaluation={"figure": 1.0})
     model, agent, run = load_explorer(dest)
     assert run.options == "targets-2" and agent.heads == "scored" and run.max_episode_steps == 0
     assert all(torch.equal(model.state_dict()[k], original[k]) for k in original)

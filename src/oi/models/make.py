@@ -79,6 +79,27 @@ def check_shippable(run_dir: str | Path) -> tuple[Any, Any, Any]:
     return folder, agent, run
 
 
+#: What a shipped model's evaluated figures must say (:func:`oi.models.figures.evaluate_against_classic`
+#: gives them): what it was compared with, on how many episodes, and the paired difference.
+EVALUATION_FIELDS = ("reference", "episodes", "paired_path_to_95")
+
+
+def check_evaluation(evaluation: Any) -> None:
+    """``evaluation`` is None or a dict of figures with :data:`EVALUATION_FIELDS`.
+
+    Raises:
+        ConfigError: naming what is missing.
+    """
+    if evaluation is None:
+        return
+    if not isinstance(evaluation, dict):
+        raise ConfigError(f"evaluation must be a dict of figures, got {type(evaluation).__name__}")
+    missing = [k for k in EVALUATION_FIELDS if k not in evaluation]
+    if missing:
+        raise ConfigError(f"evaluation lacks {missing}: a shipped model's figures say what they were "
+                          "compared with (oi.models.evaluate_against_classic gives them)")
+
+
 def git_commit(where: Path | None = None) -> tuple[str | None, bool | None]:
     """``(commit, dirty)`` of the git checkout holding ``where`` (default: this package); None
     for both outside a checkout (an installed package)."""
@@ -150,8 +171,7 @@ def ship(
     from oi.runners.run_folder import config_document
 
     folder, agent, run = check_shippable(run_dir)
-    if evaluation is not None and not isinstance(evaluation, dict):
-        raise ConfigError(f"evaluation must be a dict of figures, got {type(evaluation).__name__}")
+    check_evaluation(evaluation)
     state = load_checkpoint(folder.checkpoint, expected_agent=agent.agent)
     check_state_dict(state["model"], f"checkpoint {str(folder.checkpoint)!r}")
     weights = {name: tensor.detach().cpu().clone().contiguous() for name, tensor in state["model"].items()}
