@@ -89,6 +89,7 @@ COMMANDS: dict[str, tuple[list[str], dict[str, str]]] = {
                                                      "--eval-set": "positive"}),
     "eval": (["{run}"], {"--episodes": "positive", "--seed": "seed",
                          "--max-episode-steps": "positive"}),
+    "ship": (["{run}"], {"--houses": "count", "--starts": "positive"}),
 }
 
 
@@ -275,6 +276,12 @@ SPECIFIC: list[tuple[list[str], str]] = [
     (["generate-map", "--out", ""], "--out must name a file"),
     (["generate-map", "--out", "{tmp}/h.json", "--png", ""], "--png must name a file"),
     (["eval", "{tmp}/no-such-run"], "does not exist"),
+    (["ship", "{tmp}/no-such-run"], "does not exist"),
+    (["ship", "{file}"], "is a file"),
+    (["ship", "{run}", "--houses", "10001"], "the evaluation set has 10,000 houses"),
+    (["ship", "{run}", "--starts", BIG], "the limit is 100,000,000"),
+    (["explore", "--policy", "learned", "--run", "{run}"], "--run and --trust-code go with --policy oi"),
+    (["explore", "--policy", "frontier", "--sample"], "--sample also with --policy learned"),
     (["eval", "{run}"], "counter 'frames' is 'lots'"),
     (["eval", "{intrun}"], "holds torch.int64 values"),
     (["eval", "{run}", "--episodes", BIG], "the limit is 100,000,000"),
