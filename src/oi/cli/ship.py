@@ -40,6 +40,9 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
 
 def _ship(args: argparse.Namespace) -> int:
     import dataclasses
+    import os
+
+    os.environ.setdefault("GOMP_SPINCOUNT", "10000")  # before torch is imported (oi.cli.deep)
 
     from oi.envs.exploration.maps import EVAL_SET_SIZE
     from oi.errors import ConfigError

@@ -58,12 +58,15 @@ def evaluate_against_classic(
     Raises:
         ConfigError: sizes out of range or an unknown reference.
     """
+    import torch
+
     from oi.envs.exploration.env import ExplorationEnv
     from oi.envs.exploration.maps import evaluation_seeds
     from oi.experiments.evaluate import frontier_episode, policy_episode
     from oi.experiments.explorers import paired_difference
     from oi.explorers.registry import EXPLORERS, VARIANTS
 
+    torch.set_num_threads(1)  # one episode at a time; a second thread only spins on a busy machine
     starts = check_integer("starts", starts, 1, 1000)
     seeds = evaluation_seeds(check_integer("houses", houses, 1))
     if reference not in EXPLORERS and reference not in VARIANTS:
