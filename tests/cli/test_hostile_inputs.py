@@ -278,6 +278,8 @@ SPECIFIC: list[tuple[list[str], str]] = [
     (["eval", "{tmp}/no-such-run"], "does not exist"),
     (["ship", "{tmp}/no-such-run"], "does not exist"),
     (["ship", "{file}"], "is a file"),
+    (["ship", "{run}", "--training", "[1]"], "--training must be a JSON object"),
+    (["ship", "{run}", "--training", "labels: 1"], "is not JSON"),
     (["ship", "{run}", "--houses", "10001"], "the evaluation set has 10,000 houses"),
     (["ship", "{run}", "--starts", BIG], "the limit is 100,000,000"),
     (["explore", "--policy", "learned", "--run", "{run}"], "--run and --trust-code go with --policy oi"),

@@ -66,7 +66,8 @@ def test_ship_copies_the_weights_only_and_records_provenance(tmp_path: Path) -> 
     run_dir = make_run_folder(tmp_path / "run")
     dest = tmp_path / "model"
     figures = {"reference": "frontier-gain-nodes", "episodes": 1, "paired_path_to_95": None}
-    made = ship(run_dir, dest=dest, made_by="by hand", evaluation=figures, command="test")
+    made = ship(run_dir, dest=dest, made_by="by hand", evaluation=figures, command="test",
+                training={"labels": 12})
     assert sorted(p.name for p in dest.iterdir()) == sorted(
         [WEIGHTS_NAME, CONFIG_NAME, DEPLOYMENT_NAME, PROVENANCE_NAME])
     weights = torch.load(dest / WEIGHTS_NAME, weights_only=True)
@@ -78,6 +79,7 @@ def test_ship_copies_the_weights_only_and_records_provenance(tmp_path: Path) -> 
     assert set(provenance) >= PROVENANCE_FIELDS
     assert provenance["seed"] == 3 and provenance["made_by"] == "by hand"
     assert provenance["training"]["frames"] == 80 and provenance["training"]["options"] == "targets-2"
+    assert provenance["training"]["labels"] == 12
     assert provenance["evaluation"] == figures and made == provenance
     with pytest.raises(ConfigError, match="compared with"):
         ship(run_dir, dest=dest, evaluation={"figure": 1.0})

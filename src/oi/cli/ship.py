@@ -33,6 +33,9 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                    help="evaluation houses for the figures (20; 0: ship without figures)")
     p.add_argument("--starts", type=positive_int, default=5, help="starts per house (5)")
     p.add_argument("--note", default=None, help="a sentence for provenance.json")
+    p.add_argument("--training", default=None, metavar="JSON",
+                   help="a JSON object of more training size than the checkpoint's frames and updates "
+                   "(e.g. an imitation run's labels and epochs), recorded in provenance.json")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="write the model here instead of the package's oi/models/explorer/")
     p.set_defaults(func=_ship)
@@ -57,6 +60,16 @@ def _ship(args: argparse.Namespace) -> int:
     check_exploration_steps(2 * args.houses * args.starts * 10_000,
                             f"--houses {args.houses:,} x --starts {args.starts:,} x 2 explorers",
                             "lower --houses or --starts")
+    training = None
+    if args.training is not None:
+        import json
+
+        try:
+            training = json.loads(args.training)
+        except json.JSONDecodeError as err:
+            raise ConfigError(f"--training {args.training[:40]!r} is not JSON: {err}") from None
+        if not isinstance(training, dict):
+            raise ConfigError("--training must be a JSON object, e.g. '{\"labels\": 4076}'")
     check_shippable(args.run_dir)  # refused in one line before any work
     figures = None
     if args.houses:
@@ -69,7 +82,8 @@ def _ship(args: argparse.Namespace) -> int:
             starts=args.starts, reference=REFERENCE,
             progress=lambda line: print(line, file=sys.stderr, flush=True))
         print(describe(figures))
-    made = ship(args.run_dir, dest=args.out, made_by=args.made_by, evaluation=figures, note=args.note)
+    made = ship(args.run_dir, dest=args.out, made_by=args.made_by, evaluation=figures, note=args.note,
+                training=training)
     where = args.out or str(EXPLORER_DIR)
     print(f"shipped {args.run_dir} to {where}: {made['training']['frames']:,} training frames, "
           f"{made['parameters']:,} parameters, deploys {made['deployment']}, commit "

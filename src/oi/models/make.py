@@ -138,6 +138,7 @@ def ship(
     command: str | None = None,
     note: str | None = None,
     validation_starts: int | None = None,
+    training: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Make the shipped model from a trained run folder (atomically; see the module).
 
@@ -152,6 +153,8 @@ def ship(
         validation_starts: Starts on which to choose the deployment when the run folder has no
             ``deployment.json`` for its checkpoint (default:
             :data:`oi.experiments.run_deployment.VALIDATION_STARTS`).
+        training: More about its training size than the checkpoint's counters say (e.g. an
+            imitation run's labels and epochs), merged into the provenance's ``training``.
 
     Returns:
         The provenance document written.
@@ -172,6 +175,8 @@ def ship(
 
     folder, agent, run = check_shippable(run_dir)
     check_evaluation(evaluation)
+    if training is not None and not isinstance(training, dict):
+        raise ConfigError(f"training must be a dict, got {type(training).__name__}")
     state = load_checkpoint(folder.checkpoint, expected_agent=agent.agent)
     check_state_dict(state["model"], f"checkpoint {str(folder.checkpoint)!r}")
     weights = {name: tensor.detach().cpu().clone().contiguous() for name, tensor in state["model"].items()}
@@ -196,7 +201,7 @@ def ship(
         "torch_version": torch.__version__,
         "agent": agent.agent,
         "parameters": int(sum(t.numel() for t in weights.values())),
-        "training": _training_size(run, agent, state["counters"]),
+        "training": {**_training_size(run, agent, state["counters"]), **(training or {})},
         "deployment": deployment["policy"],
         "greedy_termination": deployment.get("greedy_termination"),
         "evaluation": evaluation,
