@@ -38,7 +38,8 @@ def test_the_shipped_model_is_small_and_says_how_it_was_made() -> None:
     made = read_provenance()
     for field in ("made_by", "ship_command", "seed", "git_commit", "date", "training", "evaluation"):
         assert made.get(field) is not None, field
-    assert made["training"]["frames"] > 0
+    trained = made["training"]
+    assert trained["frames"] > 0 or trained.get("labelled_states", 0) > 0  # reward or imitation
     figures = made["evaluation"]
     assert figures["reference"] == "frontier-gain-nodes" and figures["episodes"] > 0
     assert {"mean", "ci95_low", "ci95_high"} <= set(figures["paired_path_to_95"])
