@@ -96,8 +96,9 @@ def test_map_names_and_policies_in_help_match_the_library() -> None:
     assert f"({', '.join(BUILTIN_MAPS)};" in MAP_HELP
     assert all(f"{alias}={name}" in MAP_HELP for alias, name in MAP_ALIASES.items())
     assert DEFAULT_MAP == "apartment"  # the default the help names
-    # every classic explorer, plus "oi": a trained agent read from --run
-    assert set(POLICIES) == set(EXPLORERS) | set(VARIANTS) | {"oi"}
+    # every classic explorer, plus "oi": a trained agent read from --run, and "learned": the
+    # shipped one
+    assert set(POLICIES) == set(EXPLORERS) | set(VARIANTS) | {"oi", "learned"}
 
 
 @pytest.mark.parametrize("alias", ["small", "default"])
