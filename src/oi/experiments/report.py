@@ -378,6 +378,25 @@ def imitation(docs: Sequence[Any]) -> str:
     return format_tables(summary)
 
 
+def imitation_shorter(row: str) -> Generator:
+    """One stage's path to 95% against the strongest classic (``imitation.json``'s evaluation
+    houses), inline: how much shorter, with its paired 95% interval (negative: longer)."""
+    def cell(docs: Sequence[Any]) -> str:
+        v = _one(docs, "imitation")["summary"]["evaluation"][row]
+        low, high = v["shorter_than_best_classic_ci"]
+        return f"{_signed(v['shorter_than_best_classic'])} [{_signed(low)}, {_signed(high)}]"
+    return cell
+
+
+def shipped_longer(docs: Sequence[Any]) -> str:
+    """The shipped explorer against its reference (its ``provenance.json``), inline: how much
+    longer its path to 95% is per episode, with the paired 95% interval, and on how many episodes."""
+    e = _one(docs, "shipped-longer")["evaluation"]
+    d = e["paired_path_to_95"]
+    return (f"{_signed(d['mean'])} [{_signed(d['ci95_low'])}, {_signed(d['ci95_high'])}] "
+            f"than {e['reference']} over {d['episodes']} episodes")
+
+
 # ---------------------------------------------------------------------------------- the CLI
 def reproduce_options(commands: Mapping[str, tuple[str, Sequence[str]]]) -> str:
     """Every ``oi reproduce`` command, what it does and the options it takes
@@ -421,6 +440,10 @@ GENERATORS: dict[str, Generator] = {
     "frozenlake-ceiling-oi": frozenlake_ceiling("user options", "options_interrupted_at_every_step"),
     "frozenlake-ceiling-noint": frozenlake_ceiling("user options", "options_to_their_end"),
     "imitation": imitation,
+    "imitation-teacher": imitation_shorter("teacher (simulates its starts, reference)"),
+    "imitation-dagger": imitation_shorter("imitation (DAgger iteration 1)"),
+    "imitation-oi": imitation_shorter("imitation + Eq. 6/7 (OI) (Eq. 8 reward, γ 0.99)"),
+    "shipped-longer": shipped_longer,
 }
 
 
