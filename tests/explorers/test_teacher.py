@@ -135,3 +135,28 @@ def test_remembered_moments_give_the_same_answers() -> None:
             break
     assert compared > 10
     assert remembering.memo_hits > 0 and remembering.simulated_steps < plain.simulated_steps
+
+
+def test_the_compiled_teacher_gives_the_python_teachers_answers() -> None:
+    """The compiled rollout (the default) against the step-by-step simulation on the environment,
+    with and without the memo, at every moment of an episode with a running route."""
+    env = ExplorationEnv(map_name="studio")
+    teachers = {(c, m): Teacher(4, slack=3, memo=m, compiled=c) for c in (True, False) for m in (True, False)}
+    explorer = TeacherExplorer(env, Teacher(4, slack=3))
+    obs, info = env.reset(seed=3)
+    compared = 0
+    for _ in range(60):
+        labels = {key: t.label(env, explorer.planner, explorer.route) for key, t in teachers.items()}
+        for memo in (True, False):
+            a, b = labels[(True, memo)], labels[(False, memo)]
+            np.testing.assert_array_equal(a.costs, b.costs)
+            np.testing.assert_array_equal(a.exact, b.exact)
+            assert a.targets == b.targets and a.choice == b.choice
+            np.testing.assert_array_equal(a.continue_cost, b.continue_cost)  # NaN == NaN here
+            assert a.simulated_steps == b.simulated_steps
+        compared += 1
+        obs, _, terminated, truncated, info = env.step(explorer(obs, info))
+        if terminated or truncated:
+            break
+    assert compared > 10
+    assert teachers[(True, True)].memo_hits == teachers[(False, True)].memo_hits > 0

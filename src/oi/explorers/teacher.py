@@ -8,8 +8,11 @@ explores by the best classic rule (:data:`CONTINUATION_RULE`, the ``frontier-gai
 explorer). Where a route is being followed, it also answers what *continuing* that route to
 its natural end, then the classic rule, costs: an interruption is worth it where some start is
 shorter than that. The environment is deterministic, so each answer is exact: it is simulated
-on the environment itself (:meth:`oi.envs.exploration.env.ExplorationEnv.snapshot` and
-``restore``; nothing of a simulation is seen from outside).
+by the compiled rollout of the classic rule (:func:`oi.explorers.rollout.rest_of_episode`, on
+copies of the environment's arrays), or with ``compiled=False`` step by step on the environment
+itself (:meth:`oi.envs.exploration.env.ExplorationEnv.snapshot` and ``restore``), the reference
+the compiled path is tested against: the same answers; nothing of a simulation is seen from
+outside.
 
 Simulations are bounded by the best so far plus ``slack`` steps: one that cannot come within
 ``slack`` of the best is stopped, and its cost is then a lower bound (``exact`` false). With
@@ -42,6 +45,7 @@ from __future__ import annotations
 import hashlib
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
@@ -51,6 +55,7 @@ import numpy as np
 from oi.envs.exploration.env import ExplorationEnv
 from oi.errors import ConfigError
 from oi.explorers.episode import exploration_env
+from oi.explorers.rollout import RolloutStart, rest_of_episode
 from oi.explorers.utility import UtilityExplorer
 from oi.planning.targets import BEST_CLASSIC_RULE, FrontierPlanner, Route, SelectionRule, plan_route
 from oi.planning.view import RobotView
@@ -136,6 +141,8 @@ class Teacher:
         rule: The ranking and continuation rule (default :data:`CONTINUATION_RULE`).
         memo: Remember the moments simulated this episode (see the module docstring; the same
             answers, found faster).
+        compiled: Simulate by the compiled rollout (default); False: step by step on the
+            environment, the reference (the same answers, about three times slower).
 
     Attributes:
         labels: Answers given; ``simulated_steps``: environment steps simulated in all;
@@ -143,7 +150,7 @@ class Teacher:
     """
 
     def __init__(self, k: int = 4, *, slack: float = 10.0, rule: SelectionRule | None = None,
-                 memo: bool = True) -> None:
+                 memo: bool = True, compiled: bool = True) -> None:
         if isinstance(k, bool) or not isinstance(k, int) or k < 1:
             raise ConfigError(f"the teacher's k must be an integer >= 1, got {k!r}")
         if not (isinstance(slack, (int, float)) and not isinstance(slack, bool) and slack >= 0
@@ -156,7 +163,10 @@ class Teacher:
         self.simulated_steps = 0
         self.memo_hits = 0
         self.use_memo = bool(memo)
-        self.memo: dict[bytes, int] = {}
+        self.compiled = bool(compiled)
+        #: Moment -> steps still taken from there (the compiled rollouts' keys, or the Python
+        #: simulation's digests, :func:`moment_key`), for one episode.
+        self.memo: dict[Any, int] = {}
         self._memo_episode: tuple[int, int] | None = None
 
     def candidates(self, view: RobotView, planner: FrontierPlanner) -> tuple[tuple[int, int, int], ...]:
@@ -188,16 +198,14 @@ class Teacher:
             self._memo_episode = episode
         view = planner.prepare(base.option_state().view())
         picks = self.candidates(view, planner)
-        reached = planner.reached
-        snapshot = base.snapshot()
+        rest = self._compiled_rest(base, planner, view) if self.compiled else \
+            self._python_rest(base, planner, view)
         simulated = 0
         best = math.inf
         continue_cost, continue_exact = math.nan, False
         if running is not None:
-            continue_cost, continue_exact, n = self._simulate(base, planner, view, replace(running),
-                                                              reached, best)
+            continue_cost, continue_exact, n = rest(running, best)
             simulated += n
-            base.restore(snapshot)
             best = min(best, continue_cost)
         costs = np.full(self.k, np.inf)
         exact = np.ones(self.k, dtype=bool)
@@ -205,14 +213,41 @@ class Teacher:
             route = plan_route(view, (row, col), gain)
             if route is None:  # pragma: no cover - the targets are reachable by construction
                 continue
-            costs[i], exact[i], n = self._simulate(base, planner, view, route, reached, best + self.slack)
+            costs[i], exact[i], n = rest(route, best + self.slack)
             simulated += n
-            base.restore(snapshot)
             best = min(best, costs[i])
         self.labels += 1
         self.simulated_steps += simulated
         return TeacherLabel(costs, exact, continue_cost, continue_exact, picks, simulated,
                             time.perf_counter() - began)
+
+    def _compiled_rest(self, base: ExplorationEnv, planner: FrontierPlanner,
+                       view: RobotView) -> Callable[[Route, float], tuple[float, bool, int]]:
+        """The rest after a first route, by the compiled rollout
+        (:func:`oi.explorers.rollout.rest_of_episode`: the same steps as :meth:`_simulate`, on
+        copies, so the environment is not touched)."""
+        start = RolloutStart(base, planner, self.rule, view)
+        memo = self.memo if self.use_memo else None
+
+        def rest(route: Route, bound: float) -> tuple[float, bool, int]:
+            out = rest_of_episode(start, route, bound, memo)
+            self.memo_hits += int(out.remembered)
+            return out.cost, out.exact, out.steps
+        return rest
+
+    def _python_rest(self, base: ExplorationEnv, planner: FrontierPlanner,
+                     view: RobotView) -> Callable[[Route, float], tuple[float, bool, int]]:
+        """The rest after a first route, simulated step by step on the environment itself
+        (snapshot, then restore after each): the reference the compiled path is tested against."""
+        reached = planner.reached
+        snapshot = base.snapshot()
+
+        def rest(route: Route, bound: float) -> tuple[float, bool, int]:
+            try:
+                return self._simulate(base, planner, view, replace(route), reached, bound)
+            finally:
+                base.restore(snapshot)
+        return rest
 
     def _simulate(self, env: ExplorationEnv, planner: FrontierPlanner, view: RobotView, route: Route,
                   reached: frozenset[tuple[int, int]], bound: float) -> tuple[float, bool, int]:
