@@ -540,29 +540,6 @@ def label_where(mask):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def sync_changes(known, known_copy, trail, trail_copy):  # type: ignore[no-untyped-def]
-    """Bring the copies up to date; the bounding box of the pixels that differed.
-
-    Returns:
-        ``(row_lo, row_hi, col_lo, col_hi)``, half-open; ``row_lo == row_hi`` when nothing changed.
-    """
-    h, w = known.shape
-    r0, r1, c0, c1 = h, 0, w, 0
-    for r in range(h):
-        for c in range(w):
-            if known[r, c] != known_copy[r, c] or trail[r, c] != trail_copy[r, c]:
-                known_copy[r, c] = known[r, c]
-                trail_copy[r, c] = trail[r, c]
-                r0 = min(r0, r)
-                r1 = max(r1, r + 1)
-                c0 = min(c0, c)
-                c1 = max(c1, c + 1)
-    if r0 >= r1:
-        return 0, 0, 0, 0
-    return r0, r1, c0, c1
-
-
-@njit(cache=True)
 def update_unsafe(unsafe, known, free_value, trail, half_widths, row_lo, row_hi, col_lo, col_hi):  # type: ignore[no-untyped-def]
     """Recompute :func:`pose_unsafe` in place on rows/cols ``[lo, hi)`` only.
 
@@ -689,25 +666,6 @@ def room_at(known, free_value, unknown_value, row, col, width, stamps, segments,
                 stack[top] = nr * w + nc
                 top += 1
     return size
-
-
-@njit(cache=True)
-def sync_window(known, known_copy, trail, trail_copy, row_lo, row_hi, col_lo, col_hi):  # type: ignore[no-untyped-def]
-    """:func:`sync_changes` on rows/cols ``[lo, hi)`` only (where the caller knows all changes lie)."""
-    h, w = known.shape
-    r0, r1, c0, c1 = h, 0, w, 0
-    for r in range(max(row_lo, 0), min(row_hi, h)):
-        for c in range(max(col_lo, 0), min(col_hi, w)):
-            if known[r, c] != known_copy[r, c] or trail[r, c] != trail_copy[r, c]:
-                known_copy[r, c] = known[r, c]
-                trail_copy[r, c] = trail[r, c]
-                r0 = min(r0, r)
-                r1 = max(r1, r + 1)
-                c0 = min(c0, c)
-                c1 = max(c1, c + 1)
-    if r0 >= r1:
-        return 0, 0, 0, 0
-    return r0, r1, c0, c1
 
 
 @njit(cache=True)
