@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from oi.planning.kernels import update_frontier, update_unsafe
+from oi.planning.kernels import frontier_within, update_frontier, update_unsafe
 
 
 def block_value(free_value: int, unknown_value: int) -> int:
@@ -247,34 +247,7 @@ def node_candidates(dist, r0, c0, step, frontier, radius, here_i, here_j, reache
         ``(cells int64[k, 2], frontier int64[k, 2], count int64[k], moves int64[k])``.
     """
     nh, nw = dist.shape
-    h, w = frontier.shape
-    count = np.zeros((nh, nw), dtype=np.int64)
-    best = np.full((nh, nw), 1 << 60, dtype=np.int64)
-    near_r = np.zeros((nh, nw), dtype=np.int64)
-    near_c = np.zeros((nh, nw), dtype=np.int64)
-    r2 = radius * radius
-    for pr in range(h):
-        for pc in range(w):
-            if not frontier[pr, pc]:
-                continue
-            i_lo = max(0, (pr - radius - r0 + step - 1) // step)
-            i_hi = min(nh - 1, (pr + radius - r0) // step)
-            j_lo = max(0, (pc - radius - c0 + step - 1) // step)
-            j_hi = min(nw - 1, (pc + radius - c0) // step)
-            for i in range(i_lo, i_hi + 1):
-                dr = r0 + i * step - pr
-                for j in range(j_lo, j_hi + 1):
-                    if dist[i, j] < 0:
-                        continue
-                    dc = c0 + j * step - pc
-                    d = dr * dr + dc * dc
-                    if d > r2:
-                        continue
-                    count[i, j] += 1
-                    if d < best[i, j]:
-                        best[i, j] = d
-                        near_r[i, j] = pr
-                        near_c[i, j] = pc
+    count, near_r, near_c = frontier_within(dist, r0, c0, step, frontier, radius)
     k = 0
     for i in range(nh):
         for j in range(nw):

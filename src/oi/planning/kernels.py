@@ -669,24 +669,13 @@ def room_at(known, free_value, unknown_value, row, col, width, stamps, segments,
 
 
 @njit(cache=True)
-def nodes_near_frontier(dist, r0, c0, step, frontier, radius, skip_i, skip_j):  # type: ignore[no-untyped-def]
-    """Reachable lattice nodes with a frontier pixel within ``radius`` pixels (Euclidean).
-
-    Every frontier pixel marks the nodes of the disc of ``radius`` around it; a node is kept
-    when it is reachable (``dist >= 0``) and is not node ``(skip_i, skip_j)`` (the robot's own).
-
-    Args:
-        dist: ``int64[h, w]`` from :func:`lattice_distances` (``-1``: unreachable).
-        r0, c0: Pixel of node ``(0, 0)``.
-        step: Pixels per move.
-        frontier: ``bool[H, W]`` frontier mask (:func:`update_frontier`).
-        radius: Pixels; a node qualifies when ``dr² + dc² <= radius²`` for some frontier pixel.
-        skip_i, skip_j: A node never kept.
+def frontier_within(dist, r0, c0, step, frontier, radius):  # type: ignore[no-untyped-def]
+    """For each reachable lattice node (``dist >= 0``; node ``(i, j)`` at pixel
+    ``(r0 + i * step, c0 + j * step)``): the number of frontier pixels within ``radius`` pixels
+    (Euclidean) and the nearest of them (the first in row-major order among equals).
 
     Returns:
-        ``(nodes int64[k, 2], nearest int64[k, 2], count int64[k])``: the nodes in row-major
-        order, for each the frontier pixel nearest to it (the first in row-major order among
-        equals) and the number of frontier pixels within ``radius``.
+        ``(count, near_r, near_c)``, each ``int64[nh, nw]`` (``near_*`` where ``count > 0``).
     """
     nh, nw = dist.shape
     h, w = frontier.shape
@@ -717,6 +706,31 @@ def nodes_near_frontier(dist, r0, c0, step, frontier, radius, skip_i, skip_j):  
                         best[i, j] = d
                         near_r[i, j] = pr
                         near_c[i, j] = pc
+    return count, near_r, near_c
+
+
+@njit(cache=True)
+def nodes_near_frontier(dist, r0, c0, step, frontier, radius, skip_i, skip_j):  # type: ignore[no-untyped-def]
+    """Reachable lattice nodes with a frontier pixel within ``radius`` pixels (Euclidean).
+
+    Every frontier pixel marks the nodes of the disc of ``radius`` around it; a node is kept
+    when it is reachable (``dist >= 0``) and is not node ``(skip_i, skip_j)`` (the robot's own).
+
+    Args:
+        dist: ``int64[h, w]`` from :func:`lattice_distances` (``-1``: unreachable).
+        r0, c0: Pixel of node ``(0, 0)``.
+        step: Pixels per move.
+        frontier: ``bool[H, W]`` frontier mask (:func:`update_frontier`).
+        radius: Pixels; a node qualifies when ``dr² + dc² <= radius²`` for some frontier pixel.
+        skip_i, skip_j: A node never kept.
+
+    Returns:
+        ``(nodes int64[k, 2], nearest int64[k, 2], count int64[k])``: the nodes in row-major
+        order, for each the frontier pixel nearest to it (the first in row-major order among
+        equals) and the number of frontier pixels within ``radius``.
+    """
+    nh, nw = dist.shape
+    count, near_r, near_c = frontier_within(dist, r0, c0, step, frontier, radius)
     k = 0
     for i in range(nh):
         for j in range(nw):
