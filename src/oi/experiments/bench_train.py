@@ -31,7 +31,9 @@ def bench_train(
     """Train briefly in each mode (and on the GPU where one exists); frames per second of each.
 
     Each figure counts every environment step from the first reset to the stop, network,
-    environment, logging and updates included (startup of the processes excluded). On the
+    environment, logging and updates included (startup of the processes excluded). Then the
+    learner's ceiling (:func:`learner_ceiling`, at the sync run's thread count) and each mode's
+    ratio to it (``sync_vs_ceiling``, ``async_vs_ceiling``), measured in the same run. On the
     ``ray`` backend (the current one, see :func:`oi.runners.ray_cluster.use_backend`) this is
     :func:`bench_train_ray` instead.
     """
@@ -70,7 +72,53 @@ def bench_train(
         results[key] = round(float(counters["fps"]), 1)
         if mode == "sync" and device == "cpu":
             results["sync_threads"] = torch.get_num_threads()
+    threads_now = results.get("sync_threads", torch.get_num_threads())
+    ceiling = learner_ceiling(config, runs[0], threads=int(threads_now))
+    results["ceiling_fps"] = round(ceiling, 1)
+    results["ceiling_threads"] = int(threads_now)
+    for mode in ("sync", "async"):
+        if f"{mode}_fps" in results:
+            results[f"{mode}_vs_ceiling"] = round(results[f"{mode}_fps"] / ceiling, 3)
     return results
+
+
+def learner_ceiling(agent: Any, run: RunConfig, *, threads: int = 1, repeats: int = 15) -> float:
+    """Frames per second of the learner alone: a forward pass, a backward pass and an Adam step of
+    the run's network on one update's batch (``workers x rollout_steps`` observations, random
+    pixels of the run's observation shape) at ``threads`` torch threads, the median of ``repeats``
+    after two warm-up steps. No environment, no rollout, no transfer: what a runner would reach
+    if everything but the update were free (the yardstick of ``oi bench train``'s ratios)."""
+    from oi.agents.deep.learner import make_optimizer
+    from oi.agents.deep.network import build_network
+    from oi.runners.envs import network_spec
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(max(1, threads))
+    try:
+        spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
+        model = build_network(agent, *spec)
+        optimizer = make_optimizer(list(model.parameters()), agent, run)
+        batch = run.workers * agent.rollout_steps
+        generator = torch.Generator().manual_seed(0)
+        observation = torch.randint(0, 256, (batch, *spec.observation_shape), dtype=torch.uint8,
+                                    generator=generator)
+        features = (torch.rand((batch, spec.n_choices, spec.n_features), generator=generator)
+                    if spec.n_features else None)
+        times = []
+        for k in range(repeats + 2):
+            began = time.perf_counter()
+            out = model(observation, features)
+            loss = out.logits.square().mean() + out.value.square().mean()
+            if out.termination_prob is not None:
+                loss = loss + out.termination_prob.mean()
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            if k >= 2:
+                times.append(time.perf_counter() - began)
+        return batch / statistics.median(times)
+    finally:
+        torch.set_num_threads(before)
 
 
 #: Worker counts of the Ray benchmark.
