@@ -250,7 +250,7 @@ def train_policy(policy: LearnedPolicy, settings: ExplorerSettings, out: Path,
 
     frames = max(int(settings.frames * policy.share), settings.workers * 5)
     runs = out / "runs"
-    marker = out / "runs" / f"{_slug(policy.name)}.json"
+    marker = out / "runs" / f"{slug(policy.name)}.json"
     if marker.is_file():
         folder = Path(json.loads(marker.read_text())["folder"])
         state = load_checkpoint(folder / "checkpoint.pt") if (folder / "checkpoint.pt").is_file() else None
@@ -350,11 +350,15 @@ def _learned(model: Any, agent: Any, run: Any, map_name: str, start: int, greedy
 SAMPLED = " (sampled)"
 
 
-def _evaluate(name: str, maps: list[str], starts: int, episode: Callable[[str, int], dict[str, Any]],
-              out: Path, bar: Any) -> list[dict[str, Any]]:
-    rows = []
+def evaluate_cached(name: str, maps: list[str], starts: int,
+                    episode: Callable[[str, int], dict[str, Any]], out: Path,
+                    bar: Any) -> list[dict[str, Any]]:
+    """``episode(map, start)`` for every map and start of policy ``name``, each map's rows cached in
+    ``out/eval/NAME/MAP.json`` (atomically), so a rerun on the same ``out`` goes on where it
+    stopped; ``bar`` advances one per episode."""
+    rows: list[dict[str, Any]] = []
     for map_name in maps:
-        cache = out / "eval" / _slug(name) / f"{_slug(Path(map_name).stem)}.json"
+        cache = out / "eval" / slug(name) / f"{slug(Path(map_name).stem)}.json"
         if cache.is_file():
             rows += json.loads(cache.read_text())
             bar.update(starts)
@@ -393,14 +397,14 @@ def reproduce_explorer(settings: ExplorerSettings, out: str | Path, *, show_prog
     try:
         for policy in learned:
             model, agent, run = load_policy(folders[policy.name])
-            rows += _evaluate(policy.name, maps, settings.eval_starts,
+            rows += evaluate_cached(policy.name, maps, settings.eval_starts,
                               partial(_learned, model, agent, run), out, bar)
             if policy.sampled_too:
-                rows += _evaluate(policy.name + SAMPLED, maps, settings.eval_starts,
+                rows += evaluate_cached(policy.name + SAMPLED, maps, settings.eval_starts,
                                   partial(_learned, model, agent, run, greedy=False), out, bar)
         for key, chosen in classic.items():
             if chosen:
-                rows += _evaluate(CLASSIC[key], chosen, settings.eval_starts,
+                rows += evaluate_cached(CLASSIC[key], chosen, settings.eval_starts,
                                   partial(classic_episode, key), out, bar)
     finally:
         bar.close()
@@ -511,5 +515,6 @@ def plot_coverage(rows: list[dict[str, Any]], path: Path) -> None:
     plt.close(fig)
 
 
-def _slug(text: str) -> str:
+def slug(text: str) -> str:
+    """``text`` as a file name: lower case, every non-alphanumeric character a dash."""
     return "".join(c if c.isalnum() else "-" for c in text.lower()).strip("-")

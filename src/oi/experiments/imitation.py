@@ -45,6 +45,7 @@ import numpy as np
 
 from oi.agents.deep.imitation import ImitationLoss
 from oi.errors import ConfigError
+from oi.experiments.explorer import evaluate_cached
 from oi.runners.imitation import ImitationConfig
 from oi.utils.atomic import write_json, write_text
 
@@ -244,30 +245,6 @@ def _teacher_factory(experiment: ImitationExperiment) -> Callable[[Any, int], An
     return make
 
 
-def _slug(text: str) -> str:
-    return "".join(c if c.isalnum() else "-" for c in text.lower()).strip("-")
-
-
-def _evaluate(name: str, maps: list[str], starts: int, episode: Callable[[str, int], dict[str, Any]],
-              out: Path, bar: Any) -> list[dict[str, Any]]:
-    rows: list[dict[str, Any]] = []
-    for map_name in maps:
-        cache = out / "eval" / _slug(name) / f"{_slug(Path(map_name).stem)}.json"
-        if cache.is_file():
-            rows += json.loads(cache.read_text())
-            bar.update(starts)
-            continue
-        mine = []
-        for start in range(starts):
-            row = episode(map_name, start)
-            row.update(policy=name, map=map_name, start=start)
-            mine.append(row)
-            bar.update(1)
-        write_json(cache, mine)
-        rows += mine
-    return rows
-
-
 def stage_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """:func:`oi.experiments.explorer.summarise` against the best classic explorer, with, per
     policy, the share of the teacher's reduction it keeps on the teacher's episodes and its wall
@@ -387,21 +364,21 @@ def _evaluate_set(experiment: ImitationExperiment, stages: list[tuple[str, Path,
     bar = tqdm(total=total, desc="evaluation episodes", unit="ep", disable=not show_progress)
     rows: list[dict[str, Any]] = []
     try:
-        rows += _evaluate(CLASSIC_LABEL, maps, experiment.eval_starts,
+        rows += evaluate_cached(CLASSIC_LABEL, maps, experiment.eval_starts,
                           partial(_explorer_row, REFERENCE, None), out, bar)
-        rows += _evaluate(CLUSTER_LABEL, maps, experiment.eval_starts,
+        rows += evaluate_cached(CLUSTER_LABEL, maps, experiment.eval_starts,
                           partial(_explorer_row, CLUSTER, None), out, bar)
         if teacher_maps:
-            rows += _evaluate(TEACHER_LABEL, teacher_maps, experiment.eval_starts,
+            rows += evaluate_cached(TEACHER_LABEL, teacher_maps, experiment.eval_starts,
                               partial(_explorer_row, "teacher", _teacher_factory(experiment)), out, bar)
         for label, weights, changes in stages:
             model, agent, run = load_network(weights)
             if changes:
                 agent = dataclasses.replace(agent, **changes)
-            rows += _evaluate(label, maps, experiment.eval_starts,
+            rows += evaluate_cached(label, maps, experiment.eval_starts,
                               partial(_learned_row, model, agent, run, True), out, bar)
             if experiment.sampled:
-                rows += _evaluate(label + SAMPLED, maps, experiment.eval_starts,
+                rows += evaluate_cached(label + SAMPLED, maps, experiment.eval_starts,
                                   partial(_learned_row, model, agent, run, False), out, bar)
     finally:
         bar.close()
