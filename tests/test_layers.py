@@ -1,5 +1,6 @@
-"""The tree reads like the paper: each floor imports only what lies below it, no module imports
-another in a circle, and nothing reads another object's private attributes."""
+"""The tree reads like the paper: each floor imports only what lies below it, no module imports its
+own package or another in a circle, and nothing reads another object's private attributes, through
+any expression."""
 
 from __future__ import annotations
 
@@ -99,18 +100,75 @@ def test_no_import_circles() -> None:
             visit(m)
 
 
+#: Bases through which a private attribute may be read: the object itself, and the standard
+#: library's public-by-use names (``argparse._SubParsersAction``, ``os._exit``, ``sys._getframe``).
+OWN_BASES = ("self", "cls", "argparse", "os", "sys")
+#: NamedTuple's public API.
+PUBLIC_UNDERSCORED = ("_asdict", "_replace", "_fields", "_make")
+
+
+def _is_private(name: str) -> bool:
+    return name.startswith("_") and not name.startswith("__") and name not in PUBLIC_UNDERSCORED
+
+
+def private_reads(source: str, module: str) -> list[str]:
+    """Private names read from another object (through any expression: ``a._x``, ``f()._x``,
+    ``a.b._x``, ``xs[0]._x``) or imported from another module (``from m import _x``)."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Attribute) and _is_private(node.attr):
+            if not (isinstance(node.value, ast.Name) and node.value.id in OWN_BASES):
+                found.append(f"{module}:{node.lineno} {ast.unparse(node)}")
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "oi":
+            found += [f"{module}:{node.lineno} from {node.module} import {a.name}"
+                      for a in node.names if _is_private(a.name)]
+    return found
+
+
+def own_package_imports(source: str, module: str) -> list[str]:
+    """Names a module imports from a package it lies in (its ``__init__``), not submodules:
+    ``from oi.agents import preset`` inside ``oi.agents.tabular.io`` runs the package's
+    ``__init__`` from inside it, a circle waiting to happen. The top-level ``oi`` (the version, the
+    environments' registration) is the library's front door and may be imported anywhere."""
+    parts = module.split(".")
+    ancestors = {".".join(parts[:i]) for i in range(2, len(parts))}
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom) and node.module in ancestors:
+            found += [f"{module}:{node.lineno} from {node.module} import {a.name}" for a in node.names
+                      if f"{node.module}.{a.name}" not in MODULES]
+        elif isinstance(node, ast.Import):
+            found += [f"{module}:{node.lineno} import {a.name}" for a in node.names if a.name in ancestors]
+    return found
+
+
 def test_no_private_attribute_of_another_object_is_read() -> None:
-    # ``argparse._SubParsersAction`` and friends: the standard library's own public-by-use names
-    offenders = []
-    for module, path in MODULES.items():
-        for node in ast.walk(ast.parse(path.read_text())):
-            if (
-                isinstance(node, ast.Attribute)
-                and node.attr.startswith("_")
-                and not node.attr.startswith("__")
-                and node.attr not in ("_asdict", "_replace", "_fields")  # NamedTuple's public API
-                and isinstance(node.value, ast.Name)
-                and node.value.id not in ("self", "cls", "argparse", "os", "sys")
-            ):
-                offenders.append(f"{module}:{node.lineno} {node.value.id}.{node.attr}")
+    offenders = [f for module, path in MODULES.items() for f in private_reads(path.read_text(), module)]
     assert not offenders, offenders
+
+
+def test_no_module_imports_its_own_package() -> None:
+    offenders = [f for module, path in MODULES.items() if path.name != "__init__.py"
+                 for f in own_package_imports(path.read_text(), module)]
+    assert not offenders, offenders
+
+
+@pytest.mark.parametrize("source", [
+    "x = obj._hidden", "x = make()._hidden", "x = a.b._hidden", "x = xs[0]._hidden",
+    "from oi.agents.config import _typed",
+])
+def test_private_reads_are_caught(source: str) -> None:
+    assert private_reads(source, "oi.example")
+
+
+@pytest.mark.parametrize("source", ["x = self._mine", "x = cls._mine", "x = p._replace(a=1)",
+                                    "x = obj.__name__"])
+def test_own_and_public_reads_pass(source: str) -> None:
+    assert not private_reads(source, "oi.example")
+
+
+def test_own_package_imports_are_caught() -> None:
+    assert own_package_imports("from oi.agents import preset", "oi.agents.tabular.io")
+    assert own_package_imports("import oi.agents.tabular", "oi.agents.tabular.io")
+    assert not own_package_imports("from oi.agents.tabular import kernels", "oi.agents.tabular.io")
+    assert not own_package_imports("from oi.agents.config import preset", "oi.agents.tabular.io")
