@@ -18,7 +18,7 @@ from oi.planning.bfs import MOVES, move_distance_field
 from oi.planning.frontier import frontier_cells
 from oi.planning.kernels import (
     frontier_clusters,
-    label_where,
+    label_components,
     lattice_astar,
     lattice_distances,
     narrow_pixels,
@@ -295,7 +295,7 @@ def test_room_search_matches_the_component_of_non_doorway_pixels() -> None:
         _, view = _env_view(map_name, moves=moves)
         width = round(1.2 * view.resolution)
         narrow = narrow_pixels(view.known, FREE, UNKNOWN, width)
-        labels = label_where((view.known == FREE) & ~narrow)
+        labels, _ = label_components((view.known == FREE) & ~narrow)
         room = find_room(view)
         label = labels[view.cell]
         expected = labels == label if label >= 0 else np.zeros_like(narrow)

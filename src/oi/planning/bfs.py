@@ -60,28 +60,6 @@ def greedy_moves(dist: np.ndarray) -> np.ndarray:
     return moves
 
 
-def connected_components(free: np.ndarray) -> np.ndarray:
-    """Label the 4-connected components of free cells ``0, 1, ...``; walls get ``-1``."""
-    labels = np.full(free.shape, -1, dtype=np.int64)
-    h, w = free.shape
-    n = 0
-    for r0 in range(h):
-        for c0 in range(w):
-            if not free[r0, c0] or labels[r0, c0] >= 0:
-                continue
-            labels[r0, c0] = n
-            queue = deque([(r0, c0)])
-            while queue:
-                r, c = queue.popleft()
-                for dr, dc in MOVES:
-                    nr, nc = r + dr, c + dc
-                    if 0 <= nr < h and 0 <= nc < w and free[nr, nc] and labels[nr, nc] < 0:
-                        labels[nr, nc] = n
-                        queue.append((nr, nc))
-            n += 1
-    return labels
-
-
 def move_distance_field(moves: np.ndarray, sources: list[tuple[int, int]]) -> np.ndarray:
     """Like :func:`distance_field`, on a graph given by which moves each cell allows.
 

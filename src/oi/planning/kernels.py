@@ -512,31 +512,70 @@ def narrow_pixels(known, obstacle_free, unknown_value, width):  # type: ignore[n
 
 
 @njit(cache=True)
-def label_where(mask):  # type: ignore[no-untyped-def]
-    """4-connected components of ``mask``: ``int64[H, W]`` labels, ``-1`` off the mask."""
-    h, w = mask.shape
+def label_components(free):  # type: ignore[no-untyped-def]
+    """4-connected components of ``free``: labels ``int64[H, W]`` (``-1`` off) and their sizes.
+
+    Components are numbered in the row-major order of their first pixel. The runs of each row
+    are joined to the overlapping runs of the row above by union-find, so the work is one pass
+    over the pixels and one over the runs (no per-pixel search).
+    """
+    h, w = free.shape
+    # the runs, row by row
+    starts = np.empty(h * (w + 1) // 2 + h, dtype=np.int64)
+    ends = np.empty_like(starts)
+    row_first = np.empty(h + 1, dtype=np.int64)
+    n_runs = 0
+    for r in range(h):
+        row_first[r] = n_runs
+        c = 0
+        while c < w:
+            if free[r, c]:
+                e = c
+                while e < w and free[r, e]:
+                    e += 1
+                starts[n_runs], ends[n_runs] = c, e
+                n_runs += 1
+                c = e
+            else:
+                c += 1
+    row_first[h] = n_runs
+    parent = np.arange(n_runs)
+    for r in range(1, h):
+        j, j_end = row_first[r - 1], row_first[r]
+        for i in range(row_first[r], row_first[r + 1]):
+            while j < j_end and ends[j] <= starts[i]:
+                j += 1
+            k = j
+            while k < j_end and starts[k] < ends[i]:
+                a, b = i, k  # union of the two runs' roots, the smaller index as root
+                while parent[a] != a:
+                    parent[a] = parent[parent[a]]
+                    a = parent[a]
+                while parent[b] != b:
+                    parent[b] = parent[parent[b]]
+                    b = parent[b]
+                if a < b:
+                    parent[b] = a
+                elif b < a:
+                    parent[a] = b
+                k += 1
     labels = np.full((h, w), -1, dtype=np.int64)
-    stack = np.empty(h * w, dtype=np.int64)
+    run_label = np.full(n_runs, -1, dtype=np.int64)
+    sizes = np.zeros(n_runs, dtype=np.int64)
     n = 0
-    for start in range(h * w):
-        r0, c0 = start // w, start % w
-        if not mask[r0, c0] or labels[r0, c0] >= 0:
-            continue
-        labels[r0, c0] = n
-        stack[0] = start
-        top = 1
-        while top > 0:
-            top -= 1
-            cell = stack[top]
-            r, c = cell // w, cell % w
-            for m in range(4):
-                nr, nc = r + _MOVE_ROW[m], c + _MOVE_COL[m]
-                if 0 <= nr < h and 0 <= nc < w and mask[nr, nc] and labels[nr, nc] < 0:
-                    labels[nr, nc] = n
-                    stack[top] = nr * w + nc
-                    top += 1
-        n += 1
-    return labels
+    for r in range(h):
+        for i in range(row_first[r], row_first[r + 1]):
+            root = i
+            while parent[root] != root:
+                root = parent[root]
+            if run_label[root] < 0:
+                run_label[root] = n
+                n += 1
+            lab = run_label[root]
+            sizes[lab] += ends[i] - starts[i]
+            for c in range(starts[i], ends[i]):
+                labels[r, c] = lab
+    return labels, sizes[:n].copy()
 
 
 @njit(cache=True)

@@ -25,8 +25,8 @@ from oi.envs.exploration.formats import (
     write_houseexpo,
 )
 from oi.envs.exploration.generator import HouseSpec, generate_house
-from oi.envs.exploration.kernels import label_components
 from oi.errors import ConfigError, MapError
+from oi.planning.kernels import label_components
 
 
 def _write(tmp_path: Path, name: str, content: object) -> Path:

@@ -4,15 +4,18 @@ map, the registered cap, fast resets computed exactly as before, snapshots."""
 from __future__ import annotations
 
 import json
+from collections import deque
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
+from numba import njit
 
 import oi.envs  # noqa: F401  (registers the environments)
 from oi.envs.exploration.builtin import BUILTIN_SPECS, builtin_layout
 from oi.envs.exploration.config import MAX_EPISODE_STEPS, ExplorationConfig
+from oi.envs.exploration.constants import UNKNOWN
 from oi.envs.exploration.env import ExplorationEnv
 from oi.envs.exploration.floorplan import rasterise
 from oi.envs.exploration.formats import read_houseexpo
@@ -28,12 +31,65 @@ from oi.envs.exploration.generator import (
     house_for_seed,
     max_rooms,
 )
-from oi.envs.exploration.kernels import component_view, label_components, lattice_components, lattice_view
+from oi.envs.exploration.kernels import component_view, lattice_components, move_free, scan
 from oi.envs.exploration.maps import evaluation_houses, evaluation_seeds, write_evaluation_set
 from oi.envs.exploration.raycast import build_ray_tree
 from oi.envs.exploration.world import build_world
 from oi.errors import ConfigError, MapError
-from oi.planning.bfs import connected_components
+from oi.planning.kernels import label_components
+
+
+def connected_components(free: np.ndarray) -> np.ndarray:
+    """Reference labelling: breadth-first search from each unlabelled free cell, row-major."""
+    labels = np.full(free.shape, -1, dtype=np.int64)
+    h, w = free.shape
+    n = 0
+    for r0, c0 in zip(*np.nonzero(free), strict=True):
+        if labels[r0, c0] >= 0:
+            continue
+        labels[r0, c0] = n
+        queue = deque([(r0, c0)])
+        while queue:
+            r, c = queue.popleft()
+            for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+                nr, nc = r + dr, c + dc
+                if 0 <= nr < h and 0 <= nc < w and free[nr, nc] and labels[nr, nc] < 0:
+                    labels[nr, nc] = n
+                    queue.append((nr, nc))
+        n += 1
+    return labels
+
+
+@njit(cache=False)
+def lattice_view(occupied, pose_free, d_row, d_col, skip, bounds, row, col, step, all_headings,  # type: ignore[no-untyped-def]
+                 labels, label):
+    """Reference count of :func:`component_view`: breadth-first search over the pose lattice,
+    scanning from every pose reached."""
+    h, w = occupied.shape
+    seen = np.full((h, w), UNKNOWN, dtype=np.uint8)
+    r0, c0 = row % step, col % step
+    lw = labels.shape[1]
+    queue = np.empty(labels.shape[0] * lw, dtype=np.int64)
+    i0, j0 = (row - r0) // step, (col - c0) // step
+    labels[i0, j0] = label
+    queue[0] = i0 * lw + j0
+    head, tail, total = 0, 1, 0
+    moves = np.array([[-1, 0], [1, 0], [0, -1], [0, 1]])
+    while head < tail:
+        node = queue[head]
+        head += 1
+        i, j = node // lw, node % lw
+        r, c = r0 + i * step, c0 + j * step
+        for hd in range(4 if all_headings else 1):
+            total += scan(occupied, seen, r, c, d_row, d_col, skip, bounds[hd, 0], bounds[hd, 1])
+        for m in range(4):
+            ni, nj = i + moves[m, 0], j + moves[m, 1]
+            if 0 <= ni < labels.shape[0] and 0 <= nj < lw and labels[ni, nj] < 0 \
+                    and move_free(pose_free, r, c, m, step):
+                labels[ni, nj] = label
+                queue[tail] = ni * lw + nj
+                tail += 1
+    return total
 
 
 def test_a_generated_house_per_episode_is_reproducible_from_the_reset_seed() -> None:

@@ -2,7 +2,8 @@
 
 All arrays live on the padded map (see :mod:`oi.envs.exploration.world`), so no index ever leaves
 them and no bounds are checked. Every function here does work that depends on the laser and the
-robot, never on the size of the map, except :func:`label_components` (run once per map).
+robot, never on the size of the map, except the once-per-map labellings :func:`lattice_components`
+and :func:`component_view` (the free pixels' components are :func:`oi.planning.kernels.label_components`).
 """
 
 from __future__ import annotations
@@ -68,6 +69,16 @@ def scan_flat(occupied, known, base, offset, skip, start, end):  # type: ignore[
 
 
 @njit(cache=True)
+def move_free(pose_free, row, col, m, step):  # type: ignore[no-untyped-def]
+    """Whether the move ``m`` (0 up, 1 down, 2 left, 3 right) of ``step`` pixels from ``(row, col)``
+    is collision-free: the robot fits at every pixel of the swept segment."""
+    for k in range(1, step + 1):  # noqa: SIM110  (a loop: numba compiles no generator into all())
+        if not pose_free[row + k * _MOVE_ROW[m], col + k * _MOVE_COL[m]]:
+            return False
+    return True
+
+
+@njit(cache=True)
 def advance(  # type: ignore[no-untyped-def]
     occupied,
     pose_free,
@@ -118,12 +129,7 @@ def advance(  # type: ignore[no-untyped-def]
         new = scan_flat(occupied.reshape(-1), known.reshape(-1), row * known.shape[1] + col, offset, skip,
                         bounds[heading, 0], bounds[heading, 1])
         for m in range(4):
-            ok = True
-            for k in range(1, step_pixels + 1):
-                if not pose_free[row + k * _MOVE_ROW[m], col + k * _MOVE_COL[m]]:
-                    ok = False
-                    break
-            mask[m] = ok
+            mask[m] = move_free(pose_free, row, col, m, step_pixels)
     half = PATCH_SIZE // 2
     for i in range(PATCH_SIZE):
         for j in range(PATCH_SIZE):
@@ -133,131 +139,6 @@ def advance(  # type: ignore[no-untyped-def]
     for k in range(head_row.shape[1]):
         obs[half + head_row[heading, k], half + head_col[heading, k]] = ROBOT_HEADING
     return collided, new
-
-
-@njit(cache=True)
-def label_components(free):  # type: ignore[no-untyped-def]
-    """4-connected components of ``free``: labels ``int64[H, W]`` (``-1`` off) and their sizes.
-
-    Components are numbered in the row-major order of their first pixel. The runs of each row
-    are joined to the overlapping runs of the row above by union-find, so the work is one pass
-    over the pixels and one over the runs (no per-pixel search).
-    """
-    h, w = free.shape
-    # the runs, row by row
-    starts = np.empty(h * (w + 1) // 2 + h, dtype=np.int64)
-    ends = np.empty_like(starts)
-    row_first = np.empty(h + 1, dtype=np.int64)
-    n_runs = 0
-    for r in range(h):
-        row_first[r] = n_runs
-        c = 0
-        while c < w:
-            if free[r, c]:
-                e = c
-                while e < w and free[r, e]:
-                    e += 1
-                starts[n_runs], ends[n_runs] = c, e
-                n_runs += 1
-                c = e
-            else:
-                c += 1
-    row_first[h] = n_runs
-    parent = np.arange(n_runs)
-    for r in range(1, h):
-        j, j_end = row_first[r - 1], row_first[r]
-        for i in range(row_first[r], row_first[r + 1]):
-            while j < j_end and ends[j] <= starts[i]:
-                j += 1
-            k = j
-            while k < j_end and starts[k] < ends[i]:
-                a, b = i, k  # union of the two runs' roots, the smaller index as root
-                while parent[a] != a:
-                    parent[a] = parent[parent[a]]
-                    a = parent[a]
-                while parent[b] != b:
-                    parent[b] = parent[parent[b]]
-                    b = parent[b]
-                if a < b:
-                    parent[b] = a
-                elif b < a:
-                    parent[a] = b
-                k += 1
-    labels = np.full((h, w), -1, dtype=np.int64)
-    run_label = np.full(n_runs, -1, dtype=np.int64)
-    sizes = np.zeros(n_runs, dtype=np.int64)
-    n = 0
-    for r in range(h):
-        for i in range(row_first[r], row_first[r + 1]):
-            root = i
-            while parent[root] != root:
-                root = parent[root]
-            if run_label[root] < 0:
-                run_label[root] = n
-                n += 1
-            lab = run_label[root]
-            sizes[lab] += ends[i] - starts[i]
-            for c in range(starts[i], ends[i]):
-                labels[r, c] = lab
-    return labels, sizes[:n].copy()
-
-
-@njit(cache=True)
-def lattice_view(  # type: ignore[no-untyped-def]
-    occupied, pose_free, d_row, d_col, skip, bounds, row, col, step, all_headings, labels, label
-):
-    """Free pixels the laser can see from any pose reachable from ``(row, col)`` (run per map).
-
-    Breadth-first search over the poses the robot can reach by collision-free moves of ``step``
-    pixels (its pose lattice), scanning from each (from every heading if ``all_headings``).
-
-    Args:
-        occupied, pose_free: As in :func:`advance`.
-        d_row, d_col, skip, bounds: The ray tree.
-        row, col: The start pose (padded pixels).
-        step: Move length in pixels.
-        all_headings: Scan with the tree of each of the four headings (narrow field of view).
-        labels: ``int64[h, w]`` lattice-node labels of this lattice (``-1``: not yet visited),
-            node ``(i, j)`` being pixel ``(row % step + i * step, col % step + j * step)``;
-            the nodes reached are set to ``label``.
-        label: The label of this component.
-
-    Returns:
-        The number of distinct free pixels seen.
-    """
-    h, w = occupied.shape
-    seen = np.full((h, w), UNKNOWN, dtype=np.uint8)
-    r0 = row % step
-    c0 = col % step
-    queue = np.empty(labels.shape[0] * labels.shape[1], dtype=np.int64)
-    lw = labels.shape[1]
-    i0, j0 = (row - r0) // step, (col - c0) // step
-    labels[i0, j0] = label
-    queue[0] = i0 * lw + j0
-    head, tail = 0, 1
-    total = 0
-    n_headings = 4 if all_headings else 1
-    while head < tail:
-        node = queue[head]
-        head += 1
-        i, j = node // lw, node % lw
-        r, c = r0 + i * step, c0 + j * step
-        for hd in range(n_headings):
-            total += scan(occupied, seen, r, c, d_row, d_col, skip, bounds[hd, 0], bounds[hd, 1])
-        for m in range(4):
-            ni, nj = i + _MOVE_ROW[m], j + _MOVE_COL[m]
-            if ni < 0 or nj < 0 or ni >= labels.shape[0] or nj >= lw or labels[ni, nj] >= 0:
-                continue
-            ok = True
-            for k in range(1, step + 1):
-                if not pose_free[r + k * _MOVE_ROW[m], c + k * _MOVE_COL[m]]:
-                    ok = False
-                    break
-            if ok:
-                labels[ni, nj] = label
-                queue[tail] = ni * lw + nj
-                tail += 1
-    return total
 
 
 @njit(cache=True)
@@ -354,19 +235,27 @@ def component_view(  # type: ignore[no-untyped-def]
 ):
     """Free pixels the laser can see from any pose reachable from ``(row, col)`` (run per map).
 
-    The same count as :func:`lattice_view` (the union of the scans from every pose of the pose
-    lattice reachable from the start), computed faster: the poses are first collected by a
-    breadth-first search without scanning; then the poses of a sparse sub-lattice (every third
-    node each way, less than the laser's range apart) are scanned, which sees nearly everything;
-    then every other pose is scanned only if some free pixel of the start's region that it could
-    reach is still unseen (per 8 x 8 block counts), since otherwise its scan adds nothing. Only
-    scans that cannot add a pixel are skipped, so the count is exact.
+    The count is that of the union of the scans from every pose of the pose lattice reachable
+    from the start by collision-free moves of ``step`` pixels (its breadth-first search, scanning
+    from each pose, is the reference the tests compare with), computed faster: the poses are first
+    collected by a breadth-first search without scanning; then the poses of a sparse sub-lattice
+    (every third node each way, less than the laser's range apart) are scanned, which sees nearly
+    everything; then every other pose is scanned only if some free pixel of the start's region
+    that it could reach is still unseen (per 8 x 8 block counts), since otherwise its scan adds
+    nothing. Only scans that cannot add a pixel are skipped, so the count is exact.
 
     Args:
-        occupied, pose_free, d_row, d_col, skip, bounds, row, col, step, all_headings, labels,
-            label: As in :func:`lattice_view`.
+        occupied, pose_free: As in :func:`advance`.
         region: ``bool[H, W]``: the 4-connected free region of the start (every pixel a beam
             from a pose of the lattice can see lies in it).
+        d_row, d_col, skip, bounds: The ray tree.
+        row, col: The start pose (padded pixels).
+        step: Move length in pixels.
+        all_headings: Scan with the tree of each of the four headings (narrow field of view).
+        labels: ``int64[h, w]`` lattice-node labels of this lattice (``-1``: not yet visited),
+            node ``(i, j)`` being pixel ``(row % step + i * step, col % step + j * step)``;
+            the nodes reached are set to ``label``.
+        label: The label of this component.
 
     Returns:
         The number of distinct free pixels seen.
@@ -389,12 +278,7 @@ def component_view(  # type: ignore[no-untyped-def]
             ni, nj = i + _MOVE_ROW[m], j + _MOVE_COL[m]
             if ni < 0 or nj < 0 or ni >= lh or nj >= lw or labels[ni, nj] >= 0:
                 continue
-            ok = True
-            for k in range(1, step + 1):
-                if not pose_free[r + k * _MOVE_ROW[m], c + k * _MOVE_COL[m]]:
-                    ok = False
-                    break
-            if ok:
+            if move_free(pose_free, r, c, m, step):
                 labels[ni, nj] = label
                 queue[tail] = ni * lw + nj
                 tail += 1

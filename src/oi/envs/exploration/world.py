@@ -21,10 +21,10 @@ from oi.envs.exploration.constants import OBSTACLE, PATCH_SIZE, UNKNOWN
 from oi.envs.exploration.floorplan import FloorPlan, rasterise
 from oi.envs.exploration.formats import read_map_file
 from oi.envs.exploration.generator import house_for_seed
-from oi.envs.exploration.kernels import component_view, label_components, lattice_components
+from oi.envs.exploration.kernels import component_view, lattice_components
 from oi.envs.exploration.raycast import RayTree
 from oi.errors import MapError
-from oi.planning.kernels import pose_unsafe
+from oi.planning.kernels import label_components, pose_unsafe
 from oi.planning.view import disk_half_widths
 
 #: A start pose must lie on a lattice component with at least this share of the poses of the

@@ -6,7 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from oi.planning.bfs import MOVES, connected_components
+from oi.planning.bfs import MOVES
+from oi.planning.kernels import label_components
 
 #: ``w`` is wall. 13x13, 104 free cells, four rooms joined by four one-cell hallways.
 FOUR_ROOMS = """\
@@ -109,7 +110,7 @@ class GridLayout:
         rooms_free = free.copy()
         for c in hallways:
             rooms_free[tuple(cells[c])] = False
-        labels = connected_components(rooms_free)
+        labels, _ = label_components(rooms_free)
         room = labels[cells[:, 0], cells[:, 1]]
         return cls(free, int(index[goal]), cells, index, tuple(hallways), room, move, neighbours,
                    n_neighbours)
