@@ -139,6 +139,18 @@ def lattice_distances(unsafe, row, col, step, sensed):  # type: ignore[no-untype
 
 
 @njit(cache=True)
+def _route_moves(came, goal, length, nw):  # type: ignore[no-untyped-def]
+    """The ``length`` moves that reached ``goal``, traced back through ``came``."""
+    moves = np.empty(length, dtype=np.int64)
+    node = goal
+    for k in range(length - 1, -1, -1):
+        m = came[node]
+        moves[k] = m
+        node = (node // nw - _MOVE_ROW[m]) * nw + node % nw - _MOVE_COL[m]
+    return moves
+
+
+@njit(cache=True)
 def lattice_astar(unsafe, row, col, step, sensed, goal_i, goal_j):  # type: ignore[no-untyped-def]
     """A* (Hart, Nilsson and Raphael 1968) from the robot's pose to lattice node ``(goal_i, goal_j)``.
 
@@ -163,7 +175,6 @@ def lattice_astar(unsafe, row, col, step, sensed, goal_i, goal_j):  # type: igno
     heap_f = np.empty(cap, dtype=np.int64)
     heap_k = np.empty(cap, dtype=np.int64)
     heap_n = np.empty(cap, dtype=np.int64)
-    size = 0
     counter = 0
     start = i0 * nw + j0
     goal = goal_i * nw + goal_j
@@ -172,7 +183,6 @@ def lattice_astar(unsafe, row, col, step, sensed, goal_i, goal_j):  # type: igno
     heap_k[0] = 0
     heap_n[0] = start
     size = 1
-    found = False
     while size > 0:
         node = heap_n[0]
         # pop
@@ -198,8 +208,7 @@ def lattice_astar(unsafe, row, col, step, sensed, goal_i, goal_j):  # type: igno
             else:
                 break
         if node == goal:
-            found = True
-            break
+            return _route_moves(came, goal, best[goal], nw)
         if closed[node]:
             continue
         closed[node] = True
@@ -234,17 +243,7 @@ def lattice_astar(unsafe, row, col, step, sensed, goal_i, goal_j):  # type: igno
                     q = parent
                 else:
                     break
-    if not found:
-        return np.full(1, -1, dtype=np.int64)
-    length = best[goal]
-    moves = np.empty(length, dtype=np.int64)
-    node = goal
-    for k in range(length - 1, -1, -1):
-        m = came[node]
-        moves[k] = m
-        i, j = node // nw - _MOVE_ROW[m], node % nw - _MOVE_COL[m]
-        node = i * nw + j
-    return moves
+    return np.full(1, -1, dtype=np.int64)
 
 
 @njit(cache=True)
