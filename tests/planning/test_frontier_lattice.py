@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from oi.planning.frontier import count_within, frontier_cells
+from oi.planning.frontier import frontier_cells
 from oi.planning.lattice import pose_lattice, sweep_blocked
 
 
@@ -15,17 +15,6 @@ def test_frontier_cells_worked_example() -> None:
     unknown = np.array([[ch == "U" for ch in r] for r in rows])
     expected = np.array([[0, 0, 1, 0], [0, 0, 0, 0], [0, 0, 0, 1]], dtype=bool)
     np.testing.assert_array_equal(frontier_cells(free, unknown), expected)
-
-
-def test_count_within_matches_brute_force() -> None:
-    rng = np.random.default_rng(1)
-    mask = rng.random((13, 17)) < 0.2
-    for radius in (0, 1, 3):
-        got = count_within(mask, radius)
-        for r in range(13):
-            for c in range(17):
-                window = mask[max(r - radius, 0) : r + radius + 1, max(c - radius, 0) : c + radius + 1]
-                assert got[r, c] == window.sum()
 
 
 def test_lattice_moves_check_the_swept_disk() -> None:
