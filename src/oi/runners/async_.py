@@ -39,15 +39,14 @@ from torch import nn
 
 from oi.agents.deep.actor import Actor
 from oi.agents.deep.config import DeepActorCriticConfig, RunConfig
-from oi.agents.deep.learner import clip_gradients, make_optimizer, segment_loss
+from oi.agents.deep.learner import Learner, make_optimizer
 from oi.agents.deep.network import build_network
 from oi.errors import OIError
-from oi.runners.checkpoint import save_checkpoint
 from oi.runners.envs import EnvBatch, env_seeds, network_spec
-from oi.runners.metrics import RunLogger
-from oi.runners.progress import Progress, RestartLog, RunStoppedError, describe_exit
+from oi.runners.loop import RunLoop, ordered_scalars
+from oi.runners.progress import RunStoppedError, describe_exit
 from oi.runners.rollout import SegmentCollector
-from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, init_weights, load_weights
+from oi.runners.run_folder import RunFolder, init_weights, load_weights
 from oi.utils.workers import init_worker
 
 #: Seconds the main process waits for the workers to stop before terminating them.
@@ -139,22 +138,15 @@ def _worker(
         generator = torch.Generator().manual_seed(seed)
         actor = Actor(agent, 1, generator, episodes_done=[episodes_done])
         collector = SegmentCollector(agent, env, actor)
-        is_options = agent.uses_options
         shared_params = list(shared_model.parameters())
-        local_params = list(local.parameters())
+        learner = Learner(agent, local, optimizer, params=shared_params)
         base_frames, base_updates = base
         while not counters.stop.value:
             with torch.no_grad():
-                for lp, sp in zip(local_params, shared_params, strict=True):
+                for lp, sp in zip(learner.own, shared_params, strict=True):
                     lp.copy_(sp)
             batch, finished = collector.collect(local)
-            loss, parts = segment_loss(agent, local, batch)
-            local.zero_grad(set_to_none=True)
-            loss.backward()
-            parts["losses/grad_norm"] = clip_gradients(local, agent.max_grad_norm)
-            for lp, sp in zip(local_params, shared_params, strict=True):
-                sp.grad = lp.grad
-            optimizer.step()
+            parts = learner.update(batch)
             counters.frames[index] += agent.rollout_steps
             counters.updates[index] += 1
             now = base_frames + counters.total_frames()
@@ -163,7 +155,7 @@ def _worker(
                 counters.episodes[index] = episode.episode
                 report.send(("episode", now, episode))
             if update % run.log_every == 0:
-                if is_options:
+                if agent.uses_options:
                     parts["charts/interruptions"] = float(actor.interruptions.sum())
                 report.send(("update", now, update, parts))
     except (BrokenPipeError, EOFError):  # the supervisor is gone: nothing to report to
@@ -283,6 +275,9 @@ def train_async(
 ) -> dict[str, Any]:
     """Train with A3C workers until the run's stop rule holds.
 
+    The workers apply :meth:`oi.agents.deep.learner.Learner.update` to the shared network;
+    this process forwards their reports to :class:`oi.runners.loop.RunLoop`.
+
     Args:
         agent: The agent's config.
         run: The run's config (``workers`` processes; ``device`` must be the CPU).
@@ -302,131 +297,94 @@ def train_async(
             lost; a checkpoint was written first, and the message says how to resume.
     """
     torch.set_num_threads(1)
+    loop = RunLoop(agent, run, folder, resume, show_progress=show_progress, tensorboard=tensorboard)
     # A bad environment, map or option set fails here, not in 16 workers.
     spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
     torch.manual_seed(run.seed)
     model = build_network(agent, *spec)
-    frames0, updates0, episodes0 = 0, 0, [0] * run.workers
     if resume is None and run.init:
         init_weights(model, agent, run)
     if resume is not None:
         load_weights(model, resume, folder)
-        counters0 = resume["counters"]
-        frames0, updates0, episodes0 = (
-            counters0["frames"],
-            counters0["updates"],
-            list(counters0["episodes"]),
-        )
     model.share_memory()
     optimizer = shared_optimizer(model, agent, run, resume["optimizer"] if resume else None)
     ctx = mp.get_context("fork")
-    counters = _Counters(ctx, run.workers, episodes0)
+    counters = _Counters(ctx, run.workers, loop.start_episodes)
     reports, out = ctx.Pipe(duplex=False)
-    seeds = env_seeds(run.seed, run.workers, frames0)
+    base = (loop.start_frames, loop.updates)
     # The supervisor is forked before this process starts any thread (TensorBoard, tqdm), and
     # forks (and re-forks) the workers itself.
-    supervisor = ctx.Process(
-        target=_supervise,
-        args=(agent, run, model, optimizer, counters, out, seeds, (frames0, updates0), max_restarts,
-              os.getpid()),
-    )
+    supervisor = ctx.Process(target=_supervise, args=(
+        agent, run, model, optimizer, counters, out, env_seeds(run.seed, run.workers, base[0]), base,
+        max_restarts, os.getpid()))
     supervisor.start()
     out.close()
-    logger = RunLogger(
-        folder.path, resume_frames=frames0 if resume is not None else None, tensorboard=tensorboard
-    )
-    progress = Progress(run, frames0, episodes0, show=show_progress)
-    restarts = RestartLog(folder, progress)
-    document = config_document(agent, run)
-    clock = CheckpointClock(run, updates0)
+    loop.open(lambda: {"model": model.state_dict(), "optimizer": optimizer.state_dict()})
 
-    def frames() -> int:
-        return frames0 + counters.total_frames()
-
-    def updates() -> int:
-        return updates0 + counters.total_updates()
-
-    def checkpoint() -> None:
-        save_checkpoint(
-            folder.checkpoint,
-            agent=agent.agent,
-            config=document,
-            model=model.state_dict(),
-            optimizer=optimizer.state_dict(),
-            counters={"frames": frames(), "updates": updates(), "episodes": list(progress.episodes)},
-        )
+    def count() -> None:
+        loop.advance(base[0] + counters.total_frames(), base[1] + counters.total_updates())
 
     def stopped(reason: str) -> RunStoppedError:
-        progress.add_frames(frames() - progress.frames)
-        checkpoint()
-        return RunStoppedError(f"{reason}; stopped at frame {progress.frames} with a checkpoint: continue "
-                          f"with `oi train exploration --resume {folder.path}`")
-
-    def handle(message: tuple[Any, ...]) -> None:
-        kind = message[0]
-        if kind == "episode":
-            logger.episode(message[1], message[2])
-            progress.add_episode(message[2])
-        elif kind == "update":
-            parts = dict(message[3])
-            parts["charts/fps"] = progress.fps_at(message[1])
-            logger.scalars(message[1], message[2], parts)
-        elif kind == "restart":
-            _, index, how, seed, count, at = message
-            restarts.record(index, how, seed, count, max_restarts, at)
-            logger.scalars(at, updates(), {"charts/worker_restarts": float(restarts.total)})
-        elif kind == "lost":
-            _, index, how, count, _ = message
-            raise stopped(f"A3C worker {index} was lost again ({how}) after {count} restart(s)")
-        elif len(message) > 3 and isinstance(message[3], OIError):
-            raise message[3]
-        else:
-            raise RuntimeError(f"A3C worker {message[1]} failed:\n{message[2]}")
+        count()
+        return loop.stopped(reason)
 
     def receive(timeout: float) -> bool:
         """Handle one report; False when none came within ``timeout``."""
         if not reports.poll(timeout):
             return False
-        handle(reports.recv())
+        _handle(reports.recv(), loop, max_restarts, stopped)
         return True
 
-    try:
+    def step() -> None:
         try:
-            while not progress.done():
-                receive(POLL_S)
-                progress.add_frames(frames() - progress.frames)
-                progress.refresh()
-                if clock.due(updates()):
-                    checkpoint()
-                    clock.reset(updates())
+            receive(POLL_S)
         except EOFError:
             raise stopped(f"the A3C supervisor process was lost ({describe_exit(supervisor.exitcode)})") \
                 from None
+        count()
+        loop.progress.refresh()
+        loop.tick()
+
+    def finish() -> None:
         counters.stop.value = 1
-        # Keep reading while the workers finish their segments.
-        deadline = time.monotonic() + JOIN_TIMEOUT_S
+        deadline = time.monotonic() + JOIN_TIMEOUT_S  # keep reading while the workers finish
         try:
             while time.monotonic() < deadline:
                 if not receive(0.05) and not supervisor.is_alive():
                     break
         except (EOFError, RunStoppedError, RuntimeError):
             pass  # the run is done: a worker lost or failing now changes nothing
-        progress.add_frames(frames() - progress.frames)
-        checkpoint()
-    finally:
+        count()
+
+    def cleanup() -> None:
         counters.stop.value = 1
         supervisor.join(timeout=JOIN_TIMEOUT_S / 2 + 1.0)
         if supervisor.is_alive():
             supervisor.terminate()  # its workers die with it (PR_SET_PDEATHSIG)
             supervisor.join(timeout=1.0)
         reports.close()
-        progress.close()
-        logger.close()
-    return {
-        "frames": progress.frames,
-        "updates": updates(),
-        "episodes": progress.episodes,
-        "fps": progress.fps,
-        "restarts": restarts.per_worker(run.workers),
-    }
 
+    result = loop.run_until_done(step, finish=finish, cleanup=cleanup)
+    return {**result, "restarts": loop.restarts.per_worker(run.workers)}
+
+
+def _handle(message: tuple[Any, ...], loop: RunLoop, max_restarts: int,
+            stopped: Any) -> None:
+    """One report of a worker, forwarded by the supervisor, into the run's logs."""
+    kind = message[0]
+    if kind == "episode":
+        loop.episode(message[1], message[2])
+    elif kind == "update":
+        loop.logger.scalars(message[1], message[2],
+                            ordered_scalars(message[3], loop.progress.fps_at(message[1])))
+    elif kind == "restart":
+        _, index, how, seed, count, at = message
+        loop.restarts.record(index, how, seed, count, max_restarts, at)
+        loop.logger.scalars(at, loop.updates, {"charts/worker_restarts": float(loop.restarts.total)})
+    elif kind == "lost":
+        _, index, how, count, _ = message
+        raise stopped(f"A3C worker {index} was lost again ({how}) after {count} restart(s)")
+    elif len(message) > 3 and isinstance(message[3], OIError):
+        raise message[3]
+    else:
+        raise RuntimeError(f"A3C worker {message[1]} failed:\n{message[2]}")

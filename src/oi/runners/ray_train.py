@@ -49,17 +49,16 @@ from oi.agents.deep.config import (
     agent_config_from_dict,
     run_config_from_dict,
 )
-from oi.agents.deep.learner import clip_gradients, make_optimizer, segment_loss
+from oi.agents.deep.learner import Learner, make_optimizer
 from oi.agents.deep.network import build_network
 from oi.errors import ConfigError
 from oi.runners.async_ import MAX_RESTARTS, restart_seeds
-from oi.runners.checkpoint import save_checkpoint
 from oi.runners.envs import EnvBatch, env_seeds, network_spec
-from oi.runners.metrics import RunLogger
-from oi.runners.progress import Progress, RestartLog, RunStoppedError
+from oi.runners.loop import RunLoop
+from oi.runners.progress import RunStoppedError
 from oi.runners.ray_cluster import Backend, require_ray
 from oi.runners.rollout import SegmentCollector
-from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, init_weights, load_weights
+from oi.runners.run_folder import RunFolder, init_weights, load_weights
 from oi.utils.atomic import write_json
 
 #: Seconds between checks of the stop rule while no worker reports.
@@ -83,14 +82,21 @@ def load_flat_parameters(model: nn.Module, flat: np.ndarray) -> None:
         torch.nn.utils.vector_to_parameters(torch.from_numpy(np.array(flat, copy=True)), model.parameters())
 
 
-def set_flat_gradients(model: nn.Module, flat: np.ndarray) -> None:
-    """Set ``model``'s ``.grad`` from one vector in :func:`flat_parameters`' order."""
+def flat_gradients(model: nn.Module, flat: np.ndarray) -> list[torch.Tensor]:
+    """One gradient per parameter of ``model`` from one vector in :func:`flat_parameters`' order."""
     vector = torch.from_numpy(np.array(flat, dtype=np.float32, copy=True))
-    offset = 0
+    grads, offset = [], 0
     for p in model.parameters():
         n = p.numel()
-        p.grad = vector[offset:offset + n].view_as(p).clone()
+        grads.append(vector[offset:offset + n].view_as(p).clone())
         offset += n
+    return grads
+
+
+def set_flat_gradients(model: nn.Module, flat: np.ndarray) -> None:
+    """Set ``model``'s ``.grad`` from one vector in :func:`flat_parameters`' order."""
+    for p, g in zip(model.parameters(), flat_gradients(model, flat), strict=True):
+        p.grad = g
 
 
 def split_environments(n_envs: int, actors: int) -> list[list[int]]:
@@ -141,11 +147,7 @@ class RolloutWorker:
         assert self.collector is not None and self.net is not None, "start() first"
         load_flat_parameters(self.net, weights)
         batch, finished = self.collector.collect(self.net)
-        loss, parts = segment_loss(self.agent, self.net, batch)
-        self.net.zero_grad(set_to_none=True)
-        loss.backward()
-        if clip:
-            parts["losses/grad_norm"] = clip_gradients(self.net, self.agent.max_grad_norm)
+        parts = Learner(self.agent, self.net).gradients(batch, clip=clip)
         grads = torch.nn.utils.parameters_to_vector(
             [p.grad if p.grad is not None else torch.zeros_like(p) for p in self.net.parameters()])
         frames = self.agent.rollout_steps * len(self.collector.envs)
@@ -213,6 +215,194 @@ def reserve_workers(ray: Any, actors: int, share: float, timeout: float | None =
     return group
 
 
+class _Workers:
+    """The rollout workers of one run: placed, started, restarted when lost, released.
+
+    Args:
+        ray: The ``ray`` module, connected.
+        agent, run: The configs the workers are built from.
+        loop: The run's loop (its restart log, logs and counters).
+        backend: Recorded in ``workers.json``.
+        actors: Sync mode: rollout actors (default: ``min(workers, cluster CPUs)``).
+        max_restarts: Restarts of one lost worker before the run stops instead.
+    """
+
+    def __init__(self, ray: Any, agent: DeepActorCriticConfig, run: RunConfig, loop: RunLoop,
+                 backend: Backend | None, actors: int | None, max_restarts: int) -> None:
+        from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
+
+        self.ray, self.run, self.loop, self.max_restarts = ray, run, loop, max_restarts
+        synchronous = run.mode == "sync"
+        cluster_cpus = int(ray.cluster_resources().get("CPU", 1))
+        self.n = min(run.workers, actors or max(1, cluster_cpus)) if synchronous else run.workers
+        self.groups = (split_environments(run.workers, self.n) if synchronous
+                       else [[i] for i in range(run.workers)])
+        share = actor_cpus(_node_cpus(ray), self.n)  # before any actor: refused in one line
+        self.reservation = reserve_workers(ray, self.n, share)
+        remote_class = ray.remote(RolloutWorker)
+        self.actors = [remote_class.options(
+            num_cpus=share, max_restarts=max_restarts, max_task_retries=0,
+            scheduling_strategy=PlacementGroupSchedulingStrategy(
+                self.reservation, placement_group_bundle_index=k),
+        ).remote(agent.to_dict(), run.to_dict(), group) for k, group in enumerate(self.groups)]
+        self.placement: list[dict[str, Any]] = [{} for _ in self.groups]
+        self.restarts = [0] * self.n
+        self.where = {"backend": "ray", "address": backend.address if backend else None,
+                      "mode": "A2C, remote environment workers" if synchronous else "A3C",
+                      "actors": self.n, "cpus_per_actor": share, "ray_version": ray.__version__}
+
+    def envs(self, k: int) -> int:
+        """Environments of worker ``k``."""
+        return len(self.groups[k])
+
+    def write_placement(self) -> None:
+        write_json(self.loop.folder.path / "workers.json", {**self.where, "workers": [
+            {"worker": k, "environments": self.groups[k], "restarts": self.restarts[k], **self.placement[k]}
+            for k in range(self.n)]})
+
+    def _start(self, k: int, seeds: list[int], episodes: list[int]) -> Any:
+        return self.actors[k].start.remote(seeds, [episodes[e] for e in self.groups[k]])
+
+    def start(self, seeds: list[int], episodes: list[int]) -> None:
+        """Start every worker (they import torch and build their environments) and record where."""
+        starting = {k: self._start(k, [seeds[e] for e in self.groups[k]], episodes) for k in range(self.n)}
+        for k, ref in starting.items():
+            self.placement[k] = {**self.ray.get(ref), "seeds": [seeds[e] for e in self.groups[k]]}
+        self.write_placement()
+
+    def submit(self, k: int, weights: Any, clip: bool) -> Any:
+        """Ask worker ``k`` for one segment's gradients with ``weights``."""
+        return self.actors[k].gradients.remote(weights, clip)
+
+    def stop(self, k: int, cause: str) -> RunStoppedError:
+        return self.loop.stopped(f"Ray worker {k} was lost ({cause}) after {self.restarts[k]} restart(s)",
+                                 " --backend ray")
+
+    def lost(self, k: int, err: Exception) -> None:
+        """Worker ``k`` died: reseed its actor once Ray has restarted it, or stop the run."""
+        from ray.exceptions import ActorUnavailableError, RayActorError
+
+        cause = str(err).strip().splitlines()[0][:160] if str(err).strip() else type(err).__name__
+        if self.restarts[k] >= self.max_restarts:
+            raise self.stop(k, cause)
+        self.restarts[k] += 1
+        seeds = restart_seeds(self.run.seed, k, self.restarts[k], len(self.groups[k]))
+        deadline = time.monotonic() + RESTART_TIMEOUT_S
+        while True:
+            try:
+                info = self.ray.get(self._start(k, seeds, self.loop.progress.episodes))
+                break
+            except ActorUnavailableError:  # still restarting
+                if time.monotonic() > deadline:
+                    raise self.stop(k, f"not restarted within {RESTART_TIMEOUT_S:g} s") from None
+                time.sleep(0.2)
+            except RayActorError as again:  # died for good (no CPU left for it, or its restarts spent)
+                raise self.stop(k, str(again).strip().splitlines()[0][:160]) from None
+        self.placement[k] = {**info, "seeds": seeds}
+        self.write_placement()
+        loop = self.loop
+        loop.restarts.record(k, "worker process or node lost", seeds[0], self.restarts[k],
+                             self.max_restarts, loop.frames, what="Ray worker")
+        loop.logger.scalars(loop.frames, loop.updates, {"charts/worker_restarts": float(loop.restarts.total)})
+
+    def result(self, k: int, ref: Any, weights: Any, clip: bool) -> tuple[Any, ...] | Any:
+        """Worker ``k``'s result of ``ref``; a new task's ref in its place where it was lost."""
+        from ray.exceptions import RayActorError, RayTaskError
+
+        try:
+            return self.ray.get(ref)
+        except RayActorError as err:
+            self.lost(k, err)
+            return _Resubmitted(self.submit(k, weights, clip))
+        except RayTaskError as err:
+            raise RuntimeError(f"Ray worker {k} failed:\n{err}") from None
+
+    def release(self) -> None:
+        from ray.util.placement_group import remove_placement_group
+
+        for actor in self.actors:
+            self.ray.kill(actor, no_restart=True)
+        remove_placement_group(self.reservation)
+
+
+class _Resubmitted:
+    """A lost worker's task, sent again to its restarted actor."""
+
+    def __init__(self, ref: Any) -> None:
+        self.ref = ref
+
+
+class _Driver:
+    """The learner on the driver: applies the workers' gradients and publishes the weights."""
+
+    def __init__(self, ray: Any, learner: Learner, loop: RunLoop, workers: _Workers) -> None:
+        self.ray, self.learner, self.loop, self.workers = ray, learner, loop, workers
+        self.timing = {"learner_s": 0.0, "put_s": 0.0}
+        self.weights = self.publish()
+
+    def publish(self) -> Any:
+        t0 = time.perf_counter()
+        ref = self.ray.put(flat_parameters(self.learner.model))
+        self.timing["put_s"] += time.perf_counter() - t0
+        self.weights = ref
+        return ref
+
+    def apply(self, grads: np.ndarray, clip: bool) -> float:
+        t0 = time.perf_counter()
+        norm = self.learner.apply(flat_gradients(self.learner.model, grads), clip=clip)
+        self.timing["learner_s"] += time.perf_counter() - t0
+        return norm
+
+    def record(self, result: tuple[Any, ...]) -> dict[str, float]:
+        """A worker's frames and episodes into the loop; its scalars."""
+        _, parts, finished, n, interruptions = result
+        self.loop.collected(n, finished)
+        if self.learner.config.uses_options:
+            parts = {**parts, "charts/interruptions": interruptions}
+        return dict(parts)
+
+    def sync_step(self) -> None:
+        """A2C: every worker's segment with the same weights, their gradients averaged (weighted
+        by environments), clipped and applied as one update."""
+        workers = self.workers
+        pending = {workers.submit(k, self.weights, False): k for k in range(workers.n)}
+        results: dict[int, tuple[Any, ...]] = {}
+        while pending:
+            ready, _ = self.ray.wait(list(pending), num_returns=len(pending), timeout=WAIT_S)
+            for ref in ready:
+                k = pending.pop(ref)
+                got = workers.result(k, ref, self.weights, False)
+                if isinstance(got, _Resubmitted):
+                    pending[got.ref] = k
+                else:
+                    results[k] = got
+        total = sum(workers.envs(k) for k in results)
+        grads = sum((workers.envs(k) / total) * results[k][0] for k in sorted(results))
+        norm = self.apply(np.asarray(grads, dtype=np.float32), clip=True)
+        parts_list = [self.record(results[k]) for k in sorted(results)]
+        self.publish()
+        self.loop.updated(lambda: {
+            **{name: float(np.mean([p[name] for p in parts_list])) for name in parts_list[0]},
+            "losses/grad_norm": norm})
+
+    def async_step(self, pending: dict[Any, int]) -> None:
+        """A3C: apply each worker's (clipped) gradients as they arrive; its next task carries
+        the new weights."""
+        ready, _ = self.ray.wait(list(pending), num_returns=1, timeout=WAIT_S)
+        for ref in ready:
+            k = pending.pop(ref)
+            got = self.workers.result(k, ref, self.weights, True)
+            if isinstance(got, _Resubmitted):
+                pending[got.ref] = k
+                continue
+            self.apply(got[0], clip=False)  # clipped by the worker, as in the local A3C
+            parts = self.record(got)
+            pending[self.workers.submit(k, self.publish(), True)] = k
+            self.loop.updated(parts)
+            if self.loop.progress.done():
+                break
+
+
 def train_ray(
     agent: DeepActorCriticConfig,
     run: RunConfig,
@@ -250,213 +440,41 @@ def train_ray(
             written; the message says how to resume).
     """
     ray = require_ray()
-    from ray.exceptions import ActorUnavailableError, RayActorError, RayTaskError
-
     if run.device != "cpu":
         raise ConfigError(f"device {run.device!r}: on --backend ray the learner and the rollout workers "
                           "run on CPUs; drop --device")
     torch.set_num_threads(1)
-    spec = network_spec(run, options=agent.uses_options, features=agent.uses_features)
+    loop = RunLoop(agent, run, folder, resume, show_progress=show_progress, tensorboard=tensorboard)
     torch.manual_seed(run.seed)
-    model = build_network(agent, *spec)
+    model = build_network(agent, *network_spec(run, options=agent.uses_options, features=agent.uses_features))
     if resume is None and run.init:
         init_weights(model, agent, run)
     optimizer = make_optimizer(list(model.parameters()), agent, run)
-    frames, updates, episodes0 = 0, 0, [0] * run.workers
     if resume is not None:
         load_weights(model, resume, folder)
         optimizer.load_state_dict(resume["optimizer"])
-        counters = resume["counters"]
-        frames, updates, episodes0 = counters["frames"], counters["updates"], list(counters["episodes"])
-    synchronous = run.mode == "sync"
-    cluster_cpus = int(ray.cluster_resources().get("CPU", 1))
-    n_actors = (min(run.workers, actors or max(1, cluster_cpus))) if synchronous else run.workers
-    groups = split_environments(run.workers, n_actors) if synchronous else [[i] for i in range(run.workers)]
-    share = actor_cpus(_node_cpus(ray), n_actors)  # before any actor: refused in one line
-    reservation = reserve_workers(ray, n_actors, share)
-    from ray.util.placement_group import remove_placement_group
-    from ray.util.scheduling_strategies import PlacementGroupSchedulingStrategy
-
-    remote_class = ray.remote(RolloutWorker)
-    seeds = env_seeds(run.seed, run.workers, frames)
-    workers = [remote_class.options(
-        num_cpus=share, max_restarts=max_restarts, max_task_retries=0,
-        scheduling_strategy=PlacementGroupSchedulingStrategy(reservation, placement_group_bundle_index=k),
-    ).remote(agent.to_dict(), run.to_dict(), group) for k, group in enumerate(groups)]
-    placement: list[dict[str, Any]] = [{} for _ in groups]
-    restart_count = [0] * n_actors
-    where = {"backend": "ray", "address": backend.address if backend else None,
-             "mode": "A2C, remote environment workers" if synchronous else "A3C",
-             "actors": n_actors, "cpus_per_actor": share, "ray_version": ray.__version__}
-
-    def write_placement() -> None:
-        write_json(folder.path / "workers.json", {**where, "workers": [
-            {"worker": k, "environments": groups[k], "restarts": restart_count[k], **placement[k]}
-            for k in range(n_actors)]})
-
-    def start(k: int, worker_seeds: list[int], episodes: list[int]) -> Any:
-        return workers[k].start.remote(worker_seeds, [episodes[e] for e in groups[k]])
-
-    def release() -> None:
-        for worker in workers:
-            ray.kill(worker, no_restart=True)
-        remove_placement_group(reservation)
-
-    try:
-        # Workers start (import torch, build environments) before the clock of frames/s starts.
-        starting = {k: start(k, [seeds[e] for e in groups[k]], episodes0) for k in range(n_actors)}
-        for k, ref in starting.items():
-            placement[k] = {**ray.get(ref), "seeds": [seeds[e] for e in groups[k]]}
-        write_placement()
-        logger = RunLogger(folder.path, resume_frames=frames if resume is not None else None,
-                           tensorboard=tensorboard)
+    workers = _Workers(ray, agent, run, loop, backend, actors, max_restarts)
+    try:  # workers start (import torch, build environments) before the clock of frames/s starts
+        workers.start(env_seeds(run.seed, run.workers, loop.start_frames), loop.start_episodes)
+        loop.open(lambda: {"model": model.state_dict(), "optimizer": optimizer.state_dict()})
     except BaseException:
-        release()
+        workers.release()
+        loop.close()
         raise
-    progress = Progress(run, frames, episodes0, show=show_progress)
-    restarts = RestartLog(folder, progress)
-    document = config_document(agent, run)
-    clock = CheckpointClock(run, updates)
+    start_updates, started = loop.updates, time.perf_counter()
+    driver = _Driver(ray, Learner(agent, model, optimizer), loop, workers)
+    if run.mode == "sync":
+        step = driver.sync_step
+    else:
+        pending = {workers.submit(k, driver.weights, True): k for k in range(workers.n)}
 
-    def checkpoint() -> None:
-        save_checkpoint(folder.checkpoint, agent=agent.agent, config=document, model=model.state_dict(),
-                        optimizer=optimizer.state_dict(),
-                        counters={"frames": progress.frames, "updates": updates,
-                                  "episodes": list(progress.episodes)})
+        def step() -> None:
+            driver.async_step(pending)
 
-    def stop(k: int, cause: str) -> RunStoppedError:
-        checkpoint()
-        return RunStoppedError(
-            f"Ray worker {k} was lost ({cause}) after {restart_count[k]} restart(s); stopped at frame "
-            f"{progress.frames} with a checkpoint: continue with `oi train exploration --resume "
-            f"{folder.path} --backend ray`")
-
-    def lost(k: int, err: Exception) -> None:
-        """Worker ``k`` died: reseed its actor once Ray has restarted it, or stop the run."""
-        cause = str(err).strip().splitlines()[0][:160] if str(err).strip() else type(err).__name__
-        if restart_count[k] >= max_restarts:
-            raise stop(k, cause)
-        restart_count[k] += 1
-        new_seeds = restart_seeds(run.seed, k, restart_count[k], len(groups[k]))
-        deadline = time.monotonic() + RESTART_TIMEOUT_S
-        while True:
-            try:
-                info = ray.get(start(k, new_seeds, progress.episodes))
-                break
-            except ActorUnavailableError:  # still restarting
-                if time.monotonic() > deadline:
-                    raise stop(k, f"not restarted within {RESTART_TIMEOUT_S:g} s") from None
-                time.sleep(0.2)
-            except RayActorError as again:  # died for good (no CPU left for it, or its restarts spent)
-                raise stop(k, str(again).strip().splitlines()[0][:160]) from None
-        placement[k] = {**info, "seeds": new_seeds}
-        write_placement()
-        restarts.record(k, "worker process or node lost", new_seeds[0], restart_count[k], max_restarts,
-                        progress.frames, what="Ray worker")
-        logger.scalars(progress.frames, updates, {"charts/worker_restarts": float(restarts.total)})
-
-    timing = {"learner_s": 0.0, "put_s": 0.0}
-
-    def publish() -> Any:
-        t0 = time.perf_counter()
-        ref = ray.put(flat_parameters(model))
-        timing["put_s"] += time.perf_counter() - t0
-        return ref
-
-    def apply(grads: np.ndarray, clip: bool) -> float:
-        t0 = time.perf_counter()
-        set_flat_gradients(model, grads)
-        norm = clip_gradients(model, agent.max_grad_norm) if clip else float("nan")
-        optimizer.step()
-        timing["learner_s"] += time.perf_counter() - t0
-        return norm
-
-    def record(result: tuple[Any, ...]) -> dict[str, float]:
-        _, parts, finished, n, interruptions = result
-        progress.add_frames(n)
-        for episode in finished:
-            logger.episode(progress.frames, episode)
-            progress.add_episode(episode)
-        if agent.uses_options:
-            parts = {**parts, "charts/interruptions": interruptions}
-        return dict(parts)
-
-    start_updates, started = updates, time.perf_counter()
-    weights = publish()
-    try:
-        if synchronous:
-            while not progress.done():
-                pending = {workers[k].gradients.remote(weights, False): k for k in range(n_actors)}
-                results: dict[int, tuple[Any, ...]] = {}
-                while pending:
-                    ready, _ = ray.wait(list(pending), num_returns=len(pending), timeout=WAIT_S)
-                    for ref in ready:
-                        k = pending.pop(ref)
-                        try:
-                            results[k] = ray.get(ref)
-                        except RayActorError as err:
-                            lost(k, err)
-                            pending[workers[k].gradients.remote(weights, False)] = k
-                        except RayTaskError as err:
-                            raise RuntimeError(f"Ray worker {k} failed:\n{err}") from None
-                total = sum(len(groups[k]) for k in results)
-                grads = sum((len(groups[k]) / total) * results[k][0] for k in sorted(results))
-                norm = apply(np.asarray(grads, dtype=np.float32), clip=True)
-                updates += 1
-                parts_list = [record(results[k]) for k in sorted(results)]
-                weights = publish()
-                if updates % run.log_every == 0:
-                    parts = {name: float(np.mean([p[name] for p in parts_list])) for name in parts_list[0]}
-                    parts["losses/grad_norm"] = norm
-                    parts["charts/fps"] = progress.fps
-                    logger.scalars(progress.frames, updates, parts)
-                    progress.refresh()
-                if clock.due(updates):
-                    checkpoint()
-                    clock.reset(updates)
-        else:
-            pending = {workers[k].gradients.remote(weights, True): k for k in range(n_actors)}
-            while not progress.done():
-                ready, _ = ray.wait(list(pending), num_returns=1, timeout=WAIT_S)
-                for ref in ready:
-                    k = pending.pop(ref)
-                    try:
-                        result = ray.get(ref)
-                    except RayActorError as err:
-                        lost(k, err)
-                        pending[workers[k].gradients.remote(weights, True)] = k
-                        continue
-                    except RayTaskError as err:
-                        raise RuntimeError(f"Ray worker {k} failed:\n{err}") from None
-                    apply(result[0], clip=False)  # clipped by the worker, as in the local A3C
-                    updates += 1
-                    parts = record(result)
-                    weights = publish()
-                    pending[workers[k].gradients.remote(weights, True)] = k
-                    if updates % run.log_every == 0:
-                        parts["charts/fps"] = progress.fps
-                        logger.scalars(progress.frames, updates, parts)
-                        progress.refresh()
-                    if clock.due(updates):
-                        checkpoint()
-                        clock.reset(updates)
-                    if progress.done():
-                        break
-        checkpoint()
-    finally:
-        release()
-        progress.close()
-        logger.close()
-    elapsed = time.perf_counter() - started
-    done = max(1, updates - start_updates)
-    return {
-        "frames": progress.frames,
-        "updates": updates,
-        "episodes": progress.episodes,
-        "fps": progress.fps,
-        "restarts": restart_count,
-        "actors": n_actors,
-        "learner_s_per_update": timing["learner_s"] / done,
-        "put_s_per_update": timing["put_s"] / done,
-        "updates_per_s": (updates - start_updates) / elapsed if elapsed > 0 else 0.0,
-    }
+    loop.run_until_done(step, cleanup=workers.release)
+    elapsed, done = time.perf_counter() - started, max(1, loop.updates - start_updates)
+    return loop.result(
+        restarts=workers.restarts, actors=workers.n,
+        learner_s_per_update=driver.timing["learner_s"] / done,
+        put_s_per_update=driver.timing["put_s"] / done,
+        updates_per_s=(loop.updates - start_updates) / elapsed if elapsed > 0 else 0.0)

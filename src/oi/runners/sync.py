@@ -16,14 +16,12 @@ import torch
 
 from oi.agents.deep.actor import Actor
 from oi.agents.deep.config import DeepActorCriticConfig, RunConfig
-from oi.agents.deep.learner import clip_gradients, make_optimizer, segment_loss
+from oi.agents.deep.learner import Learner, make_optimizer
 from oi.agents.deep.network import build_network, example_features
-from oi.runners.checkpoint import save_checkpoint
 from oi.runners.envs import EnvBatch, env_seeds
-from oi.runners.metrics import RunLogger
-from oi.runners.progress import Progress
+from oi.runners.loop import RunLoop
 from oi.runners.rollout import SegmentCollector
-from oi.runners.run_folder import CheckpointClock, RunFolder, config_document, init_weights, load_weights
+from oi.runners.run_folder import RunFolder, init_weights, load_weights
 from oi.utils.atomic import write_json
 from oi.utils.cores import default_jobs
 
@@ -81,6 +79,10 @@ def train_sync(
 ) -> dict[str, Any]:
     """Train with synchronous A2C until the run's stop rule holds.
 
+    Each step collects one segment of every environment and applies one
+    :meth:`oi.agents.deep.learner.Learner.update` to it; :class:`oi.runners.loop.RunLoop`
+    does the rest.
+
     Args:
         agent: The agent's config.
         run: The run's config (``mode`` is not read: this is the sync runner).
@@ -93,17 +95,10 @@ def train_sync(
         Final counters: ``frames``, ``updates``, ``episodes`` (per worker), ``fps``.
     """
     device = torch.device(run.device)
-    frames, updates, episodes = 0, 0, [0] * run.workers
-    if resume is not None:
-        counters = resume["counters"]
-        frames, updates, episodes = counters["frames"], counters["updates"], counters["episodes"]
-    envs = EnvBatch(
-        run,
-        env_seeds(run.seed, run.workers, generation=frames),
-        options=agent.uses_options,
-        features=agent.uses_features,
-        episodes_done=episodes,
-    )
+    loop = RunLoop(agent, run, folder, resume, show_progress=show_progress, tensorboard=tensorboard)
+    envs = EnvBatch(run, env_seeds(run.seed, run.workers, generation=loop.start_frames),
+                    options=agent.uses_options, features=agent.uses_features,
+                    episodes_done=loop.start_episodes)
     torch.manual_seed(run.seed)
     model = build_network(agent, envs.n_choices, envs.observation_shape, envs.n_features)
     if resume is None and run.init:
@@ -111,10 +106,8 @@ def train_sync(
     model = model.to(device)
     threads, calibration = configure_threads(run.threads, model, run.workers * agent.rollout_steps,
                                              envs.observation_shape)
-    write_json(
-        folder.path / "runtime.json",
-        {"threads": threads, "calibration_fps": {str(k): round(v) for k, v in calibration.items()}},
-    )
+    write_json(folder.path / "runtime.json",
+               {"threads": threads, "calibration_fps": {str(k): round(v) for k, v in calibration.items()}})
     optimizer = make_optimizer(list(model.parameters()), agent, run)
     generator = torch.Generator().manual_seed(run.seed + 1)
     if resume is not None:
@@ -122,57 +115,18 @@ def train_sync(
         optimizer.load_state_dict(resume["optimizer"])
         if "generator" in resume:
             generator.set_state(resume["generator"])
-    actor = Actor(agent, run.workers, generator, episodes_done=episodes)
-    logger = RunLogger(
-        folder.path, resume_frames=frames if resume is not None else None, tensorboard=tensorboard
-    )
-    progress = Progress(run, frames, episodes, show=show_progress)
-    document = config_document(agent, run)
-
-    def checkpoint() -> None:
-        save_checkpoint(
-            folder.checkpoint,
-            agent=agent.agent,
-            config=document,
-            model=model.state_dict(),
-            optimizer=optimizer.state_dict(),
-            counters={"frames": progress.frames, "updates": updates, "episodes": progress.episodes},
-            generator=generator.get_state(),
-        )
-
-    is_options = agent.uses_options
+    actor = Actor(agent, run.workers, generator, episodes_done=loop.start_episodes)
     collector = SegmentCollector(agent, envs, actor, device)
-    clock = CheckpointClock(run, updates)
-    try:
-        while not progress.done():
-            batch, finished = collector.collect(model)
-            progress.add_frames(len(envs) * agent.rollout_steps)
-            for episode in finished:
-                logger.episode(progress.frames, episode)
-                progress.add_episode(episode)
-            loss, parts = segment_loss(agent, model, batch)
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            grad_norm = clip_gradients(model, agent.max_grad_norm)
-            optimizer.step()
-            updates += 1
-            if updates % run.log_every == 0:
-                parts["charts/fps"] = progress.fps
-                parts["losses/grad_norm"] = grad_norm
-                if is_options:
-                    parts["charts/interruptions"] = float(np.sum(actor.interruptions))
-                logger.scalars(progress.frames, updates, parts)
-                progress.refresh()
-            if clock.due(updates):
-                checkpoint()
-                clock.reset(updates)
-        checkpoint()
-    finally:
-        progress.close()
-        logger.close()
-    return {
-        "frames": progress.frames,
-        "updates": updates,
-        "episodes": progress.episodes,
-        "fps": progress.fps,
-    }
+    learner = Learner(agent, model, optimizer)
+    loop.open(lambda: {"model": model.state_dict(), "optimizer": optimizer.state_dict(),
+                       "generator": generator.get_state()})
+
+    def step() -> None:
+        batch, finished = collector.collect(model)
+        loop.collected(len(envs) * agent.rollout_steps, finished)
+        parts = learner.update(batch)
+        if agent.uses_options:
+            parts["charts/interruptions"] = float(np.sum(actor.interruptions))
+        loop.updated(parts)
+
+    return loop.run_until_done(step)

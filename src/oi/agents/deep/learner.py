@@ -1,8 +1,15 @@
-"""The learner: a segment's losses (Algorithm 1 with A3C segments) and one optimiser step."""
+"""The learner: a segment's losses (Algorithm 1 with A3C segments) and one optimiser step.
+
+:class:`Learner` is the one update every runner applies: sync A2C calls :meth:`Learner.update`
+on the batch of all environments, each A3C worker on its own segment (its gradients applied to
+the shared parameters), and Ray's workers :meth:`Learner.gradients` while the driver
+:meth:`Learner.apply` -s them. The runners only supply the batches or the gradients.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 
 import torch
 from torch import nn
@@ -40,12 +47,23 @@ def segment_loss(
 ) -> tuple[torch.Tensor, dict[str, float]]:
     """The total loss of a segment and its parts, from one batched forward pass over it.
 
-    This is the whole path from a rollout to a gradient: the returns ``R_i`` (Algorithm 1, the
-    λ-return with λ = 1 − option_end, computed with the segment), the advantages ``R_i − V(s_i)``,
-    then ``policy (Eq. 6 at option starts) + value_coef·critic − entropy_coef·entropy
-    + termination_coef·termination (Eq. 7)``. The termination part exists for Option-Interruption
-    with interruption on; ``termination_credit`` says at which steps (every state the option
-    acted from, or only those where ``β_ω`` was drawn: where the option had continued).
+    The returns ``R_i`` come with the batch (Algorithm 1's n-step returns, cut at option ends:
+    :func:`oi.learn.returns.option_returns`, computed from the acting pass's values when the
+    segment was finished, :meth:`oi.runners.rollout.Rollout.finish`). This re-evaluates the
+    stored choices with gradient and forms, with ``A_i = R_i − V(s_i)`` (scaled as
+    ``advantage_scale`` says, without gradient)::
+
+        total = policy + value_coef · critic − entropy_coef · entropy + termination_coef · termination
+
+    * ``policy``: Eq. 6, ``−A_i ln π_Ω(ω_i|s_i)`` at option starts (AC: every step, over moves);
+    * ``critic``: Algorithm 1's ``(R_i − V(s_i))²`` at every step;
+    * ``entropy``: A3C's regulariser of π_Ω at option starts (not in the paper);
+    * ``termination``: Eq. 7 as Algorithm 1 applies it, ``A_i β_ω(s_i)`` at the states the
+      option acted from (``termination_credit="sampled_state"``: only where it had continued);
+      only for Option-Interruption with interruption on (else 0).
+
+    It also checks the update (:func:`check_update`): a non-finite loss or runaway logits
+    raise :class:`DivergenceError`. It neither differentiates nor steps (:class:`Learner`).
     """
     T, B = batch.choice.shape
     is_options = isinstance(config, DeepOptionInterruptionConfig)
@@ -109,9 +127,11 @@ def make_optimizer(params: list[nn.Parameter], config: DeepActorCriticConfig,
         return torch.optim.Adam(params, lr=config.learning_rate, eps=config.adam_eps, betas=betas)
 
 
-def clip_gradients(model: nn.Module, max_grad_norm: float) -> float:
-    """Clip the global gradient norm (0: no clipping); returns the norm before clipping."""
-    params = [p for p in model.parameters() if p.grad is not None]
+def clip_gradients(model: nn.Module | Iterable[nn.Parameter], max_grad_norm: float) -> float:
+    """Clip the global gradient norm of ``model`` (or of these parameters; 0: no clipping);
+    returns the norm before clipping."""
+    every = model.parameters() if isinstance(model, nn.Module) else model
+    params = [p for p in every if p.grad is not None]
     if max_grad_norm <= 0:
         norm = float(torch.norm(torch.stack([p.grad.norm() for p in params])))  # type: ignore[union-attr]
     else:
@@ -120,3 +140,58 @@ def clip_gradients(model: nn.Module, max_grad_norm: float) -> float:
         raise DivergenceError(f"training diverged: the gradient became non-finite ({norm}); lower "
                               "the learning rate or keep max_grad_norm on")
     return norm
+
+
+class Learner:
+    """One update of Algorithm 1 from a segment: loss, backward, clip, step, divergence checks.
+
+    Args:
+        config: The agent's config (its losses' settings and ``max_grad_norm``).
+        model: The network the segment's loss is computed with.
+        optimizer: The optimiser that steps (:func:`make_optimizer`; A3C: the shared one).
+        params: The parameters ``optimizer`` steps, when they are not ``model``'s own (A3C: the
+            shared network's, which receive the local network's gradients).
+    """
+
+    def __init__(self, config: DeepActorCriticConfig, model: nn.Module,
+                 optimizer: torch.optim.Optimizer | None = None,
+                 params: Sequence[nn.Parameter] | None = None) -> None:
+        self.config = config
+        self.model = model
+        self.optimizer = optimizer
+        self.own = list(model.parameters())
+        self.params = self.own if params is None else list(params)
+
+    def gradients(self, batch: Batch, *, clip: bool = True) -> dict[str, float]:
+        """The segment's loss (:func:`segment_loss`) differentiated into ``model``'s gradients,
+        clipped to ``max_grad_norm`` if ``clip`` (the norm logged as ``losses/grad_norm``);
+        returns the loss parts."""
+        loss, parts = segment_loss(self.config, self.model, batch)
+        self.model.zero_grad(set_to_none=True)
+        loss.backward()
+        if clip:
+            parts["losses/grad_norm"] = clip_gradients(self.own, self.config.max_grad_norm)
+        return parts
+
+    def apply(self, grads: Sequence[torch.Tensor | None], *, clip: bool) -> float:
+        """Step with ``grads`` (one per parameter, in order), clipped first if ``clip``;
+        returns the norm before clipping (NaN when not clipped here)."""
+        if self.optimizer is None:
+            raise ValueError("this learner has no optimiser to step with")
+        for p, g in zip(self.params, grads, strict=True):
+            p.grad = g
+        norm = clip_gradients(self.params, self.config.max_grad_norm) if clip else float("nan")
+        self.optimizer.step()
+        return norm
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One whole update from ``batch``: :meth:`gradients` (clipped), then the optimiser's
+        step on ``params``; returns the loss parts and ``losses/grad_norm``."""
+        parts = self.gradients(batch)
+        if self.params is self.own:
+            if self.optimizer is None:
+                raise ValueError("this learner has no optimiser to step with")
+            self.optimizer.step()
+        else:
+            self.apply([p.grad for p in self.own], clip=False)
+        return parts
