@@ -26,7 +26,7 @@ from ray.cluster_utils import Cluster
 from ray.util import placement_group_table
 
 import ray_helpers
-from deep_helpers import small_run
+from deep_helpers import UNUSUAL_AGENT, check_run, small_run, unusual_run
 from oi.agents.deep.config import agent_config
 from oi.cli.main import main
 from oi.runners.async_ import restart_seeds
@@ -294,6 +294,19 @@ def test_ray_a2c_averages_the_workers_gradients(cluster: Cluster, tmp_path: Path
     assert {int(r["worker"]) for r in _episodes(folder.path)} == {0, 1, 2, 3}
     state = load_checkpoint(folder.checkpoint, expected_agent="oi")
     assert state["counters"]["updates"] == 20
+
+
+def test_ray_trains_with_every_setting_as_the_local_runners_do(cluster: Cluster, tmp_path: Path) -> None:
+    # tests/runners/test_settings_agree.py checks the local sync and async runners the same way.
+    agent = agent_config("oi", **UNUSUAL_AGENT)
+    seen = {}
+    for mode in ("sync", "async"):
+        run = unusual_run(mode)
+        folder, _ = train(agent, run, tmp_path / mode, show_progress=False, tensorboard=False,
+                          backend=Backend("ray", cluster.address), actors=2)
+        seen[mode] = check_run(folder.path, agent, run)
+    assert seen["sync"]["scalar_names"] == seen["async"]["scalar_names"]
+    assert seen["async"]["optimizer"][0]["lr"] == pytest.approx(UNUSUAL_AGENT["learning_rate"] / 2)
 
 
 def test_ray_a3c_trains_scored_heads(cluster: Cluster, tmp_path: Path) -> None:
