@@ -92,7 +92,8 @@ class Actor:
     """Chooses for B environments from the network's heads.
 
     Args:
-        config: The agent's config; its type says which agent acts.
+        config: The agent's config; ``uses_options`` says whether it chooses options (with
+            the settings of :class:`DeepOptionInterruptionConfig`) or primitive actions.
         n_envs: B.
         generator: Source of every random draw.
         greedy: Deploy: take the most probable option (or action), terminations as
@@ -111,7 +112,7 @@ class Actor:
         episodes_done: list[int] | None = None,
     ) -> None:
         self.config = config
-        self.is_options = isinstance(config, DeepOptionInterruptionConfig)
+        self.is_options = config.uses_options
         self.generator = generator
         self.greedy = greedy
         self.option = np.full(n_envs, NO_OPTION, dtype=np.int64)

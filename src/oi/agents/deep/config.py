@@ -22,12 +22,14 @@ from oi.agents.config import (
     check_range,
     check_rate,
 )
+from oi.agents.registry import Method, methods
 from oi.agents.validate import plain_fields
 from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
 from oi.errors import ConfigError
 from oi.utils.numbers import MAX_SEED, is_real
 
-#: Agent names accepted by the command line and stored in run folders and checkpoints.
+#: The built-in deep agents (the command line's ``--agent``); every deep method of
+#: :mod:`oi.agents.registry` is accepted by :func:`agent_config` and stored by name.
 AGENTS = ("oi", "ac")
 #: Runner modes: asynchronous A3C workers or synchronous batched A2C.
 MODES = ("async", "sync")
@@ -390,24 +392,39 @@ def check_segment(agent: DeepActorCriticConfig, run: RunConfig) -> None:
                           "--workers")
 
 
+def deep_method(agent: str) -> Method:
+    """The deep method (:mod:`oi.agents.registry`) called ``agent``.
+
+    Raises:
+        ConfigError: none of that name is registered (naming the registered ones).
+    """
+    known = methods("deep")
+    if not isinstance(agent, str) or agent not in known:
+        raise ConfigError(f"unknown agent {agent!r}; expected one of {tuple(known)}")
+    method = known[agent]
+    if method.build_network is None:
+        raise ConfigError(f"deep method {agent!r} is registered without a build_network")
+    return method
+
+
 def agent_config(agent: str, **fields: Any) -> DeepActorCriticConfig:
-    """The config of ``agent`` (``"oi"`` or ``"ac"``) with ``fields`` overriding defaults.
+    """The config of ``agent`` (``"oi"``, ``"ac"`` or another registered deep method) with
+    ``fields`` overriding its defaults.
 
     Raises:
         ConfigError: ``agent`` is unknown, or a field does not belong to that agent.
     """
-    classes: dict[str, type[DeepActorCriticConfig]] = {
-        "ac": DeepActorCriticConfig,
-        "oi": DeepOptionInterruptionConfig,
-    }
-    if agent not in classes:
-        raise ConfigError(f"unknown agent {agent!r}; expected one of {AGENTS}")
-    cls = classes[agent]
+    method = deep_method(agent)
+    cls = method.config_class
     known = {f.name for f in dataclasses.fields(cls)}
     unknown = sorted(set(fields) - known)
     if unknown:
         raise ConfigError(f"agent {agent!r} has no setting(s) {unknown}; expected some of {sorted(known)}")
-    return cls(**fields)
+    config = cls(**{**method.defaults, **fields})
+    if not isinstance(config, DeepActorCriticConfig):
+        raise ConfigError(f"deep method {agent!r}: its config class must derive from "
+                          f"DeepActorCriticConfig, got {cls.__name__}")
+    return config
 
 
 #: Fields of configs written by oi 0.1 that have a new home (read when loading old run folders).

@@ -66,7 +66,7 @@ def segment_loss(
     raise :class:`DivergenceError`. It neither differentiates nor steps (:class:`Learner`).
     """
     T, B = batch.choice.shape
-    is_options = isinstance(config, DeepOptionInterruptionConfig)
+    is_options = config.uses_options
     features = None if batch.features is None else batch.features.reshape(T * B, *batch.features.shape[2:])
     out = model(batch.observation.reshape(T * B, *batch.observation.shape[2:]), features)
     available = batch.available.reshape(T * B, -1) if is_options else None

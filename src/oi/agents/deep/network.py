@@ -285,29 +285,46 @@ class OptionInterruptionNet(nn.Module):
         )
 
 
+def actor_critic_network(config: Any, n_choices: int = 4,
+                         observation_shape: tuple[int, ...] = (OBSERVATION_SIZE, OBSERVATION_SIZE),
+                         n_features: int = 0) -> ActorCriticNet:
+    """The AC baseline's network: policy logits over ``n_choices`` moves and ``V(s)``
+    (``config`` and ``n_features`` are not read)."""
+    return ActorCriticNet(n_choices, observation_shape)
+
+
+def option_interruption_network(config: Any, n_choices: int = 4,
+                                observation_shape: tuple[int, ...] = (OBSERVATION_SIZE, OBSERVATION_SIZE),
+                                n_features: int = 0) -> OptionInterruptionNet:
+    """Option-Interruption's network over ``n_choices`` options. A config (None: the defaults)
+    sets the initial termination probability, the meta-policy's prior (``initial_termination``,
+    ``option_prior``) and the kind of heads (``heads``, ``score_hidden``; scored heads read
+    ``n_features`` per option)."""
+    settings: dict[str, Any] = {} if config is None else {
+        "initial_termination": config.initial_termination, "option_prior": config.option_prior}
+    if getattr(config, "heads", "per_option") == "scored":
+        settings.update(heads="scored", n_features=n_features, hidden=config.score_hidden)
+    return OptionInterruptionNet(n_choices, observation_shape, **settings)
+
+
 def build_network(agent: Any, n_choices: int = 4,
                   observation_shape: tuple[int, ...] = (OBSERVATION_SIZE, OBSERVATION_SIZE),
-                  n_features: int = 0) -> ActorCriticNet | OptionInterruptionNet:
+                  n_features: int = 0) -> nn.Module:
     """The network of ``agent`` (``"ac"``: ``n_choices`` actions; ``"oi"``: ``n_choices`` options)
-    for observations of ``observation_shape``.
+    for observations of ``observation_shape``: the ``build_network`` of its deep method in
+    :mod:`oi.agents.registry`.
 
-    ``agent`` is the agent's name or its config; a deep Option-Interruption config also sets the
-    initial termination probability, the meta-policy's prior (``initial_termination``,
-    ``option_prior``) and the kind of heads (``heads``, ``score_hidden``; scored heads read
-    ``n_features`` per option).
+    ``agent`` is the agent's name (its config's defaults) or its config.
+
+    Raises:
+        ConfigError: no deep method of that name is registered.
     """
-    name = agent if isinstance(agent, str) else agent.agent
-    if name == "ac":
-        return ActorCriticNet(n_choices, observation_shape)
-    if name == "oi":
-        settings: dict[str, Any] = {} if isinstance(agent, str) else {
-            "initial_termination": agent.initial_termination, "option_prior": agent.option_prior}
-        if getattr(agent, "heads", "per_option") == "scored":
-            settings.update(heads="scored", n_features=n_features, hidden=agent.score_hidden)
-        return OptionInterruptionNet(n_choices, observation_shape, **settings)
-    from oi.errors import ConfigError
+    from oi.agents.deep.config import deep_method
 
-    raise ConfigError(f"unknown agent {agent!r}; expected 'oi' or 'ac'")
+    method = deep_method(agent if isinstance(agent, str) else agent.agent)
+    assert method.build_network is not None  # deep_method checks
+    return method.build_network(None if isinstance(agent, str) else agent, n_choices, observation_shape,
+                                n_features)
 
 
 def example_features(model: nn.Module, batch: int) -> torch.Tensor | None:
