@@ -138,13 +138,10 @@ def _worker(
         generator = torch.Generator().manual_seed(seed)
         actor = Actor(agent, 1, generator, episodes_done=[episodes_done])
         collector = SegmentCollector(agent, env, actor)
-        shared_params = list(shared_model.parameters())
-        learner = Learner(agent, local, optimizer, params=shared_params)
+        learner = Learner(agent, local, optimizer, params=list(shared_model.parameters()))
         base_frames, base_updates = base
         while not counters.stop.value:
-            with torch.no_grad():
-                for lp, sp in zip(learner.own, shared_params, strict=True):
-                    lp.copy_(sp)
+            learner.pull()
             batch, finished = collector.collect(local)
             parts = learner.update(batch)
             counters.frames[index] += agent.rollout_steps
@@ -310,15 +307,8 @@ def train_async(
     optimizer = shared_optimizer(model, agent, run, resume["optimizer"] if resume else None)
     ctx = mp.get_context("fork")
     counters = _Counters(ctx, run.workers, loop.start_episodes)
-    reports, out = ctx.Pipe(duplex=False)
     base = (loop.start_frames, loop.updates)
-    # The supervisor is forked before this process starts any thread (TensorBoard, tqdm), and
-    # forks (and re-forks) the workers itself.
-    supervisor = ctx.Process(target=_supervise, args=(
-        agent, run, model, optimizer, counters, out, env_seeds(run.seed, run.workers, base[0]), base,
-        max_restarts, os.getpid()))
-    supervisor.start()
-    out.close()
+    supervisor, reports = _fork_supervisor(ctx, agent, run, model, optimizer, counters, base, max_restarts)
     loop.open(lambda: {"model": model.state_dict(), "optimizer": optimizer.state_dict()})
 
     def count() -> None:
@@ -366,6 +356,23 @@ def train_async(
 
     result = loop.run_until_done(step, finish=finish, cleanup=cleanup)
     return {**result, "restarts": loop.restarts.per_worker(run.workers)}
+
+
+def _fork_supervisor(ctx: Any, agent: DeepActorCriticConfig, run: RunConfig, model: nn.Module,
+                     optimizer: torch.optim.Optimizer, counters: _Counters, base: tuple[int, int],
+                     max_restarts: int) -> tuple[Any, Connection]:
+    """Start the supervisor process; returns it and the end of the pipe its reports come on.
+
+    It is forked before this process starts any thread (TensorBoard, tqdm), and forks (and
+    re-forks) the workers itself.
+    """
+    reports, out = ctx.Pipe(duplex=False)
+    supervisor = ctx.Process(target=_supervise, args=(
+        agent, run, model, optimizer, counters, out, env_seeds(run.seed, run.workers, base[0]), base,
+        max_restarts, os.getpid()))
+    supervisor.start()
+    out.close()
+    return supervisor, reports
 
 
 def _handle(message: tuple[Any, ...], loop: RunLoop, max_restarts: int,

@@ -162,6 +162,12 @@ class Learner:
         self.own = list(model.parameters())
         self.params = self.own if params is None else list(params)
 
+    def pull(self) -> None:
+        """Copy ``params`` into ``model`` (an A3C worker, before each segment)."""
+        with torch.no_grad():
+            for own, shared in zip(self.own, self.params, strict=True):
+                own.copy_(shared)
+
     def gradients(self, batch: Batch, *, clip: bool = True) -> dict[str, float]:
         """The segment's loss (:func:`segment_loss`) differentiated into ``model``'s gradients,
         clipped to ``max_grad_norm`` if ``clip`` (the norm logged as ``losses/grad_norm``);
