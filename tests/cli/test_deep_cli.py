@@ -80,7 +80,7 @@ def test_library_errors_are_one_line_and_exit_2(tmp_path: Path, capsys: pytest.C
         (["train", "exploration", "--map", "no-such-map", "--out", str(tmp_path)], "no-such-map"),
         (["eval", str(tmp_path / "missing")], "does not exist"),
         (["train", "exploration", "--resume", str(tmp_path / "missing")], "does not exist"),
-        (["train", "exploration", "--agent", "ac", "--option-mode", "one_step"], "--option-mode"),
+        (["train", "exploration", "--agent", "ac", "--options", "moves-one-step"], "--options is a setting"),
         (["train", "exploration", "--device", "tpu"], "device must be"),
         (["train", "exploration", "--observation", "paper+sonar", "--out", str(tmp_path)],
          "unknown channel(s) ['sonar']"),

@@ -117,9 +117,6 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
                    help="advantages of Eq. 6 and 7 as written, or divided by their root mean "
                    "square over each update's batch (none)")
     p.add_argument("--max-grad-norm", type=non_negative_float, default=None, help="clip, 0 = off (0.5)")
-    p.add_argument("--option-mode", choices=("straight", "one_step"), default=None,
-                   help="oi only: the move options run straight until blocked, or one step "
-                   "(shorthand for --options moves / moves-one-step)")
     p.add_argument("--options", default=None,
                    help="oi only: the options, a library (moves, moves-one-step, planners, "
                    "planners-ranked, targets-K: the top-K targets) or package.module:function (moves)")
@@ -184,7 +181,7 @@ _AGENT_FLAGS = {
     "heads": "heads",
 }
 #: Flags of Option-Interruption only.
-_OI_FLAGS = ("option_mode", "options", "termination_coef", "termination_credit", "interruption_after",
+_OI_FLAGS = ("options", "termination_coef", "termination_credit", "interruption_after",
              "interruption_ramp", "greedy_termination", "heads")
 
 
@@ -233,10 +230,7 @@ def _train(args: argparse.Namespace) -> int:
             for flag in _OI_FLAGS:
                 if getattr(args, flag) is not None:
                     raise ConfigError(f"--{flag.replace('_', '-')} is a setting of --agent oi, not of 'ac'")
-        if args.option_mode is not None and args.options is not None:
-            raise ConfigError("--option-mode is a shorthand for --options; give one of them")
-        options = args.options if args.options is not None else \
-            {"one_step": "moves-one-step"}.get(args.option_mode or "", "moves")
+        options = args.options if args.options is not None else "moves"
         env_kwargs = {}
         if args.observation is not None:
             from oi.envs.exploration.observation import parse_observation
