@@ -24,9 +24,8 @@ from oi.agents.deep.network import HeadsOutput
 from oi.agents.deployment import ChoiceMemory, state_key, untried
 from oi.errors import DivergenceError
 from oi.learn.torch_losses import masked_logits
+from oi.options.wrapper import NO_OPTION
 
-#: Marks "no option running" (start of an episode).
-NO_OPTION = -1
 #: ``β_ω(s)`` above which greedy execution treats a termination as firing.
 GREEDY_THRESHOLD = 0.5
 
