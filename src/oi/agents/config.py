@@ -19,6 +19,7 @@ import dataclasses
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar, Literal, get_type_hints
 
+from oi.agents import registry
 from oi.agents.baseline_configs import ActorCriticConfig, OptionCriticConfig
 from oi.agents.presets import PRESETS
 from oi.agents.validate import (
@@ -170,7 +171,9 @@ class OptionInterruptionConfig(InterruptionSettings):
 
 AgentConfig = OptionInterruptionConfig | OptionCriticConfig | ActorCriticConfig
 
-#: Methods of Table I and their config classes; ``noint`` is Option-Interruption without it.
+#: The built-in methods of Table I and their config classes, in the order that numbers their runs'
+#: seeds (:data:`oi.experiments.runs.METHOD_NUMBER`). Every tabular method, these and any added
+#: with :func:`oi.agents.registry.register`, is found through the registry.
 METHODS: dict[str, type[AgentConfig]] = {
     "ac": ActorCriticConfig,
     "oc": OptionCriticConfig,
@@ -178,24 +181,45 @@ METHODS: dict[str, type[AgentConfig]] = {
     "noint": OptionInterruptionConfig,
 }
 
-METHOD_LABELS = {
-    "ac": "AC",
-    "oc": "OC",
-    "oi": "Option-Interruption",
-    "noint": "No-Interruption",
-}
+
+def method_of(config: Any) -> str:
+    """The name of the registered tabular method ``config`` belongs to.
+
+    Among the methods registered with exactly ``config``'s class, the one whose
+    :attr:`~oi.agents.registry.Method.defaults` ``config`` holds, the most specific (the most
+    defaults) first, then the first registered: an Option-Interruption config is ``noint``
+    without interruption and ``oi`` with it. A new method sharing a config class is recognised
+    by its defaults; give it a default no other method's configs hold, or its own class.
+    """
+    best, matched = None, -1
+    for name, entry in registry.methods("tabular").items():
+        if type(config) is not entry.config_class or len(entry.defaults) <= matched:
+            continue
+        if all(getattr(config, key, _MISSING) == value for key, value in entry.defaults.items()):
+            best, matched = name, len(entry.defaults)
+    if best is None:
+        raise ConfigError(f"no registered tabular method takes a {type(config).__name__}")
+    return best
+
+
+_MISSING = object()
+
 
 def preset(method: str, name: str = "fourrooms", **overrides: Any) -> AgentConfig:
-    """The config of ``method`` under preset ``name``, with ``overrides`` on top."""
-    if method not in METHODS:
-        raise ConfigError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
+    """The config of registered tabular ``method`` under preset ``name``: the config class's
+    defaults, then the method's own (:attr:`~oi.agents.registry.Method.defaults`), then the
+    preset's (none for a method the preset does not name), then ``overrides``."""
+    known = registry.methods("tabular")
+    if method not in known:
+        raise ConfigError(f"unknown method {method!r}; expected one of {sorted(known)}")
+    entry = known[method]
     if name not in PRESETS:
         raise ConfigError(f"unknown preset {name!r}; expected one of {sorted(PRESETS)}")
-    values = {**PRESETS[name][method], **overrides}
-    return config_from_dict(METHODS[method], values)
+    values = {**entry.defaults, **PRESETS[name].get(method, {}), **overrides}
+    return config_from_dict(entry.config_class, values)  # type: ignore[no-any-return]
 
 
-def config_from_dict(cls: type[AgentConfig], values: dict[str, Any]) -> AgentConfig:
+def config_from_dict(cls: type[Any], values: dict[str, Any]) -> Any:
     """Build ``cls`` from a dict, naming any unknown field."""
     known = {f.name for f in fields(cls)}
     unknown = sorted(set(values) - known)
@@ -206,7 +230,7 @@ def config_from_dict(cls: type[AgentConfig], values: dict[str, Any]) -> AgentCon
     return cls(**values)
 
 
-def parse_setting(cls: type[AgentConfig], key: str, text: str) -> Any:
+def parse_setting(cls: type[Any], key: str, text: str) -> Any:
     """Parse the text of one ``--set`` value into the type of field ``key`` of ``cls``."""
     hints = get_type_hints(cls)
     if key not in {f.name for f in fields(cls)}:
@@ -243,5 +267,5 @@ __all__ = [
     "MIN_TEMPERATURE", "PRESETS", "ActorCriticConfig", "AgentConfig", "InterruptionSettings",
     "OptionCriticConfig", "OptionInterruptionConfig", "check_bool", "check_choice", "check_count",
     "check_finite", "check_positive", "check_range", "check_rate", "config_from_dict",
-    "config_to_dict", "interrupt_weight", "parse_setting", "preset",
+    "config_to_dict", "interrupt_weight", "method_of", "parse_setting", "preset",
 ]

@@ -55,14 +55,16 @@ def _jobs(requested: int | None, tasks: int) -> int:
 
 
 def _configs(methods: list[str], preset_name: str, settings: list[str]) -> dict[str, Any]:
-    from oi.agents.config import METHODS, parse_setting, preset
+    from oi.agents import registry
+    from oi.agents.config import OptionInterruptionConfig, parse_setting, preset
     from oi.errors import ConfigError
 
+    known = list(registry.methods("tabular"))
     if not methods:
-        raise ConfigError(f"--methods needs at least one of {list(METHODS)}, got none")
+        raise ConfigError(f"--methods needs at least one of {known}, got none")
     for method in methods:
-        if method not in METHODS:
-            raise ConfigError(f"unknown method {method!r}; expected some of {list(METHODS)}")
+        if method not in known:
+            raise ConfigError(f"unknown method {method!r}; expected some of {known}")
     repeated = sorted({m for m in methods if methods.count(m) > 1})
     if repeated:
         raise ConfigError(f"--methods names {', '.join(repeated)} more than once; give each "
@@ -75,10 +77,11 @@ def _configs(methods: list[str], preset_name: str, settings: list[str]) -> dict[
             raise ConfigError(f"--set takes METHOD.FIELD=VALUE, got {item!r}")
         if method not in overrides:
             raise ConfigError(f"--set names method {method!r}; expected one of {methods}")
-        if field == "interruption" and method in ("oi", "noint"):
+        config_class = registry.get(method, "tabular").config_class
+        if field == "interruption" and issubclass(config_class, OptionInterruptionConfig):
             raise ConfigError(f"--set {item!r}: interruption is fixed by the method; use oi "
                               "(with interruption) or noint (without)")
-        overrides[method][field] = parse_setting(METHODS[method], field, value)
+        overrides[method][field] = parse_setting(config_class, field, value)
     return {m: preset(m, preset_name, **overrides[m]) for m in methods}
 
 

@@ -29,7 +29,7 @@ from oi.envs.fourrooms.dynamics import SLIP_PAPER
 from oi.envs.fourrooms.layout import GridLayout
 from oi.options.library.hallways import hallway_name, hallway_policy_table
 from oi.options.option import OptionTables
-from oi.runners.compiled_world import World
+from oi.runners.compiled import World
 
 #: Value iteration and policy evaluation stop when no value moves by more than this (steps).
 TOLERANCE = 1e-9

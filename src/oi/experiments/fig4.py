@@ -9,7 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from oi.agents.config import METHOD_LABELS, OptionInterruptionConfig, config_to_dict
+from oi.agents import registry
+from oi.agents.config import OptionInterruptionConfig, config_to_dict
 from oi.envs.fourrooms.layout import four_rooms_layout
 from oi.experiments.blocked_analysis import wait_or_detour
 from oi.experiments.diagnostics import ending_shares, write_diagnostics
@@ -50,7 +51,7 @@ def reproduce_fig4(problem: Problem, configs: dict[str, OptionInterruptionConfig
         duration = result.option_duration
         tail = slice(max(0, episodes - max(1, episodes // 5)), episodes)
         summary[method] = {
-            "label": METHOD_LABELS[method],
+            "label": registry.get(method, "tabular").label,
             "episode_length_last_fifth": round(float(lengths[:, tail].mean()), 3),
             "option_duration_last_fifth": round(float(duration[:, tail].mean()), 3),
             "episode_length_windows": _window_means(lengths, window),

@@ -10,7 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from oi.agents.config import METHOD_LABELS, AgentConfig, config_to_dict
+from oi.agents import registry
+from oi.agents.config import AgentConfig, config_to_dict
 from oi.envs.fourrooms.layout import four_rooms_layout
 from oi.experiments.diagnostics import ending_shares, write_diagnostics
 from oi.experiments.plots import save_curves_figure
@@ -45,6 +46,11 @@ class Table1Settings:
     jobs: int
 
 
+
+def _label(method: str) -> str:
+    """How tables and figures name ``method`` (its registry label)."""
+    return registry.get(method, "tabular").label
+
 def _crossing(lengths: np.ndarray, threshold: float, indices: np.ndarray) -> dict[str, Any]:
     est = first_below_estimate(lengths, threshold, indices)
     n = lengths.shape[1]
@@ -72,7 +78,7 @@ def summarise(results: dict[str, MethodResult], seed: int) -> dict[str, dict[str
         rng = np.random.default_rng([seed, 7919, METHOD_NUMBER[method]])
         idx = bootstrap_indices(lengths.shape[0], N_BOOTSTRAP, rng)
         table[method] = {
-            "label": METHOD_LABELS[method],
+            "label": _label(method),
             "t0": mean_estimate(lengths[:, 0], idx).as_dict(),
             "t1000": mean_estimate(lengths[:, -1], idx).as_dict(),
             "n_below_50": _crossing(lengths, 50.0, idx),
@@ -150,7 +156,7 @@ def reproduce_table1(problem: Problem, configs: dict[str, AgentConfig], settings
         if method in results:
             diagnostics[method] = {
                 **write_diagnostics(out, method, grid, problem.tables, results[method],
-                                    label=f"{METHOD_LABELS[method]} (Four-Rooms, mean of "
+                                    label=f"{_label(method)} (Four-Rooms, mean of "
                                           f"{settings.runs} runs)"),
                 "option_endings": ending_shares(results[method]),
             }
@@ -170,7 +176,7 @@ def reproduce_table1(problem: Problem, configs: dict[str, AgentConfig], settings
     save_curves_figure(
         os.path.join(out, "fig3.png"),
         [("Four-Rooms: average episode length (Fig. 3)",
-          {METHOD_LABELS[m]: r.lengths for m, r in results.items()}, "episode length", True)],
+          {_label(m): r.lengths for m, r in results.items()}, "episode length", True)],
     )
     write_text(os.path.join(out, "table1.txt"), table_caption(settings.episodes) + "\n"
                + format_table(table) + "\n")

@@ -119,7 +119,7 @@ def train(env: gym.Env, agent: TabularAgent, n_episodes: int, seed: int | None =
     """
     n_episodes, seed = check_fits(env, agent, n_episodes, seed)
     record = _Recorder(n_episodes)
-    uses_options = agent.method in ("oi", "noint", "oc")
+    uses_options = agent.chooses_options
     for episode in range(n_episodes):
         obs, info = env.reset(seed=seed if episode == 0 else None)
         live = _is_live(info)

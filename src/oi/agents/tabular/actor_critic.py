@@ -17,6 +17,12 @@ class ActorCriticAgent(TabularAgent):
 
     config: ActorCriticConfig
 
+    @classmethod
+    def array_shapes(cls, config: ActorCriticConfig, n_states: int, n_actions: int,
+                     n_options: int) -> dict[str, tuple[int, ...]]:
+        """``theta``: ``(n_states, n_actions)``; ``V``: ``(n_states,)``."""
+        return {"theta": (n_states, n_actions), "V": (n_states,)}
+
     def __init__(self, n_states: int, n_actions: int, config: ActorCriticConfig | None = None,
                  seed: int | None = None) -> None:
         super().__init__(n_states, n_actions, seed)

@@ -50,6 +50,8 @@ class OptionInterruptionAgent(TabularAgent):
     """
 
     config: OptionInterruptionConfig
+    needs_option_tables = True
+    chooses_options = True
 
     def __init__(self, tables: OptionTables | None, n_actions: int,
                  config: OptionInterruptionConfig | None = None, seed: int | None = None,
@@ -96,6 +98,25 @@ class OptionInterruptionAgent(TabularAgent):
         return cls(None, n_actions, config, seed, max_duration, n_states=n_states,
                    option_names=tuple(options.names))
 
+    @classmethod
+    def build(cls, config: OptionInterruptionConfig, n_states: int, n_actions: int,
+              tables: OptionTables | None, seed: int | None) -> OptionInterruptionAgent:
+        """The agent of ``config`` over the options ``tables`` (over ``n_states`` states)."""
+        if tables is None:
+            raise ConfigError("Option-Interruption needs options: pass tables=OptionSet.tabulate()")
+        if tables.n_states != n_states:
+            raise ConfigError(
+                f"option tables cover {tables.n_states} states, the environment has {n_states}"
+            )
+        return cls(tables, n_actions, config, seed)
+
+    @classmethod
+    def array_shapes(cls, config: OptionInterruptionConfig, n_states: int, n_actions: int,
+                     n_options: int) -> dict[str, tuple[int, ...]]:
+        """``theta``, ``vartheta``, ``Q``: ``(n_states, n_options)``; ``V``: ``(n_states,)``."""
+        n, k = n_states, n_options
+        return {"theta": (n, k), "vartheta": (n, k), "V": (n,), "Q": (n, k)}
+
     # ------------------------------------------------------------------ learned tables
     @property
     def theta(self) -> np.ndarray:
@@ -116,11 +137,6 @@ class OptionInterruptionAgent(TabularAgent):
     def Q(self) -> np.ndarray:  # noqa: N802 - the paper's notation
         """``Q_Ω[s, ω]``: option values by intra-option TD."""
         return self.learned.Q
-
-    @property
-    def method(self) -> str:
-        """``oi``, or ``noint`` without interruption."""
-        return "oi" if self.config.interruption else "noint"
 
     @property
     def n_options(self) -> int:

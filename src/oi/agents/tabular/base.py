@@ -9,13 +9,14 @@ from __future__ import annotations
 import json
 import os
 from abc import ABC, abstractmethod
+from typing import Any, ClassVar
 
 import numpy as np
 
-from oi.agents.config import AgentConfig, config_to_dict
+from oi.agents.config import AgentConfig, config_to_dict, method_of
 from oi.agents.tabular import kernels as K
 from oi.errors import CheckpointError, ConfigError
-from oi.options.option import MAX_ACTIONS, MAX_TABULATED_STATES
+from oi.options.option import MAX_ACTIONS, MAX_TABULATED_STATES, OptionTables
 from oi.utils.atomic import write_npz
 from oi.utils.numbers import MAX_SEED, check_integer
 
@@ -31,9 +32,29 @@ class TabularAgent(ABC):
         config: The agent's frozen config.
         n_states: Size of the discrete observation space.
         n_actions: Size of the discrete action space.
+        registered_as: The registered method the agent was built for (:func:`make_agent` sets it);
+            None: the one its config belongs to (:func:`oi.agents.config.method_of`).
     """
 
     config: AgentConfig
+    #: Whether the agent runs over given options and needs their tables to be built.
+    needs_option_tables: ClassVar[bool] = False
+    #: Whether the agent acts through options (its episodes count options started, not steps).
+    chooses_options: ClassVar[bool] = False
+    registered_as: str | None = None
+
+    @classmethod
+    def build(cls, config: Any, n_states: int, n_actions: int, tables: OptionTables | None,
+              seed: int | None) -> TabularAgent:
+        """The agent of ``config`` (what :func:`oi.agents.tabular.make_agent` calls)."""
+        return cls(n_states, n_actions, config, seed)  # type: ignore[call-arg]
+
+    @classmethod
+    @abstractmethod
+    def array_shapes(cls, config: Any, n_states: int, n_actions: int,
+                     n_options: int) -> dict[str, tuple[int, ...]]:
+        """The learned arrays of an agent of ``config``, by name, with their shapes
+        (``n_options``: the option tables' options, where it runs over given options)."""
 
     def __init__(self, n_states: int, n_actions: int, seed: int | None) -> None:
         self.n_states = check_integer("n_states", n_states, 1, MAX_TABULATED_STATES)
@@ -58,8 +79,8 @@ class TabularAgent(ABC):
 
     @property
     def method(self) -> str:
-        """The method's short name (``oi``, ``noint``, ``oc`` or ``ac``)."""
-        return type(self.config).method
+        """The registered method's name (``oi``, ``noint``, ``oc``, ``ac`` or one added)."""
+        return self.registered_as if self.registered_as is not None else method_of(self.config)
 
     @abstractmethod
     def begin_episode(self, observation: int) -> None:

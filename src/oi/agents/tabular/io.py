@@ -11,36 +11,36 @@ from typing import Any
 
 import numpy as np
 
-from oi.agents.config import (
-    METHODS,
-    AgentConfig,
-    OptionCriticConfig,
-    OptionInterruptionConfig,
-    config_from_dict,
-)
-from oi.agents.tabular.actor_critic import ActorCriticAgent
-from oi.agents.tabular.agents import OptionInterruptionAgent
+from oi.agents import registry
+from oi.agents.config import AgentConfig, config_from_dict, method_of
 from oi.agents.tabular.base import FORMAT, MAX_TABLE_ENTRIES, TabularAgent
-from oi.agents.tabular.option_critic import OptionCriticAgent
 from oi.errors import CheckpointError, ConfigError
 from oi.options.option import MAX_ACTIONS, MAX_TABULATED_STATES, OptionTables
 from oi.utils.numbers import check_integer
 
 
+def _tabular_method(name: str | None, config: Any) -> registry.Method:
+    """The registered tabular method ``name`` (``config``'s own where None), checked against
+    ``config``'s class, with an agent class."""
+    entry = registry.get(name if name is not None else method_of(config), "tabular")
+    if not isinstance(config, entry.config_class):
+        raise ConfigError(f"method {entry.name!r} takes a {entry.config_class.__name__}, got "
+                          f"{type(config).__name__}")
+    if entry.agent_class is None:
+        raise ConfigError(f"method {entry.name!r} registers no agent class")
+    return entry
+
+
 def make_agent(config: AgentConfig, n_states: int, n_actions: int,
-               tables: OptionTables | None = None, seed: int | None = None) -> TabularAgent:
-    """The agent a config describes; Option-Interruption needs the option ``tables``."""
-    if isinstance(config, OptionInterruptionConfig):
-        if tables is None:
-            raise ConfigError("Option-Interruption needs options: pass tables=OptionSet.tabulate()")
-        if tables.n_states != n_states:
-            raise ConfigError(
-                f"option tables cover {tables.n_states} states, the environment has {n_states}"
-            )
-        return OptionInterruptionAgent(tables, n_actions, config, seed)
-    if isinstance(config, OptionCriticConfig):
-        return OptionCriticAgent(n_states, n_actions, config, seed)
-    return ActorCriticAgent(n_states, n_actions, config, seed)
+               tables: OptionTables | None = None, seed: int | None = None,
+               method: str | None = None) -> TabularAgent:
+    """The agent of the registered tabular ``method`` (None: the one ``config`` belongs to,
+    :func:`oi.agents.config.method_of`); a method over given options needs their ``tables``."""
+    entry = _tabular_method(method, config)
+    agent: TabularAgent = entry.agent_class.build(  # type: ignore[union-attr]
+        config, n_states, n_actions, tables, seed)
+    agent.registered_as = entry.name
+    return agent
 
 
 #: The first bytes of a zip archive (an ``.npz`` file), empty or not.
@@ -48,17 +48,12 @@ _ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
 
 
 def expected_shapes(config: AgentConfig, n_states: int, n_actions: int,
-                    n_options: int = 0) -> dict[str, tuple[int, ...]]:
+                    n_options: int = 0, method: str | None = None) -> dict[str, tuple[int, ...]]:
     """The learned arrays of the agent ``config`` describes, by name, with their shapes
-    (``n_options``: the option tables' options, Option-Interruption only)."""
-    n, a = n_states, n_actions
-    if isinstance(config, OptionInterruptionConfig):
-        k = n_options
-        return {"theta": (n, k), "vartheta": (n, k), "V": (n,), "Q": (n, k)}
-    if isinstance(config, OptionCriticConfig):
-        k = config.n_options
-        return {"Q_omega": (n, k), "Q_U": (n, k, a), "theta_intra": (n, k, a), "vartheta": (n, k)}
-    return {"theta": (n, a), "V": (n,)}
+    (``n_options``: the option tables' options, methods over given options only)."""
+    entry = _tabular_method(method, config)
+    return entry.agent_class.array_shapes(  # type: ignore[union-attr, no-any-return]
+        config, n_states, n_actions, n_options)
 
 
 #: Largest ``meta`` entry (the JSON header) of a saved agent.
@@ -235,15 +230,22 @@ def load_agent(path: str | os.PathLike[str], seed: int | None = None) -> Tabular
         meta = _read_meta(npz)
         try:
             config_dict = dict(meta["config"])
-            method = config_dict.pop("method")
-            config = config_from_dict(METHODS[method], config_dict)
+            # The method is the header's; files of the first format named it in the config only.
+            method = meta.get("method", config_dict.get("method"))
+            config_dict.pop("method", None)
+            entry = registry.get(str(method), "tabular")
+            config = config_from_dict(entry.config_class, config_dict)
             n_states = check_integer("n_states", meta["n_states"], 1, MAX_TABULATED_STATES)
             n_actions = check_integer("n_actions", meta["n_actions"], 1, MAX_ACTIONS)
         except (KeyError, ValueError, TypeError, AttributeError) as err:
             raise CheckpointError(f"{name!r} has no valid oi agent header (bad {err})") from None
-        tables = _option_tables(npz, n_states, n_actions) \
-            if isinstance(config, OptionInterruptionConfig) else None
-        shapes = expected_shapes(config, n_states, n_actions, tables.n_options if tables else 0)
+        needs_tables = bool(getattr(entry.agent_class, "needs_option_tables", False))
+        tables = _option_tables(npz, n_states, n_actions) if needs_tables else None
+        try:
+            shapes = expected_shapes(config, n_states, n_actions,
+                                     tables.n_options if tables else 0, entry.name)
+        except ConfigError as err:
+            raise CheckpointError(f"{name!r}: {err}") from None
         _check_size(name, sum(math.prod(shape) for shape in shapes.values()))
         # Read, and checked, before the agent is built: its arrays are allocated from the sizes.
         arrays = {key: npz.read(key, shape, "f", "floating-point") for key, shape in shapes.items()}
@@ -251,7 +253,7 @@ def load_agent(path: str | os.PathLike[str], seed: int | None = None) -> Tabular
         npz.close()
     _check_weights(name, arrays, shapes)
     try:
-        agent = make_agent(config, n_states, n_actions, tables, seed)
+        agent = make_agent(config, n_states, n_actions, tables, seed, entry.name)
     except ConfigError as err:
         raise CheckpointError(f"{name!r}: {err}") from None
     agent.load_arrays(arrays)

@@ -4,7 +4,7 @@ The agent is plain arrays: what it learns (:class:`OCArrays`), its working state
 (:class:`OCWork`) and its hyperparameters and settings packed into one float vector
 (:func:`oi.agents.tabular.option_critic.oc_parameters`; a setting is 1.0 where it takes the value
 of Bacon et al.'s code, 0.0 for the default). The Python agent and the compiled loop
-(:func:`oi.runners.compiled_baselines.run_option_critic`) call the same kernels,
+(:func:`oi.agents.tabular.loops.run_option_critic`) call the same kernels,
 :func:`oc_begin`, :func:`oc_action` and :func:`oc_observe`, and every draw of the agent happens
 inside them, so both paths draw the same numbers in the same order whatever the settings.
 

@@ -21,6 +21,15 @@ class OptionCriticAgent(TabularAgent):
     """
 
     config: OptionCriticConfig
+    chooses_options = True
+
+    @classmethod
+    def array_shapes(cls, config: OptionCriticConfig, n_states: int, n_actions: int,
+                     n_options: int) -> dict[str, tuple[int, ...]]:
+        """``Q_omega``, ``vartheta``: ``(S, k)``; ``Q_U``, ``theta_intra``: ``(S, k, A)``, with
+        ``k = config.n_options`` (it learns its own options)."""
+        n, k, a = n_states, config.n_options, n_actions
+        return {"Q_omega": (n, k), "Q_U": (n, k, a), "theta_intra": (n, k, a), "vartheta": (n, k)}
 
     def __init__(self, n_states: int, n_actions: int, config: OptionCriticConfig | None = None,
                  seed: int | None = None) -> None:

@@ -1,5 +1,6 @@
-"""The Four-Rooms worlds as the compiled loops see them: plain arrays, and reset and step kernels
-that draw from a NumPy generator in the order the Gymnasium environments draw."""
+"""The Four-Rooms worlds as the compiled training loops (:mod:`oi.agents.tabular.loops`) see them:
+plain arrays, and reset and step kernels that draw from a NumPy generator in the order the
+Gymnasium environments draw."""
 
 from __future__ import annotations
 
