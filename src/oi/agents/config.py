@@ -16,7 +16,7 @@ they work across reward scales.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar, Literal, get_type_hints
 
 from oi.agents import registry
@@ -34,6 +34,10 @@ from oi.agents.validate import (
     plain_fields,
 )
 from oi.errors import ConfigError
+
+#: Metadata key of a config field written to saved configs only where it is not None (a setting
+#: added later whose None means the earlier behaviour: results files stay byte-identical).
+SAVED_WHEN_SET = "saved_when_set"
 
 MetaUpdate = Literal["option", "nstep"]
 TerminationRule = Literal["paper", "option_critic"]
@@ -131,6 +135,12 @@ class OptionInterruptionConfig(InterruptionSettings):
             2018); ignored by the paper's rule.
         lr_option_value: Step size of ``Q_Ω`` (intra-option TD; read by the option-critic rule and
             by ``greedy_termination="value"``).
+        learn_option_values: Whether ``Q_Ω`` is learned during training. ``None`` (the default,
+            the behaviour of every earlier version): where something reads it, the option-critic
+            termination rule or ``greedy_termination="value"``; ``True``: always (so that a
+            trained agent can be deployed with ``"value"`` whatever its training setting);
+            ``False``: never (refused with the option-critic rule or ``"value"``, which read it).
+            Saved configs record it where it is not ``None``.
         advantage_scale: ``"none"``: the advantages of Eq. 6 and Eq. 7 as they are (the
             ``fourrooms`` preset); ``"rms"``: each divided by its running root mean square, so
             the step sizes do not depend on the reward's scale (the default); ``"reward"``:
@@ -155,6 +165,7 @@ class OptionInterruptionConfig(InterruptionSettings):
     lr_option_value: float = 0.5
     advantage_scale: AdvantageScale = "rms"
     scale_decay: float = 0.999
+    learn_option_values: bool | None = field(default=None, metadata={SAVED_WHEN_SET: True})
 
     def __post_init__(self) -> None:
         plain_fields(self)
@@ -167,6 +178,27 @@ class OptionInterruptionConfig(InterruptionSettings):
         check_finite("deliberation_cost", self.deliberation_cost)
         check_choice("advantage_scale", self.advantage_scale, AdvantageScale)
         check_range("scale_decay", self.scale_decay, 0.0, 0.999999)
+        if self.learn_option_values is not None:
+            check_bool("learn_option_values", self.learn_option_values)
+        if self.learn_option_values is False and self.reads_option_values:
+            raise ConfigError(
+                "learn_option_values=False leaves Q_Ω unlearned, but "
+                + ("termination_rule='option_critic'" if self.termination_rule == "option_critic"
+                   else "greedy_termination='value'")
+                + " reads it; set learn_option_values to True or None")
+
+    @property
+    def reads_option_values(self) -> bool:
+        """Whether the settings read ``Q_Ω`` (the option-critic rule, value-based deployment)."""
+        return self.termination_rule == "option_critic" or self.greedy_termination == "value"
+
+    @property
+    def learns_option_values(self) -> bool:
+        """Whether training learns ``Q_Ω``: ``learn_option_values``, or where it is None, whether
+        the settings read it (:attr:`reads_option_values`)."""
+        if self.learn_option_values is None:
+            return self.reads_option_values
+        return self.learn_option_values
 
 
 AgentConfig = OptionInterruptionConfig | OptionCriticConfig | ActorCriticConfig
@@ -239,6 +271,10 @@ def parse_setting(cls: type[Any], key: str, text: str) -> Any:
             f"{sorted(f.name for f in fields(cls))}"
         )
     kind = hints[key]
+    if kind == bool | None:
+        if text.lower() in ("none", "auto"):
+            return None
+        kind = bool
     if kind is bool:
         if text.lower() in ("1", "true", "yes", "on"):
             return True
@@ -259,8 +295,13 @@ def parse_setting(cls: type[Any], key: str, text: str) -> Any:
 
 
 def config_to_dict(config: AgentConfig) -> dict[str, Any]:
-    """Plain-JSON form of a config, with its method."""
-    return {"method": type(config).method, **dataclasses.asdict(config)}
+    """Plain-JSON form of a config, with its method (fields marked :data:`SAVED_WHEN_SET` only
+    where they are not None)."""
+    values = dataclasses.asdict(config)
+    for f in fields(config):
+        if f.metadata.get(SAVED_WHEN_SET) and values[f.name] is None:
+            del values[f.name]
+    return {"method": type(config).method, **values}
 
 
 __all__ = [

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from oi.agents.config import OptionInterruptionConfig
-from oi.agents.deployment import untried
+from oi.agents.deployment import deployed_termination, untried
 from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.agents.tabular.base import TabularAgent
@@ -31,8 +31,6 @@ from oi.learn.tabular import boltzmann, sample_categorical, sigmoid
 from oi.options.option import OptionSet, OptionTables
 from oi.utils.numbers import check_integer
 
-#: ``β_ω(s)`` above which greedy execution treats a termination as firing.
-GREEDY_THRESHOLD = 0.5
 #: Longest option the n-step (Algorithm 1) buffer may be asked to hold.
 MAX_OPTION_DURATION = 10**7
 
@@ -269,15 +267,13 @@ class OptionInterruptionAgent(TabularAgent):
         if not self.config.interruption or mode == "never":
             return running
         beta = self.termination_prob(s, running)
-        if mode == "threshold":
-            return best if beta > GREEDY_THRESHOLD else running
-        if mode == "sampled":
-            return best if rng.random() < beta else running
-        if mode in ("preferred", "loop_free"):
-            return best if beta > GREEDY_THRESHOLD and best != running else running
-        values = np.where(mask, self.Q[s], -np.inf)  # "value": Sutton, Precup and Singh, Sec. 5
-        better = int(np.argmax(values))
-        return better if values[better] > self.Q[s, running] else running
+        if mode == "value":  # Sutton, Precup and Singh, Sec. 5: the option of highest Q_Ω
+            values = np.where(mask, self.Q[s], -np.inf)
+            better = int(np.argmax(values))
+            return better if deployed_termination(
+                mode, beta, value_better=values[better] > self.Q[s, running]) else running
+        draw = rng.random() if mode == "sampled" else None
+        return best if deployed_termination(mode, beta, best, running, draw) else running
 
     def greedy_action(self, observation: int, new_episode: bool) -> int:
         """Greedy execution with tabulated options: the primitive action of :meth:`greedy_option`."""
@@ -322,6 +318,5 @@ def oi_parameters(config: OptionInterruptionConfig) -> tuple[np.ndarray, np.ndar
     flags[K.OI_CREDIT_SAMPLED] = int(config.termination_credit == "sampled_state")
     flags[K.OI_SCALE] = {"none": K.SCALE_NONE, "rms": K.SCALE_RMS,
                          "reward": K.SCALE_REWARD}[config.advantage_scale]
-    flags[K.OI_LEARN_Q] = int(config.termination_rule == "option_critic"
-                              or config.greedy_termination == "value")
+    flags[K.OI_LEARN_Q] = int(config.learns_option_values)
     return hp, flags

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from oi.agents.config import OptionCriticConfig
+from oi.agents.deployment import deployed_termination
 from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.agents.tabular import oc_kernels as OK
@@ -86,10 +87,11 @@ class OptionCriticAgent(TabularAgent):
         return int(end)
 
     def greedy_action(self, observation: int, new_episode: bool) -> int:
-        """Greedy option over ``Q_Ω`` (re-chosen where ``β_ω(s) > 1/2``), greedy action within."""
+        """Greedy option over ``Q_Ω`` (re-chosen where ``β_ω(s) > 1/2``: the ``threshold`` rule of
+        :func:`oi.agents.deployment.deployed_termination`), greedy action within."""
         s = int(observation)
         omega = int(self.run[K.RUN_OMEGA])
-        if new_episode or sigmoid(self.vartheta[s, omega]) > 0.5:
+        if new_episode or deployed_termination("threshold", sigmoid(self.vartheta[s, omega])):
             omega = int(np.argmax(self.Q_omega[s]))
             self.run[K.RUN_OMEGA] = omega
         return int(np.argmax(self.theta_intra[s, omega]))
