@@ -17,17 +17,16 @@ def _agent(meta_update="option", interruption=True, V=(0.5, 0.2, 0.4), **setting
                                       meta_update=meta_update, interruption=interruption,
                                       advantage_scale=settings.pop("advantage_scale", "none"),
                                       **settings)
-    hp, flags = oi_parameters(config)
     s, k = 3, 2
     arrays = K.OIArrays(np.zeros((s, k)), np.zeros((s, k)), np.array(V, dtype=float), np.zeros((s, k)))
-    return hp, flags, arrays, K.new_work(k, 8)
+    return oi_parameters(config), config, arrays, K.new_work(k, 8)
 
 
 def _observe(s, r, s_next, u, agent, *, finished=False, terminated=False, truncated=False,
              weight=1.0):
-    hp, flags, arrays, work = agent
+    parameters, _, arrays, work = agent
     return K.oi_observe(s, r, s_next, terminated, truncated, finished, u, weight, arrays, work,
-                        hp, flags)
+                        parameters)
 
 
 def test_eq6_and_eq7_one_option_step():
@@ -123,8 +122,8 @@ def test_masked_option_is_never_chosen():
 
 def test_actor_critic_step():
     theta, V = np.zeros((2, 4)), np.array([0.5, 0.2])
-    hp = np.array([0.5, 0.1, 0.9, 1.0])
-    AK.ac_observe(0, 2, 1.0, 1, False, theta, V, np.ones(4, dtype=bool), hp, np.zeros(4))
+    p = AK.ACParameters(lr_policy=0.5, lr_critic=0.1, gamma=0.9, temperature=1.0)
+    AK.ac_observe(0, 2, 1.0, 1, False, theta, V, np.ones(4, dtype=bool), p, np.zeros(4))
     assert V[0] == pytest.approx(0.568)
     assert theta[0] == pytest.approx([-0.085, -0.085, 0.255, -0.085])
 

@@ -2,13 +2,28 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
 from oi.learn.tabular import boltzmann, critic_step, sample_categorical, softmax_policy_gradient, td_error
 
-#: Actor-Critic hyperparameters (indices into its float vector).
-AC_LR_POLICY, AC_LR_CRITIC, AC_GAMMA, AC_TEMP = range(4)
+
+class ACParameters(NamedTuple):
+    """Actor-Critic's hyperparameters (:class:`oi.agents.config.ActorCriticConfig`).
+
+    Attributes:
+        lr_policy: ``α_θ``, the policy gradient's step.
+        lr_critic: ``α_v``, the critic's step.
+        gamma: ``γ``.
+        temperature: ``T`` of the Boltzmann policy.
+    """
+
+    lr_policy: float
+    lr_critic: float
+    gamma: float
+    temperature: float
 
 
 @njit(cache=True)
@@ -21,9 +36,8 @@ def ac_act(s: int, u: float, theta: np.ndarray, all_actions: np.ndarray, tempera
 
 @njit(cache=True)
 def ac_observe(s: int, a: int, r: float, s_next: int, terminated: bool, theta: np.ndarray,
-               V: np.ndarray, all_actions: np.ndarray, hp: np.ndarray, aprobs: np.ndarray) -> None:
+               V: np.ndarray, all_actions: np.ndarray, p: ACParameters, aprobs: np.ndarray) -> None:
     """Actor-Critic: ``δ = r + γV(s') − V(s)``; ``V(s) += α_v δ``; ``θ_s += α_θ δ ∇ ln π(a|s)``."""
-    delta = td_error(r, V[s], V[s_next], hp[AC_GAMMA], terminated)
-    critic_step(V, s, delta, hp[AC_LR_CRITIC])
-    softmax_policy_gradient(theta[s], all_actions, a, hp[AC_TEMP], delta, hp[AC_LR_POLICY],
-                            aprobs)
+    delta = td_error(r, V[s], V[s_next], p.gamma, terminated)
+    critic_step(V, s, delta, p.lr_critic)
+    softmax_policy_gradient(theta[s], all_actions, a, p.temperature, delta, p.lr_policy, aprobs)

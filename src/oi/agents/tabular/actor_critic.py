@@ -32,7 +32,7 @@ class ActorCriticAgent(TabularAgent):
         self.config = config if config is not None else ActorCriticConfig()
         self.theta = np.zeros((n_states, n_actions))
         self.V = np.zeros(n_states)
-        self.hp = ac_parameters(self.config)
+        self.parameters = ac_parameters(self.config)
         self.all_actions = np.ones(n_actions, dtype=bool)
         self.aprobs = np.zeros(n_actions)
 
@@ -51,7 +51,8 @@ class ActorCriticAgent(TabularAgent):
                 terminated: bool, truncated: bool) -> int:
         """One-step actor-critic update."""
         AK.ac_observe(int(observation), int(action), float(reward), int(next_observation),
-                     bool(terminated), self.theta, self.V, self.all_actions, self.hp, self.aprobs)
+                     bool(terminated), self.theta, self.V, self.all_actions, self.parameters,
+                      self.aprobs)
         if not (terminated or truncated):
             return K.CONTINUE
         if not D.ac_finite(self.theta, self.V, int(observation)):
@@ -73,11 +74,7 @@ class ActorCriticAgent(TabularAgent):
         return {"theta": self.theta, "V": self.V}
 
 
-def ac_parameters(config: ActorCriticConfig) -> np.ndarray:
-    """Pack an Actor-Critic config into the kernels' float vector."""
-    hp = np.zeros(4)
-    hp[AK.AC_LR_POLICY] = config.lr_policy
-    hp[AK.AC_LR_CRITIC] = config.lr_critic
-    hp[AK.AC_GAMMA] = config.gamma
-    hp[AK.AC_TEMP] = config.temperature
-    return hp
+def ac_parameters(config: ActorCriticConfig) -> AK.ACParameters:
+    """The kernels' named parameters of an Actor-Critic config."""
+    return AK.ACParameters(lr_policy=float(config.lr_policy), lr_critic=float(config.lr_critic),
+                           gamma=float(config.gamma), temperature=float(config.temperature))

@@ -74,7 +74,7 @@ class OptionInterruptionAgent(TabularAgent):
         self._check_size(s * (3 * k + 1), f"{s} states x {k} options")
         self.learned = K.OIArrays(np.zeros((s, k)), np.zeros((s, k)), np.zeros(s), np.zeros((s, k)))
         self.work = K.new_work(k, max_duration)
-        self.hp, self.flags = oi_parameters(self.config)
+        self.parameters = oi_parameters(self.config)
         self.option_start = True
         self.episodes_done = 0
         self._weight = self.config.interrupt_weight(0)
@@ -204,7 +204,7 @@ class OptionInterruptionAgent(TabularAgent):
         end = K.oi_observe(
             int(observation), float(reward), s_next, bool(terminated), bool(truncated),
             self._finished(s_next, finished), self.rng.random(), self._weight, self.learned,
-            self.work, self.hp, self.flags,
+            self.work, self.parameters,
         )
         self._count(end)
         self.option_start = False
@@ -300,23 +300,16 @@ class OptionInterruptionAgent(TabularAgent):
         return self.tables.to_arrays()
 
 
-def oi_parameters(config: OptionInterruptionConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Pack an Option-Interruption config into the kernels' float and int vectors."""
-    hp = np.zeros(8)
-    hp[K.OI_LR_META] = config.lr_meta
-    hp[K.OI_LR_TERM] = config.lr_termination
-    hp[K.OI_LR_CRITIC] = config.lr_critic
-    hp[K.OI_GAMMA] = config.gamma
-    hp[K.OI_TEMP] = config.temperature
-    hp[K.OI_XI] = config.deliberation_cost
-    hp[K.OI_LR_Q] = config.lr_option_value
-    hp[K.OI_SCALE_DECAY] = config.scale_decay
-    flags = np.zeros(6, dtype=np.int64)
-    flags[K.OI_INTERRUPTION] = int(config.interruption)
-    flags[K.OI_NSTEP] = int(config.meta_update == "nstep")
-    flags[K.OI_RULE_OC] = int(config.termination_rule == "option_critic")
-    flags[K.OI_CREDIT_SAMPLED] = int(config.termination_credit == "sampled_state")
-    flags[K.OI_SCALE] = {"none": K.SCALE_NONE, "rms": K.SCALE_RMS,
-                         "reward": K.SCALE_REWARD}[config.advantage_scale]
-    flags[K.OI_LEARN_Q] = int(config.learns_option_values)
-    return hp, flags
+def oi_parameters(config: OptionInterruptionConfig) -> K.OIParameters:
+    """The kernels' named parameters of an Option-Interruption config."""
+    return K.OIParameters(
+        lr_meta=float(config.lr_meta), lr_termination=float(config.lr_termination),
+        lr_critic=float(config.lr_critic), lr_option_value=float(config.lr_option_value),
+        gamma=float(config.gamma), temperature=float(config.temperature),
+        deliberation_cost=float(config.deliberation_cost), scale_decay=float(config.scale_decay),
+        interruption=bool(config.interruption), nstep=config.meta_update == "nstep",
+        option_critic_rule=config.termination_rule == "option_critic",
+        credit_sampled_state=config.termination_credit == "sampled_state",
+        advantage_scale={"none": K.SCALE_NONE, "rms": K.SCALE_RMS,
+                         "reward": K.SCALE_REWARD}[config.advantage_scale],
+        learn_option_values=config.learns_option_values)

@@ -2,10 +2,11 @@
 
 The agent is a set of plain arrays: its learned tables (:class:`OIArrays`), its working state
 (:class:`OIWork`: the running option, its accumulated return, the n-step buffers, the running
-advantage scales) and its hyperparameters packed into a float and an int vector
-(:func:`oi.agents.tabular.agents.oi_parameters`). The Python agent (:mod:`oi.agents.tabular`) and
-the compiled loops (:mod:`oi.runners.compiled`) call these same functions; the update math
-itself lives in :mod:`oi.learn.tabular` and :mod:`oi.learn.returns`.
+advantage scales), and its hyperparameters and settings by name (:class:`OIParameters`, made by
+:func:`oi.agents.tabular.agents.oi_parameters`), each learning rate read at its equation. The
+Python agent (:mod:`oi.agents.tabular`) and the compiled loops (:mod:`oi.agents.tabular.loops`)
+call these same functions; the update math itself lives in :mod:`oi.learn.tabular` and
+:mod:`oi.learn.returns`.
 
 The kernels never read option tables: the caller says which options are available where one is
 chosen (``available``) and whether the running option reached its natural end
@@ -40,15 +41,51 @@ from oi.learn.tabular import (
 
 CONTINUE, NATURAL, INTERRUPTED, EPISODE_END = 0, 1, 2, 3
 
-# Option-Interruption hyperparameters (float vector) and flags (int vector).
-OI_LR_META, OI_LR_TERM, OI_LR_CRITIC, OI_GAMMA, OI_TEMP, OI_XI, OI_LR_Q, OI_SCALE_DECAY = range(8)
-OI_INTERRUPTION, OI_NSTEP, OI_RULE_OC, OI_CREDIT_SAMPLED, OI_SCALE, OI_LEARN_Q = range(6)
-#: Advantage scales (``flags[OI_SCALE]``): none, running RMS of the advantages, largest |reward|.
+#: Advantage scales (:attr:`OIParameters.advantage_scale`): none, running RMS of the advantages,
+#: largest |reward|.
 SCALE_NONE, SCALE_RMS, SCALE_REWARD = 0, 1, 2
 # Run state of the agent (int vector), its accumulators and its advantage scales (float vectors).
 RUN_OMEGA, RUN_START, RUN_TAU = range(3)
 ACC_RETURN, ACC_DISCOUNT = range(2)
 SC_TD_MS, SC_TD_W, SC_META_MS, SC_META_W, SC_REWARD = range(5)
+
+
+class OIParameters(NamedTuple):
+    """Option-Interruption's hyperparameters and settings, as the kernels read them
+    (:class:`oi.agents.config.OptionInterruptionConfig` names each one).
+
+    Attributes:
+        lr_meta: ``α_θ``, the meta-policy step of Eq. (6).
+        lr_termination: ``α_ϑ``, the termination step of Eq. (7) (or the option-critic rule's).
+        lr_critic: ``α_v``, the critic ``V_Ω``'s step (one-step TD, or Algorithm 1's ``R_i``).
+        lr_option_value: The step of ``Q_Ω`` by intra-option TD.
+        gamma: ``γ``.
+        temperature: ``T`` of the Boltzmann meta-policy ``π_Ω``.
+        deliberation_cost: ``ξ`` of the option-critic termination rule.
+        scale_decay: Decay of the running mean squares (``advantage_scale="rms"``).
+        interruption: Terminations are learned and sampled (False: No-Interruption).
+        nstep: ``meta_update="nstep"`` (Algorithm 1).
+        option_critic_rule: ``termination_rule="option_critic"``.
+        credit_sampled_state: ``termination_credit="sampled_state"``.
+        advantage_scale: :data:`SCALE_NONE`, :data:`SCALE_RMS` or :data:`SCALE_REWARD`.
+        learn_option_values: ``Q_Ω`` is learned
+            (:attr:`~oi.agents.config.OptionInterruptionConfig.learns_option_values`).
+    """
+
+    lr_meta: float
+    lr_termination: float
+    lr_critic: float
+    lr_option_value: float
+    gamma: float
+    temperature: float
+    deliberation_cost: float
+    scale_decay: float
+    interruption: bool
+    nstep: bool
+    option_critic_rule: bool
+    credit_sampled_state: bool
+    advantage_scale: int
+    learn_option_values: bool
 
 
 class OIArrays(NamedTuple):
@@ -140,13 +177,15 @@ def _scaled(value: float, scale: np.ndarray, ms: int, weight: int, mode: int, de
 @njit(cache=True)
 def oi_observe(s: int, r: float, s_next: int, terminated: bool, truncated: bool,
                finished_next: bool, u_term: float, interrupt_weight: float, arrays: OIArrays,
-               work: OIWork, hp: np.ndarray, flags: np.ndarray) -> int:
+               work: OIWork, p: OIParameters) -> int:
     """Learn from one transition of the running option and say whether (and how) it ended.
 
     ``meta_update="option"``: the critic and the termination (Eq. 7) learn by one-step TD at
     every step; when the option ends, the meta-policy takes the step of Eq. (6) with the return
-    over the option's duration. ``meta_update="nstep"``: Algorithm 1; the option's transitions are
-    kept and, at its end, the critic and terminations learn from the n-step returns ``R_i``.
+    over the option's duration (:func:`_one_step_updates`). ``meta_update="nstep"``: Algorithm 1;
+    the option's transitions are kept and, at its end, the critic and terminations learn from the
+    n-step returns ``R_i`` (:func:`_nstep_updates`). ``Q_Ω`` and the option-critic termination
+    rule learn first (:func:`_option_value_updates`).
 
     Args:
         s, r, s_next: The transition.
@@ -155,75 +194,101 @@ def oi_observe(s: int, r: float, s_next: int, terminated: bool, truncated: bool,
         u_term: A uniform draw for the termination ``β_ω(s_next)``.
         interrupt_weight: The interruption schedule's weight in [0, 1]: the option is
             interrupted where ``u_term < interrupt_weight * β_ω(s_next)``.
-        arrays, work, hp, flags: The agent.
+        arrays, work, p: The agent.
 
     Returns:
         :data:`CONTINUE`, :data:`NATURAL`, :data:`INTERRUPTED` or :data:`EPISODE_END`.
     """
-    theta, vartheta, V, Q = arrays.theta, arrays.vartheta, arrays.V, arrays.Q
     run, acc, scale = work.run, work.acc, work.scale
     omega = run[RUN_OMEGA]
-    gamma = hp[OI_GAMMA]
-    interruption = flags[OI_INTERRUPTION] == 1
-    rule_oc = flags[OI_RULE_OC] == 1
-    mode = flags[OI_SCALE]
-    decay = hp[OI_SCALE_DECAY]
-    termination_prob = sigmoid(vartheta[s_next, omega])
+    termination_prob = sigmoid(arrays.vartheta[s_next, omega])
     if terminated or truncated:
         end = EPISODE_END
     elif finished_next:
         end = NATURAL
-    elif interruption and u_term < interrupt_weight * termination_prob:
+    elif p.interruption and u_term < interrupt_weight * termination_prob:
         end = INTERRUPTED
     else:
         end = CONTINUE
     if abs(r) > scale[SC_REWARD]:
         scale[SC_REWARD] = abs(r)
-
-    if flags[OI_LEARN_Q] == 1:
-        # Q_Ω by intra-option TD towards r + γ U(s', ω) (Bacon et al. 2017, Eq. 2); learned only
-        # where it is read (the option-critic rule, value-based deployment).
-        arrival_termination = 1.0 if finished_next else termination_prob
-        u_next = upon_arrival_value(Q[s_next, omega], arrival_termination, V[s_next])
-        critic_step(Q[s], omega, td_error(r, Q[s, omega], u_next, gamma, terminated), hp[OI_LR_Q])
-    if interruption and rule_oc and not terminated and not finished_next:
-        # Option-critic termination rule: the gradient at s'.
-        termination_gradient(vartheta[s_next], omega, Q[s_next, omega] - V[s_next] + hp[OI_XI],
-                             hp[OI_LR_TERM])
-
+    _option_value_updates(s, r, s_next, omega, terminated, finished_next, termination_prob,
+                          arrays, p)
     tau = run[RUN_TAU]
     acc[ACC_RETURN] += acc[ACC_DISCOUNT] * r
-    acc[ACC_DISCOUNT] *= gamma
+    acc[ACC_DISCOUNT] *= p.gamma
     run[RUN_TAU] = tau + 1
-    # termination_credit="sampled_state": β_ω was never drawn at the option's start state.
-    credit = interruption and not rule_oc and not (flags[OI_CREDIT_SAMPLED] == 1 and tau == 0)
-
-    if flags[OI_NSTEP] == 0:
-        delta = td_error(r, V[s], V[s_next], gamma, terminated)
-        if credit:
-            termination_gradient(vartheta[s], omega,
-                                 _scaled(delta, scale, SC_TD_MS, SC_TD_W, mode, decay),
-                                 hp[OI_LR_TERM])  # Eq. (7)
-        critic_step(V, s, delta, hp[OI_LR_CRITIC])
-        if end != CONTINUE:
-            s0 = run[RUN_START]
-            advantage = option_advantage(acc[ACC_RETURN], acc[ACC_DISCOUNT], V[s_next], V[s0],
-                                         terminated)
-            softmax_policy_gradient(theta[s0], work.start_mask, omega, hp[OI_TEMP],
-                                    _scaled(advantage, scale, SC_META_MS, SC_META_W, mode, decay),
-                                    hp[OI_LR_META], work.probs)  # Eq. (6)
+    if not p.nstep:
+        _one_step_updates(s, r, s_next, omega, tau, terminated, end != CONTINUE, arrays, work, p)
         return end
-
     # Algorithm 1: n-step returns inside the option.
     if tau >= work.buf_s.shape[0]:
         raise ValueError("option longer than the n-step buffer; raise the agent's max_duration")
     work.buf_s[tau] = s
     work.buf_r[tau] = r
-    if end == CONTINUE:
-        return end
-    n = tau + 1
-    # λ-return with λ = 1 inside the option, bootstrapped at its end (0 if terminal).
-    work.buf_disc[:n] = gamma
+    if end != CONTINUE:
+        _nstep_updates(s_next, omega, tau + 1, terminated, arrays, work, p)
+    return end
+
+
+@njit(cache=True, inline="always")
+def _option_value_updates(s: int, r: float, s_next: int, omega: int, terminated: bool,
+                          finished_next: bool, termination_prob: float, arrays: OIArrays,
+                          p: OIParameters) -> None:
+    """``Q_Ω`` by intra-option TD towards ``r + γ U(s', ω)`` (Bacon et al. 2017, Eq. 2), where it
+    is learned (:attr:`OIParameters.learn_option_values`), then the option-critic termination
+    rule's gradient at ``s'``, ``ϑ_ω(s') −= α_ϑ (Q_Ω(s', ω) − V_Ω(s') + ξ) ∇β_ω(s')``."""
+    vartheta, V, Q = arrays.vartheta, arrays.V, arrays.Q
+    if p.learn_option_values:
+        arrival_termination = 1.0 if finished_next else termination_prob
+        u_next = upon_arrival_value(Q[s_next, omega], arrival_termination, V[s_next])
+        critic_step(Q[s], omega, td_error(r, Q[s, omega], u_next, p.gamma, terminated),
+                    p.lr_option_value)
+    if p.interruption and p.option_critic_rule and not terminated and not finished_next:
+        termination_gradient(vartheta[s_next], omega, Q[s_next, omega] - V[s_next]
+                             + p.deliberation_cost, p.lr_termination)
+
+
+@njit(cache=True, inline="always")
+def _credits(p: OIParameters, i: int) -> bool:
+    """Whether Eq. (7) learns at the option's ``i``-th state: the paper's rule, and not at the
+    start state under ``termination_credit="sampled_state"`` (β_ω was never drawn there)."""
+    return p.interruption and not p.option_critic_rule and not (p.credit_sampled_state and i == 0)
+
+
+@njit(cache=True, inline="always")
+def _one_step_updates(s: int, r: float, s_next: int, omega: int, tau: int, terminated: bool,
+                      ended: bool, arrays: OIArrays, work: OIWork, p: OIParameters) -> None:
+    """``meta_update="option"``: with ``δ = r + γ V_Ω(s') − V_Ω(s)``, the termination step of
+    Eq. (7) at ``s``, ``ϑ_ω(s) −= α_ϑ δ ∇β_ω(s)``, and the critic's ``V_Ω(s) += α_v δ``; where the
+    option ``ended``, Eq. (6) at its start state ``s_0`` with the advantage of its return,
+    ``θ(s_0) += α_θ (G + γ^τ V_Ω(s') − V_Ω(s_0)) ∇ ln π_Ω(ω|s_0)``."""
+    theta, vartheta, V = arrays.theta, arrays.vartheta, arrays.V
+    scale, decay, mode = work.scale, p.scale_decay, p.advantage_scale
+    delta = td_error(r, V[s], V[s_next], p.gamma, terminated)
+    if _credits(p, tau):
+        termination_gradient(vartheta[s], omega,
+                             _scaled(delta, scale, SC_TD_MS, SC_TD_W, mode, decay),
+                             p.lr_termination)  # Eq. (7)
+    critic_step(V, s, delta, p.lr_critic)
+    if ended:
+        s0 = work.run[RUN_START]
+        advantage = option_advantage(work.acc[ACC_RETURN], work.acc[ACC_DISCOUNT], V[s_next], V[s0],
+                                     terminated)
+        softmax_policy_gradient(theta[s0], work.start_mask, omega, p.temperature,
+                                _scaled(advantage, scale, SC_META_MS, SC_META_W, mode, decay),
+                                p.lr_meta, work.probs)  # Eq. (6)
+
+
+@njit(cache=True, inline="always")
+def _nstep_updates(s_next: int, omega: int, n: int, terminated: bool, arrays: OIArrays,
+                   work: OIWork, p: OIParameters) -> None:
+    """Algorithm 1 at the end of an option of ``n`` steps: the returns ``R_i`` (λ = 1 inside the
+    option, bootstrapped from ``V_Ω(s')`` at its end, 0 if terminal), then Eq. (7) at each
+    ``s_i`` with ``R_i − V_Ω(s_i)``, the critic towards ``R_i``, and Eq. (6) at ``s_0``."""
+    theta, vartheta, V = arrays.theta, arrays.vartheta, arrays.V
+    scale, decay, mode = work.scale, p.scale_decay, p.advantage_scale
+    work.buf_disc[:n] = p.gamma
     work.buf_v[:n] = 0.0
     work.buf_lambda[:n] = 1.0
     if terminated:
@@ -237,15 +302,14 @@ def oi_observe(s: int, r: float, s_next: int, terminated: bool, truncated: bool,
     for i in range(n):
         work.buf_ret[i] -= V[work.buf_s[i]]
         work.buf_beta[i] = sigmoid(vartheta[work.buf_s[i], omega])
-    s0 = run[RUN_START]
+    s0 = work.run[RUN_START]
     start_advantage = work.buf_ret[0]
     for i in range(n):
-        if interruption and not rule_oc and not (flags[OI_CREDIT_SAMPLED] == 1 and i == 0):
+        if _credits(p, i):
             termination_step(vartheta[work.buf_s[i]], omega,
                              _scaled(work.buf_ret[i], scale, SC_TD_MS, SC_TD_W, mode, decay),
-                             hp[OI_LR_TERM], work.buf_beta[i])
-        critic_step(V, work.buf_s[i], work.buf_ret[i], hp[OI_LR_CRITIC])
-    softmax_policy_gradient(theta[s0], work.start_mask, omega, hp[OI_TEMP],
+                             p.lr_termination, work.buf_beta[i])  # Eq. (7)
+        critic_step(V, work.buf_s[i], work.buf_ret[i], p.lr_critic)
+    softmax_policy_gradient(theta[s0], work.start_mask, omega, p.temperature,
                             _scaled(start_advantage, scale, SC_META_MS, SC_META_W, mode, decay),
-                            hp[OI_LR_META], work.probs)
-    return end
+                            p.lr_meta, work.probs)  # Eq. (6)

@@ -45,7 +45,7 @@ def run_option_interruption(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: World, n_episodes: int,
     max_steps: int, available: np.ndarray, action: np.ndarray, finished: np.ndarray,
     option_max_steps: np.ndarray, interrupt_weights: np.ndarray, arrays: K.OIArrays,
-    work: K.OIWork, hp: np.ndarray, flags: np.ndarray, stats: np.ndarray,
+    work: K.OIWork, p: K.OIParameters, stats: np.ndarray,
 ) -> int:
     """Train Option-Interruption (or No-Interruption) for ``n_episodes``.
 
@@ -61,7 +61,7 @@ def run_option_interruption(
     world = np.zeros(3, dtype=np.int64)
     for episode in range(n_episodes):
         s = reset_world(world_rng, w, world)
-        K.option_choose(s, agent_rng.random(), available[:, s], arrays, work, hp[K.OI_TEMP])
+        K.option_choose(s, agent_rng.random(), available[:, s], arrays, work, p.temperature)
         n_options, n_cut, t = 1, 0, 0
         while True:
             omega = work.run[K.RUN_OMEGA]
@@ -73,14 +73,14 @@ def run_option_interruption(
             ended = finished[omega, s_next] or (bound > 0 and work.run[K.RUN_TAU] + 1 >= bound)
             end = K.oi_observe(s, 1.0 if terminated else 0.0, s_next, terminated, truncated,
                                ended, agent_rng.random(), interrupt_weights[episode], arrays,
-                               work, hp, flags)
+                               work, p)
             if end == K.EPISODE_END:
                 break
             if end != K.CONTINUE:
                 if end == K.INTERRUPTED:
                     n_cut += 1
                 K.option_choose(s_next, agent_rng.random(), available[:, s_next], arrays,
-                                work, hp[K.OI_TEMP])
+                                work, p.temperature)
                 n_options += 1
             s = s_next
         stats[episode, 0], stats[episode, 1], stats[episode, 2] = t, n_options, n_cut
@@ -92,9 +92,8 @@ def run_option_interruption(
 @njit(cache=True)
 def run_option_critic(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: World, n_episodes: int,
-    max_steps: int,
-    hp: np.ndarray, Q_omega: np.ndarray, Q_U: np.ndarray, theta_intra: np.ndarray,
-    vartheta: np.ndarray, stats: np.ndarray,
+    max_steps: int, p: OK.OCParameters, Q_omega: np.ndarray, Q_U: np.ndarray,
+    theta_intra: np.ndarray, vartheta: np.ndarray, stats: np.ndarray,
 ) -> int:
     """Train Option-Critic for ``n_episodes``; ``stats`` and the returned value (-1, or the
     episode where the tables went non-finite) as in :func:`run_option_interruption`.
@@ -107,12 +106,12 @@ def run_option_critic(
     arrays = OK.OCArrays(Q_omega, Q_U, theta_intra, vartheta)
     work = OK.new_oc_work(Q_omega.shape[1], Q_U.shape[2])
     run, draws, aprobs, all_actions = work.run, work.draws, work.aprobs, work.all_actions
-    temperature, drawn_ahead = hp[OK.OC_TEMP_INTRA], hp[OK.OC_INTRA_NEXT] != 0.0
+    temperature, drawn_ahead = p.intra_temperature, p.intra_next
     for episode in range(n_episodes):
         s = reset_world(world_rng, w, world)
         if OK.needs_draws(run):
             OK.refill_draws(agent_rng, work)
-        OK.oc_begin(s, arrays, work, hp)
+        OK.oc_begin(s, arrays, work, p)
         n_options, n_cut, t = 1, 0, 0
         while True:
             if OK.needs_draws(run):
@@ -129,7 +128,7 @@ def run_option_critic(
             r = 1.0 if terminated else 0.0
             if OK.needs_draws(run):
                 OK.refill_draws(agent_rng, work)
-            end = OK.oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, hp)
+            end = OK.oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, p)
             if end == K.EPISODE_END:
                 break
             if end == K.INTERRUPTED:
@@ -145,8 +144,7 @@ def run_option_critic(
 @njit(cache=True)
 def run_actor_critic(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: World, n_episodes: int,
-    max_steps: int,
-    hp: np.ndarray, theta: np.ndarray, V: np.ndarray, stats: np.ndarray,
+    max_steps: int, p: AK.ACParameters, theta: np.ndarray, V: np.ndarray, stats: np.ndarray,
 ) -> int:
     """Train Actor-Critic for ``n_episodes``; ``stats`` and the returned value as in
     :func:`run_option_interruption`."""
@@ -157,13 +155,13 @@ def run_actor_critic(
         s = reset_world(world_rng, w, world)
         t = 0
         while True:
-            a = AK.ac_act(s, agent_rng.random(), theta, all_actions, hp[AK.AC_TEMP], aprobs)
+            a = AK.ac_act(s, agent_rng.random(), theta, all_actions, p.temperature, aprobs)
             s_next = step_world(world_rng, w, a, world)
             t += 1
             terminated = world[0] == w.goal
             truncated = (not terminated) and t >= max_steps
             AK.ac_observe(s, a, 1.0 if terminated else 0.0, s_next, terminated, theta, V,
-                         all_actions, hp, aprobs)
+                         all_actions, p, aprobs)
             if terminated or truncated:
                 break
             s = s_next
@@ -182,12 +180,11 @@ def oi_loop(config: Any, world: World, n_states: int, tables: OptionTables | Non
     k = tables.n_options
     learned = K.OIArrays(np.zeros((n_states, k)), np.zeros((n_states, k)), np.zeros(n_states),
                          np.zeros((n_states, k)))
-    hp, flags = oi_parameters(config)
     weights = np.array([config.interrupt_weight(e) for e in range(n_episodes)])
     diverged = run_option_interruption(
         world_rng, agent_rng, world, n_episodes, max_steps, tables.available, tables.action,
         tables.finished, np.asarray(tables.max_steps), weights, learned,
-        K.new_work(k, max_steps + 1), hp, flags, stats)
+        K.new_work(k, max_steps + 1), oi_parameters(config), stats)
     return diverged, learned._asdict()
 
 

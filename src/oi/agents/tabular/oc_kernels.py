@@ -1,9 +1,9 @@
 """Compiled per-step logic of the tabular Option-Critic agent (Bacon et al. 2017).
 
 The agent is plain arrays: what it learns (:class:`OCArrays`), its working state between steps
-(:class:`OCWork`) and its hyperparameters and settings packed into one float vector
-(:func:`oi.agents.tabular.option_critic.oc_parameters`; a setting is 1.0 where it takes the value
-of Bacon et al.'s code, 0.0 for the default). The Python agent and the compiled loop
+(:class:`OCWork`), and its hyperparameters and settings by name (:class:`OCParameters`, made by
+:func:`oi.agents.tabular.option_critic.oc_parameters`; a setting is True where it takes the value
+of Bacon et al.'s code). The Python agent and the compiled loop
 (:func:`oi.agents.tabular.loops.run_option_critic`) call the same kernels,
 :func:`oc_begin`, :func:`oc_action` and :func:`oc_observe`, and every draw of the agent happens
 inside them, so both paths draw the same numbers in the same order whatever the settings.
@@ -36,13 +36,6 @@ from oi.learn.tabular import (
     upon_arrival_value,
 )
 
-#: Option-Critic hyperparameters and settings (indices into its float vector). The settings are
-#: 1.0 for the value of Bacon et al.'s code: ``state_value="max"``,
-#: ``termination_order="sample_then_update"``, ``intra_update_at="next"``,
-#: ``td_reference="on_arrival"``, ``target_values="after_update"``.
-(OC_LR_CRITIC, OC_LR_INTRA, OC_LR_TERM, OC_GAMMA, OC_TEMP, OC_TEMP_INTRA, OC_XI, OC_MAX_VALUE,
- OC_SAMPLE_FIRST, OC_INTRA_NEXT, OC_TD_ON_ARRIVAL, OC_TARGETS_AFTER) = range(12)
-N_OC_PARAMETERS = 12
 #: ``OCWork.run``: the action drawn ahead for the next state (``intra_update_at="next"``), and
 #: the next unused entry of ``OCWork.draws``.
 RUN_ACTION, RUN_DRAW = 1, 2
@@ -50,6 +43,40 @@ RUN_ACTION, RUN_DRAW = 1, 2
 MAX_DRAWS_PER_CALL = 3
 #: Size of the buffer of uniform numbers.
 DRAW_BUFFER = 256
+
+
+class OCParameters(NamedTuple):
+    """Option-Critic's hyperparameters and settings, as the kernels read them
+    (:class:`oi.agents.config.OptionCriticConfig` names each one). The five settings are True for
+    the value of Bacon et al.'s code.
+
+    Attributes:
+        lr_critic: The step of intra-option Q-learning of ``Q_Ω`` and ``Q_U`` (their Eq. 2).
+        lr_intra: The intra-option policy gradient's step (their Theorem 1).
+        lr_termination: The termination gradient's step (their Theorem 2).
+        gamma: ``γ``.
+        temperature: ``T`` of the Boltzmann policy over options.
+        intra_temperature: ``T`` of the intra-option policies.
+        deliberation_cost: ``ξ``.
+        max_value: ``state_value="max"``.
+        sample_first: ``termination_order="sample_then_update"``.
+        intra_next: ``intra_update_at="next"``.
+        td_on_arrival: ``td_reference="on_arrival"``.
+        targets_after: ``target_values="after_update"``.
+    """
+
+    lr_critic: float
+    lr_intra: float
+    lr_termination: float
+    gamma: float
+    temperature: float
+    intra_temperature: float
+    deliberation_cost: float
+    max_value: bool
+    sample_first: bool
+    intra_next: bool
+    td_on_arrival: bool
+    targets_after: bool
 
 
 class OCArrays(NamedTuple):
@@ -151,12 +178,12 @@ def oc_act(s: int, u: float, theta_intra: np.ndarray, all_actions: np.ndarray,
 
 @njit(cache=True, inline="always")
 def state_value(q_row: np.ndarray, all_options: np.ndarray, probs: np.ndarray,
-                hp: np.ndarray) -> float:
+                p: OCParameters) -> float:
     """``V_Ω(s)`` from ``Q_Ω(s, ·)``: the Boltzmann expectation, or the max
     (``state_value="max"``); ``probs`` is scratch."""
-    if hp[OC_MAX_VALUE] != 0.0:
+    if p.max_value:
         return max_value(q_row)
-    boltzmann(q_row, all_options, hp[OC_TEMP], probs)
+    boltzmann(q_row, all_options, p.temperature, probs)
     return expected_value(q_row, probs)
 
 
@@ -177,24 +204,24 @@ def _sample_termination(s_next: int, omega: int, u_term: float, draws: np.ndarra
 @njit(cache=True, inline="always")
 def _intra_option_step(s: int, omega: int, a: int, Q_omega: np.ndarray, Q_U: np.ndarray,
                        theta_intra: np.ndarray, all_actions: np.ndarray, aprobs: np.ndarray,
-                       hp: np.ndarray) -> None:
+                       p: OCParameters) -> None:
     """Intra-option policy gradient (Bacon et al. 2017, Theorem 1, baseline ``Q_Ω``):
     ``θ_ω(s) += α_θ (Q_U(s, ω, a) − Q_Ω(s, ω)) ∇ ln π_ω(a|s)``."""
-    softmax_policy_gradient(theta_intra[s, omega], all_actions, a, hp[OC_TEMP_INTRA],
-                            Q_U[s, omega, a] - Q_omega[s, omega], hp[OC_LR_INTRA], aprobs)
+    softmax_policy_gradient(theta_intra[s, omega], all_actions, a, p.intra_temperature,
+                            Q_U[s, omega, a] - Q_omega[s, omega], p.lr_intra, aprobs)
 
 
 @njit(cache=True)
-def oc_begin(s: int, arrays: OCArrays, work: OCWork, hp: np.ndarray) -> None:
+def oc_begin(s: int, arrays: OCArrays, work: OCWork, p: OCParameters) -> None:
     """Start an episode in ``s``: draw ``ω`` from ``π_Ω(·|s)``, note ``Q_Ω(s, ·)`` on arrival,
     and with ``intra_update_at="next"`` draw the first action with its option."""
     run, draws = work.run, work.draws
-    oc_choose(s, take_uniform(run, draws), arrays.Q_omega, work.all_options, hp[OC_TEMP], run,
+    oc_choose(s, take_uniform(run, draws), arrays.Q_omega, work.all_options, p.temperature, run,
               work.probs)
     work.q_arrival[:] = arrays.Q_omega[s]
-    if hp[OC_INTRA_NEXT] != 0.0:
+    if p.intra_next:
         run[RUN_ACTION] = oc_act(s, take_uniform(run, draws), arrays.theta_intra,
-                                 work.all_actions, hp[OC_TEMP_INTRA], run, work.aprobs)
+                                 work.all_actions, p.intra_temperature, run, work.aprobs)
 
 
 @njit(cache=True)
@@ -215,7 +242,7 @@ def oc_action(s: int, theta_intra: np.ndarray, run: np.ndarray, draws: np.ndarra
 
 @njit(cache=True)
 def oc_observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated: bool,
-               arrays: OCArrays, work: OCWork, hp: np.ndarray) -> int:
+               arrays: OCArrays, work: OCWork, p: OCParameters) -> int:
     """Option-Critic (Bacon et al. 2017, Algorithm 1) learning from one transition
     ``(s, ω, a, r, s')``, then deciding which option runs from ``s'``.
 
@@ -245,25 +272,25 @@ def oc_observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncate
     """
     # The two settings that reorder the step are passed on as constants, so that each order
     # compiles to its own straight code.
-    if hp[OC_SAMPLE_FIRST] != 0.0:
-        if hp[OC_INTRA_NEXT] != 0.0:
-            return _observe(s, a, r, s_next, terminated, truncated, arrays, work, hp, True, True)
-        return _observe(s, a, r, s_next, terminated, truncated, arrays, work, hp, True, False)
-    if hp[OC_INTRA_NEXT] != 0.0:
-        return _observe(s, a, r, s_next, terminated, truncated, arrays, work, hp, False, True)
-    return _observe(s, a, r, s_next, terminated, truncated, arrays, work, hp, False, False)
+    if p.sample_first:
+        if p.intra_next:
+            return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, True, True)
+        return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, True, False)
+    if p.intra_next:
+        return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, False, True)
+    return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, False, False)
 
 
 @njit(cache=True, inline="always")
 def _observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated: bool,
-             arrays: OCArrays, work: OCWork, hp: np.ndarray, sample_first: bool,
+             arrays: OCArrays, work: OCWork, p: OCParameters, sample_first: bool,
              intra_next: bool) -> int:
     """:func:`oc_observe` for one ``termination_order`` (``sample_first``) and one
     ``intra_update_at`` (``intra_next``)."""
     Q_omega, Q_U, theta_intra, vartheta = arrays
     run, draws, q_arrival, probs, aprobs, all_options, all_actions = work
     omega = run[RUN_OMEGA]
-    gamma, lr_critic, temperature = hp[OC_GAMMA], hp[OC_LR_CRITIC], hp[OC_TEMP]
+    gamma, lr_critic, temperature = p.gamma, p.lr_critic, p.temperature
     switched = False
     u_term = take_uniform(run, draws)  # drawn at every step, used or not
     if sample_first and not terminated:
@@ -271,40 +298,40 @@ def _observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated:
                                        temperature, run, probs)
         if intra_next:
             run[RUN_ACTION] = oc_act(s_next, take_uniform(run, draws), theta_intra, all_actions,
-                                     hp[OC_TEMP_INTRA], run, aprobs)
+                                     p.intra_temperature, run, aprobs)
     # 1. Critic.
     beta_next = sigmoid(vartheta[s_next, omega])
-    v_next = state_value(Q_omega[s_next], all_options, probs, hp)
+    v_next = state_value(Q_omega[s_next], all_options, probs, p)
     u_next = upon_arrival_value(Q_omega[s_next, omega], beta_next, v_next)
-    reference = q_arrival[omega] if hp[OC_TD_ON_ARRIVAL] != 0.0 else Q_omega[s, omega]
+    reference = q_arrival[omega] if p.td_on_arrival else Q_omega[s, omega]
     for k in range(q_arrival.shape[0]):  # a slice copy would allocate (numba guards overlap)
         q_arrival[k] = Q_omega[s_next, k]
     critic_step(Q_omega[s], omega, td_error(r, reference, u_next, gamma, terminated), lr_critic)
-    if hp[OC_TARGETS_AFTER] != 0.0:
-        v_next = state_value(Q_omega[s_next], all_options, probs, hp)
+    if p.targets_after:
+        v_next = state_value(Q_omega[s_next], all_options, probs, p)
         u_next = upon_arrival_value(Q_omega[s_next, omega], beta_next, v_next)
     critic_step(Q_U[s, omega], a, td_error(r, Q_U[s, omega, a], u_next, gamma, terminated),
                 lr_critic)
     # 2. Intra-option policy gradient at (s, ω, a).
     if not intra_next:
-        _intra_option_step(s, omega, a, Q_omega, Q_U, theta_intra, all_actions, aprobs, hp)
+        _intra_option_step(s, omega, a, Q_omega, Q_U, theta_intra, all_actions, aprobs, p)
     if terminated:
         return EPISODE_END
     # 3. Termination gradient at s', of ω' (sampled first) or of ω.
     learner = run[RUN_OMEGA] if sample_first else omega
     termination_gradient(vartheta[s_next], learner,
-                         Q_omega[s_next, learner] - v_next + hp[OC_XI], hp[OC_LR_TERM])
+                         Q_omega[s_next, learner] - v_next + p.deliberation_cost, p.lr_termination)
     # 4. Sample the termination with the updated ϑ (a truncated step only where 2 needs ω').
     if not sample_first and (intra_next or not truncated):
         switched = _sample_termination(s_next, omega, u_term, draws, Q_omega, vartheta, all_options,
                                        temperature, run, probs)
         if intra_next:
             run[RUN_ACTION] = oc_act(s_next, take_uniform(run, draws), theta_intra, all_actions,
-                                     hp[OC_TEMP_INTRA], run, aprobs)
+                                     p.intra_temperature, run, aprobs)
     # 2, one step later: at (s', ω', a').
     if intra_next:
         _intra_option_step(s_next, run[RUN_OMEGA], run[RUN_ACTION], Q_omega, Q_U, theta_intra,
-                           all_actions, aprobs, hp)
+                           all_actions, aprobs, p)
     if truncated:
         return EPISODE_END
     return INTERRUPTED if switched else CONTINUE

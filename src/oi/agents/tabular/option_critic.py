@@ -45,7 +45,7 @@ class OptionCriticAgent(TabularAgent):
         self.Q_U = np.zeros((n_states, k, n_actions))
         self.theta_intra = np.zeros((n_states, k, n_actions))
         self.vartheta = np.zeros((n_states, k))
-        self.hp = oc_parameters(self.config)
+        self.parameters = oc_parameters(self.config)
         self.learned = OK.OCArrays(self.Q_omega, self.Q_U, self.theta_intra, self.vartheta)
         self.work = OK.new_oc_work(k, n_actions)
         self.run = self.work.run
@@ -57,7 +57,7 @@ class OptionCriticAgent(TabularAgent):
     def begin_episode(self, observation: int) -> None:
         """Choose the first option from the Boltzmann policy over ``Q_Ω``."""
         self._top_up_draws()
-        OK.oc_begin(int(observation), self.learned, self.work, self.hp)
+        OK.oc_begin(int(observation), self.learned, self.work, self.parameters)
         self.options_started += 1
 
     def act(self, observation: int) -> int:
@@ -77,7 +77,8 @@ class OptionCriticAgent(TabularAgent):
         """Learn critic, intra-option policy and termination; re-choose if the option ended."""
         self._top_up_draws()
         end = OK.oc_observe(int(observation), int(action), float(reward), int(next_observation),
-                            bool(terminated), bool(truncated), self.learned, self.work, self.hp)
+                            bool(terminated), bool(truncated), self.learned, self.work,
+                            self.parameters)
         self._count(end)
         if end == K.INTERRUPTED:
             self.options_started += 1
@@ -102,21 +103,16 @@ class OptionCriticAgent(TabularAgent):
                 "vartheta": self.vartheta}
 
 
-def oc_parameters(config: OptionCriticConfig) -> np.ndarray:
-    """Pack an Option-Critic config into the kernels' float vector: step sizes, ``γ``,
-    temperatures, ``ξ``, then each setting as 1.0 where it takes Bacon et al.'s code's value
-    (:mod:`oi.agents.tabular.oc_kernels`)."""
-    hp = np.zeros(OK.N_OC_PARAMETERS)
-    hp[OK.OC_LR_CRITIC] = config.lr_critic
-    hp[OK.OC_LR_INTRA] = config.lr_intra
-    hp[OK.OC_LR_TERM] = config.lr_termination
-    hp[OK.OC_GAMMA] = config.gamma
-    hp[OK.OC_TEMP] = config.temperature
-    hp[OK.OC_TEMP_INTRA] = config.intra_temperature
-    hp[OK.OC_XI] = config.deliberation_cost
-    hp[OK.OC_MAX_VALUE] = float(config.state_value == "max")
-    hp[OK.OC_SAMPLE_FIRST] = float(config.termination_order == "sample_then_update")
-    hp[OK.OC_INTRA_NEXT] = float(config.intra_update_at == "next")
-    hp[OK.OC_TD_ON_ARRIVAL] = float(config.td_reference == "on_arrival")
-    hp[OK.OC_TARGETS_AFTER] = float(config.target_values == "after_update")
-    return hp
+def oc_parameters(config: OptionCriticConfig) -> OK.OCParameters:
+    """The kernels' named parameters of an Option-Critic config (each setting True where it takes
+    Bacon et al.'s code's value, :mod:`oi.agents.tabular.oc_kernels`)."""
+    return OK.OCParameters(
+        lr_critic=float(config.lr_critic), lr_intra=float(config.lr_intra),
+        lr_termination=float(config.lr_termination), gamma=float(config.gamma),
+        temperature=float(config.temperature), intra_temperature=float(config.intra_temperature),
+        deliberation_cost=float(config.deliberation_cost),
+        max_value=config.state_value == "max",
+        sample_first=config.termination_order == "sample_then_update",
+        intra_next=config.intra_update_at == "next",
+        td_on_arrival=config.td_reference == "on_arrival",
+        targets_after=config.target_values == "after_update")
