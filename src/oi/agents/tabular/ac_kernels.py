@@ -26,7 +26,7 @@ class ACParameters(NamedTuple):
     temperature: float
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ac_act(s: int, u: float, theta: np.ndarray, all_actions: np.ndarray, temperature: float,
            aprobs: np.ndarray) -> int:
     """Actor-Critic: draw a primitive action from the Boltzmann policy."""
@@ -34,7 +34,7 @@ def ac_act(s: int, u: float, theta: np.ndarray, all_actions: np.ndarray, tempera
     return sample_categorical(aprobs, u)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ac_observe(s: int, a: int, r: float, s_next: int, terminated: bool, theta: np.ndarray,
                V: np.ndarray, all_actions: np.ndarray, p: ACParameters, aprobs: np.ndarray) -> None:
     """Actor-Critic: ``δ = r + γV(s') − V(s)``; ``V(s) += α_v δ``; ``θ_s += α_θ δ ∇ ln π(a|s)``."""

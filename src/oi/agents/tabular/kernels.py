@@ -146,7 +146,7 @@ def new_work(n_options: int, max_duration: int) -> OIWork:
                   np.zeros(5))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def option_choose(s: int, u: float, available: np.ndarray, arrays: OIArrays, work: OIWork,
                   temperature: float) -> int:
     """Draw ``ω ~ π_Ω(·|s)`` (Boltzmann over the options ``available`` in ``s``) and start it."""
@@ -174,7 +174,7 @@ def _scaled(value: float, scale: np.ndarray, ms: int, weight: int, mode: int, de
     return value
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def oi_observe(s: int, r: float, s_next: int, terminated: bool, truncated: bool,
                finished_next: bool, u_term: float, interrupt_weight: float, arrays: OIArrays,
                work: OIWork, p: OIParameters) -> int:

@@ -158,7 +158,7 @@ def take_uniform(run: np.ndarray, draws: np.ndarray) -> float:
     return draws[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def oc_choose(s: int, u: float, Q_omega: np.ndarray, all_options: np.ndarray, temperature: float,
               run: np.ndarray, probs: np.ndarray) -> int:
     """Option-Critic: draw ``ω`` from the Boltzmann policy over ``Q_Ω(s, ·)``."""
@@ -168,7 +168,7 @@ def oc_choose(s: int, u: float, Q_omega: np.ndarray, all_options: np.ndarray, te
     return omega
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def oc_act(s: int, u: float, theta_intra: np.ndarray, all_actions: np.ndarray,
            temperature: float, run: np.ndarray, aprobs: np.ndarray) -> int:
     """Option-Critic: draw a primitive action from the running option's softmax policy."""
@@ -211,7 +211,7 @@ def _intra_option_step(s: int, omega: int, a: int, Q_omega: np.ndarray, Q_U: np.
                             Q_U[s, omega, a] - Q_omega[s, omega], p.lr_intra, aprobs)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def oc_begin(s: int, arrays: OCArrays, work: OCWork, p: OCParameters) -> None:
     """Start an episode in ``s``: draw ``ω`` from ``π_Ω(·|s)``, note ``Q_Ω(s, ·)`` on arrival,
     and with ``intra_update_at="next"`` draw the first action with its option."""
@@ -240,7 +240,7 @@ def oc_action(s: int, theta_intra: np.ndarray, run: np.ndarray, draws: np.ndarra
     return oc_act(s, take_uniform(run, draws), theta_intra, all_actions, temperature, run, aprobs)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def oc_observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated: bool,
                arrays: OCArrays, work: OCWork, p: OCParameters) -> int:
     """Option-Critic (Bacon et al. 2017, Algorithm 1) learning from one transition

@@ -45,7 +45,7 @@ def generators(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
     return np.random.default_rng(world_seq), np.random.default_rng(agent_seq)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reset_world(rng: np.random.Generator, w: World, world: np.ndarray) -> int:
     """Reset the world state ``[cell, block, block_left]``; returns the observation.
 
@@ -63,7 +63,7 @@ def reset_world(rng: np.random.Generator, w: World, world: np.ndarray) -> int:
     return world[0] + w.n_cells * world[1]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step_world(rng: np.random.Generator, w: World, action: int, world: np.ndarray) -> int:
     """Advance the world by one primitive action; returns the observation.
 
