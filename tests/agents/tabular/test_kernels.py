@@ -183,3 +183,19 @@ def test_option_values_are_not_learned_where_nothing_reads_them():
     K.option_choose(0, 0.1, ALL, agent[2], agent[3], 1.0)
     _observe(0, 1.0, 1, 0.99, agent, finished=True)
     assert not agent[2].Q.any()
+
+
+def test_packed_parameters_keep_every_field():
+    """The Python agents hand their parameters over packed; unpacking restores each by name."""
+    from oi.agents.config import ActorCriticConfig
+    from oi.agents.tabular import ac_parameters
+
+    oi = oi_parameters(OptionInterruptionConfig(meta_update="nstep", termination_rule="option_critic",
+                                                advantage_scale="reward", lr_meta=0.3))
+    oc = oc_parameters(OptionCriticConfig(state_value="max", intra_update_at="next", lr_intra=0.7))
+    ac = ac_parameters(ActorCriticConfig(lr_policy=0.2, temperature=0.5))
+    assert K.unpack_oi(K.pack_parameters(oi)) == oi
+    assert (oi.nstep, oi.option_critic_rule, oi.advantage_scale, oi.lr_meta) == (True, True,
+                                                                                K.SCALE_REWARD, 0.3)
+    assert OK.unpack_oc(K.pack_parameters(oc)) == oc
+    assert AK.unpack_ac(K.pack_parameters(ac)) == ac

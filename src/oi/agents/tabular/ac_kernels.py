@@ -41,3 +41,17 @@ def ac_observe(s: int, a: int, r: float, s_next: int, terminated: bool, theta: n
     delta = td_error(r, V[s], V[s_next], p.gamma, terminated)
     critic_step(V, s, delta, p.lr_critic)
     softmax_policy_gradient(theta[s], all_actions, a, p.temperature, delta, p.lr_policy, aprobs)
+
+
+@njit(cache=True, inline="always")
+def unpack_ac(v: np.ndarray) -> ACParameters:
+    """:class:`ACParameters` from :func:`oi.agents.tabular.kernels.pack_parameters`' vector."""
+    return ACParameters(v[0], v[1], v[2], v[3])
+
+
+@njit(cache=True)
+def ac_observe_packed(s: int, a: int, r: float, s_next: int, terminated: bool,
+                      theta: np.ndarray, V: np.ndarray, all_actions: np.ndarray,
+                      packed: np.ndarray, aprobs: np.ndarray) -> None:
+    """:func:`ac_observe` called from Python, its parameters packed."""
+    ac_observe(s, a, r, s_next, terminated, theta, V, all_actions, unpack_ac(packed), aprobs)

@@ -33,6 +33,7 @@ class ActorCriticAgent(TabularAgent):
         self.theta = np.zeros((n_states, n_actions))
         self.V = np.zeros(n_states)
         self.parameters = ac_parameters(self.config)
+        self._packed = K.pack_parameters(self.parameters)
         self.all_actions = np.ones(n_actions, dtype=bool)
         self.aprobs = np.zeros(n_actions)
 
@@ -50,9 +51,9 @@ class ActorCriticAgent(TabularAgent):
     def observe(self, observation: int, action: int, reward: float, next_observation: int,
                 terminated: bool, truncated: bool) -> int:
         """One-step actor-critic update."""
-        AK.ac_observe(int(observation), int(action), float(reward), int(next_observation),
-                     bool(terminated), self.theta, self.V, self.all_actions, self.parameters,
-                      self.aprobs)
+        AK.ac_observe_packed(int(observation), int(action), float(reward), int(next_observation),
+                             bool(terminated), self.theta, self.V, self.all_actions, self._packed,
+                             self.aprobs)
         if not (terminated or truncated):
             return K.CONTINUE
         if not D.ac_finite(self.theta, self.V, int(observation)):

@@ -75,6 +75,7 @@ class OptionInterruptionAgent(TabularAgent):
         self.learned = K.OIArrays(np.zeros((s, k)), np.zeros((s, k)), np.zeros(s), np.zeros((s, k)))
         self.work = K.new_work(k, max_duration)
         self.parameters = oi_parameters(self.config)
+        self._packed = K.pack_parameters(self.parameters)
         self.option_start = True
         self.episodes_done = 0
         self._weight = self.config.interrupt_weight(0)
@@ -201,10 +202,10 @@ class OptionInterruptionAgent(TabularAgent):
             available: Live mode: ``info["option_available"]`` at the next state.
         """
         s_next = int(next_observation)
-        end = K.oi_observe(
+        end = K.oi_observe_packed(
             int(observation), float(reward), s_next, bool(terminated), bool(truncated),
             self._finished(s_next, finished), self.rng.random(), self._weight, self.learned,
-            self.work, self.parameters,
+            self.work, self._packed,
         )
         self._count(end)
         self.option_start = False

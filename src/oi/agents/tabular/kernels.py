@@ -88,6 +88,25 @@ class OIParameters(NamedTuple):
     learn_option_values: bool
 
 
+def pack_parameters(parameters: tuple[float | int | bool, ...]) -> np.ndarray:
+    """A parameters NamedTuple (:class:`OIParameters`, :class:`~.oc_kernels.OCParameters`,
+    :class:`~.ac_kernels.ACParameters`) as one ``float64`` vector in field order.
+
+    The Python agents hand their parameters to the kernels this way, and the ``*_packed`` kernels
+    name them again (``unpack_*``) before any equation reads them: a NamedTuple argument costs
+    numba's dispatcher 2-5 µs per call from Python (its type is worked out field by field), a
+    vector about a tenth of that. The compiled loops pass the NamedTuple itself.
+    """
+    return np.array([float(value) for value in parameters], dtype=np.float64)
+
+
+@njit(cache=True, inline="always")
+def unpack_oi(v: np.ndarray) -> OIParameters:
+    """:class:`OIParameters` from :func:`pack_parameters`' vector."""
+    return OIParameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8] != 0.0, v[9] != 0.0,
+                        v[10] != 0.0, v[11] != 0.0, int(v[12]), v[13] != 0.0)
+
+
 class OIArrays(NamedTuple):
     """What the agent learns (``S`` states, ``k`` options).
 
@@ -313,3 +332,12 @@ def _nstep_updates(s_next: int, omega: int, n: int, terminated: bool, arrays: OI
     softmax_policy_gradient(theta[s0], work.start_mask, omega, p.temperature,
                             _scaled(start_advantage, scale, SC_META_MS, SC_META_W, mode, decay),
                             p.lr_meta, work.probs)  # Eq. (6)
+
+
+@njit(cache=True)
+def oi_observe_packed(s: int, r: float, s_next: int, terminated: bool, truncated: bool,
+                      finished_next: bool, u_term: float, interrupt_weight: float,
+                      arrays: OIArrays, work: OIWork, packed: np.ndarray) -> int:
+    """:func:`oi_observe` called from Python, its parameters packed (:func:`pack_parameters`)."""
+    return oi_observe(s, r, s_next, terminated, truncated, finished_next, u_term,
+                      interrupt_weight, arrays, work, unpack_oi(packed))

@@ -79,6 +79,13 @@ class OCParameters(NamedTuple):
     targets_after: bool
 
 
+@njit(cache=True, inline="always")
+def unpack_oc(v: np.ndarray) -> OCParameters:
+    """:class:`OCParameters` from :func:`oi.agents.tabular.kernels.pack_parameters`' vector."""
+    return OCParameters(v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7] != 0.0, v[8] != 0.0,
+                        v[9] != 0.0, v[10] != 0.0, v[11] != 0.0)
+
+
 class OCArrays(NamedTuple):
     """What Option-Critic learns (``S`` states, ``k`` options, ``A`` actions).
 
@@ -335,3 +342,16 @@ def _observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated:
     if truncated:
         return EPISODE_END
     return INTERRUPTED if switched else CONTINUE
+
+
+@njit(cache=True)
+def oc_begin_packed(s: int, arrays: OCArrays, work: OCWork, packed: np.ndarray) -> None:
+    """:func:`oc_begin` called from Python, its parameters packed."""
+    oc_begin(s, arrays, work, unpack_oc(packed))
+
+
+@njit(cache=True)
+def oc_observe_packed(s: int, a: int, r: float, s_next: int, terminated: bool, truncated: bool,
+                      arrays: OCArrays, work: OCWork, packed: np.ndarray) -> int:
+    """:func:`oc_observe` called from Python, its parameters packed."""
+    return oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, unpack_oc(packed))

@@ -46,6 +46,7 @@ class OptionCriticAgent(TabularAgent):
         self.theta_intra = np.zeros((n_states, k, n_actions))
         self.vartheta = np.zeros((n_states, k))
         self.parameters = oc_parameters(self.config)
+        self._packed = K.pack_parameters(self.parameters)
         self.learned = OK.OCArrays(self.Q_omega, self.Q_U, self.theta_intra, self.vartheta)
         self.work = OK.new_oc_work(k, n_actions)
         self.run = self.work.run
@@ -57,7 +58,7 @@ class OptionCriticAgent(TabularAgent):
     def begin_episode(self, observation: int) -> None:
         """Choose the first option from the Boltzmann policy over ``Q_Ω``."""
         self._top_up_draws()
-        OK.oc_begin(int(observation), self.learned, self.work, self.parameters)
+        OK.oc_begin_packed(int(observation), self.learned, self.work, self._packed)
         self.options_started += 1
 
     def act(self, observation: int) -> int:
@@ -76,9 +77,9 @@ class OptionCriticAgent(TabularAgent):
                 terminated: bool, truncated: bool) -> int:
         """Learn critic, intra-option policy and termination; re-choose if the option ended."""
         self._top_up_draws()
-        end = OK.oc_observe(int(observation), int(action), float(reward), int(next_observation),
-                            bool(terminated), bool(truncated), self.learned, self.work,
-                            self.parameters)
+        end = OK.oc_observe_packed(int(observation), int(action), float(reward),
+                                   int(next_observation), bool(terminated), bool(truncated),
+                                   self.learned, self.work, self._packed)
         self._count(end)
         if end == K.INTERRUPTED:
             self.options_started += 1
