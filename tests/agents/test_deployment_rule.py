@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from oi.agents.config import OptionInterruptionConfig as Config
-from oi.agents.config import config_to_dict, parse_setting, preset
+from oi.agents.config import config_to_dict, config_values, parse_setting, preset
 from oi.agents.deployment import GREEDY_THRESHOLD, deployed_termination
 from oi.agents.tabular import load_agent, make_agent
 from oi.errors import ConfigError
@@ -66,6 +66,7 @@ def test_not_learning_what_is_read_is_refused(reader):
 
 def test_the_setting_is_saved_where_set_and_parsed(tmp_path):
     assert "learn_option_values" not in config_to_dict(preset("oi"))  # results files unchanged
+    assert "learn_option_values" not in config_values(preset("oi"))
     assert config_to_dict(preset("oi", learn_option_values=False))["learn_option_values"] is False
     assert parse_setting(Config, "learn_option_values", "true") is True
     assert parse_setting(Config, "learn_option_values", "none") is None

@@ -295,18 +295,22 @@ def parse_setting(cls: type[Any], key: str, text: str) -> Any:
 
 
 def config_to_dict(config: AgentConfig) -> dict[str, Any]:
-    """Plain-JSON form of a config, with its method (fields marked :data:`SAVED_WHEN_SET` only
-    where they are not None)."""
+    """Plain-JSON form of a config, with its method (:func:`config_values`)."""
+    return {"method": type(config).method, **config_values(config)}
+
+
+def config_values(config: Any) -> dict[str, Any]:
+    """A config's fields by name, those marked :data:`SAVED_WHEN_SET` only where not None."""
     values = dataclasses.asdict(config)
     for f in fields(config):
         if f.metadata.get(SAVED_WHEN_SET) and values[f.name] is None:
             del values[f.name]
-    return {"method": type(config).method, **values}
+    return values
 
 
 __all__ = [
     "MIN_TEMPERATURE", "PRESETS", "ActorCriticConfig", "AgentConfig", "InterruptionSettings",
     "OptionCriticConfig", "OptionInterruptionConfig", "check_bool", "check_choice", "check_count",
     "check_finite", "check_positive", "check_range", "check_rate", "config_from_dict",
-    "config_to_dict", "interrupt_weight", "method_of", "parse_setting", "preset",
+    "config_to_dict", "config_values", "interrupt_weight", "method_of", "parse_setting", "preset",
 ]

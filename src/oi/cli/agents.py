@@ -170,9 +170,9 @@ def _frozenlake(args: argparse.Namespace) -> int:
 
 
 def _plain(config: Any) -> dict[str, Any]:
-    import dataclasses
+    from oi.agents.config import config_values
 
-    return dataclasses.asdict(config)
+    return config_values(config)
 
 
 def register(groups: dict[str, argparse._SubParsersAction]) -> None:
