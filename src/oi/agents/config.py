@@ -16,9 +16,10 @@ they work across reward scales.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar, Literal, get_type_hints
 
+from oi.agents import registry
 from oi.agents.baseline_configs import ActorCriticConfig, OptionCriticConfig
 from oi.agents.presets import PRESETS
 from oi.agents.validate import (
@@ -33,6 +34,10 @@ from oi.agents.validate import (
     plain_fields,
 )
 from oi.errors import ConfigError
+
+#: Metadata key of a config field written to saved configs only where it is not None (a setting
+#: added later whose None means the earlier behaviour: results files stay byte-identical).
+SAVED_WHEN_SET = "saved_when_set"
 
 MetaUpdate = Literal["option", "nstep"]
 TerminationRule = Literal["paper", "option_critic"]
@@ -130,6 +135,12 @@ class OptionInterruptionConfig(InterruptionSettings):
             2018); ignored by the paper's rule.
         lr_option_value: Step size of ``Q_Ω`` (intra-option TD; read by the option-critic rule and
             by ``greedy_termination="value"``).
+        learn_option_values: Whether ``Q_Ω`` is learned during training. ``None`` (the default,
+            the behaviour of every earlier version): where something reads it, the option-critic
+            termination rule or ``greedy_termination="value"``; ``True``: always (so that a
+            trained agent can be deployed with ``"value"`` whatever its training setting);
+            ``False``: never (refused with the option-critic rule or ``"value"``, which read it).
+            Saved configs record it where it is not ``None``.
         advantage_scale: ``"none"``: the advantages of Eq. 6 and Eq. 7 as they are (the
             ``fourrooms`` preset); ``"rms"``: each divided by its running root mean square, so
             the step sizes do not depend on the reward's scale (the default); ``"reward"``:
@@ -154,6 +165,7 @@ class OptionInterruptionConfig(InterruptionSettings):
     lr_option_value: float = 0.5
     advantage_scale: AdvantageScale = "rms"
     scale_decay: float = 0.999
+    learn_option_values: bool | None = field(default=None, metadata={SAVED_WHEN_SET: True})
 
     def __post_init__(self) -> None:
         plain_fields(self)
@@ -166,11 +178,34 @@ class OptionInterruptionConfig(InterruptionSettings):
         check_finite("deliberation_cost", self.deliberation_cost)
         check_choice("advantage_scale", self.advantage_scale, AdvantageScale)
         check_range("scale_decay", self.scale_decay, 0.0, 0.999999)
+        if self.learn_option_values is not None:
+            check_bool("learn_option_values", self.learn_option_values)
+        if self.learn_option_values is False and self.reads_option_values:
+            raise ConfigError(
+                "learn_option_values=False leaves Q_Ω unlearned, but "
+                + ("termination_rule='option_critic'" if self.termination_rule == "option_critic"
+                   else "greedy_termination='value'")
+                + " reads it; set learn_option_values to True or None")
+
+    @property
+    def reads_option_values(self) -> bool:
+        """Whether the settings read ``Q_Ω`` (the option-critic rule, value-based deployment)."""
+        return self.termination_rule == "option_critic" or self.greedy_termination == "value"
+
+    @property
+    def learns_option_values(self) -> bool:
+        """Whether training learns ``Q_Ω``: ``learn_option_values``, or where it is None, whether
+        the settings read it (:attr:`reads_option_values`)."""
+        if self.learn_option_values is None:
+            return self.reads_option_values
+        return self.learn_option_values
 
 
 AgentConfig = OptionInterruptionConfig | OptionCriticConfig | ActorCriticConfig
 
-#: Methods of Table I and their config classes; ``noint`` is Option-Interruption without it.
+#: The built-in methods of Table I and their config classes, in the order that numbers their runs'
+#: seeds (:data:`oi.experiments.runs.METHOD_NUMBER`). Every tabular method, these and any added
+#: with :func:`oi.agents.registry.register`, is found through the registry.
 METHODS: dict[str, type[AgentConfig]] = {
     "ac": ActorCriticConfig,
     "oc": OptionCriticConfig,
@@ -178,24 +213,45 @@ METHODS: dict[str, type[AgentConfig]] = {
     "noint": OptionInterruptionConfig,
 }
 
-METHOD_LABELS = {
-    "ac": "AC",
-    "oc": "OC",
-    "oi": "Option-Interruption",
-    "noint": "No-Interruption",
-}
+
+def method_of(config: Any) -> str:
+    """The name of the registered tabular method ``config`` belongs to.
+
+    Among the methods registered with exactly ``config``'s class, the one whose
+    :attr:`~oi.agents.registry.Method.defaults` ``config`` holds, the most specific (the most
+    defaults) first, then the first registered: an Option-Interruption config is ``noint``
+    without interruption and ``oi`` with it. A new method sharing a config class is recognised
+    by its defaults; give it a default no other method's configs hold, or its own class.
+    """
+    best, matched = None, -1
+    for name, entry in registry.methods("tabular").items():
+        if type(config) is not entry.config_class or len(entry.defaults) <= matched:
+            continue
+        if all(getattr(config, key, _MISSING) == value for key, value in entry.defaults.items()):
+            best, matched = name, len(entry.defaults)
+    if best is None:
+        raise ConfigError(f"no registered tabular method takes a {type(config).__name__}")
+    return best
+
+
+_MISSING = object()
+
 
 def preset(method: str, name: str = "fourrooms", **overrides: Any) -> AgentConfig:
-    """The config of ``method`` under preset ``name``, with ``overrides`` on top."""
-    if method not in METHODS:
-        raise ConfigError(f"unknown method {method!r}; expected one of {sorted(METHODS)}")
+    """The config of registered tabular ``method`` under preset ``name``: the config class's
+    defaults, then the method's own (:attr:`~oi.agents.registry.Method.defaults`), then the
+    preset's (none for a method the preset does not name), then ``overrides``."""
+    known = registry.methods("tabular")
+    if method not in known:
+        raise ConfigError(f"unknown method {method!r}; expected one of {sorted(known)}")
+    entry = known[method]
     if name not in PRESETS:
         raise ConfigError(f"unknown preset {name!r}; expected one of {sorted(PRESETS)}")
-    values = {**PRESETS[name][method], **overrides}
-    return config_from_dict(METHODS[method], values)
+    values = {**entry.defaults, **PRESETS[name].get(method, {}), **overrides}
+    return config_from_dict(entry.config_class, values)  # type: ignore[no-any-return]
 
 
-def config_from_dict(cls: type[AgentConfig], values: dict[str, Any]) -> AgentConfig:
+def config_from_dict(cls: type[Any], values: dict[str, Any]) -> Any:
     """Build ``cls`` from a dict, naming any unknown field."""
     known = {f.name for f in fields(cls)}
     unknown = sorted(set(values) - known)
@@ -206,7 +262,7 @@ def config_from_dict(cls: type[AgentConfig], values: dict[str, Any]) -> AgentCon
     return cls(**values)
 
 
-def parse_setting(cls: type[AgentConfig], key: str, text: str) -> Any:
+def parse_setting(cls: type[Any], key: str, text: str) -> Any:
     """Parse the text of one ``--set`` value into the type of field ``key`` of ``cls``."""
     hints = get_type_hints(cls)
     if key not in {f.name for f in fields(cls)}:
@@ -215,6 +271,10 @@ def parse_setting(cls: type[AgentConfig], key: str, text: str) -> Any:
             f"{sorted(f.name for f in fields(cls))}"
         )
     kind = hints[key]
+    if kind == bool | None:
+        if text.lower() in ("none", "auto"):
+            return None
+        kind = bool
     if kind is bool:
         if text.lower() in ("1", "true", "yes", "on"):
             return True
@@ -235,13 +295,22 @@ def parse_setting(cls: type[AgentConfig], key: str, text: str) -> Any:
 
 
 def config_to_dict(config: AgentConfig) -> dict[str, Any]:
-    """Plain-JSON form of a config, with its method."""
-    return {"method": type(config).method, **dataclasses.asdict(config)}
+    """Plain-JSON form of a config, with its method (:func:`config_values`)."""
+    return {"method": type(config).method, **config_values(config)}
+
+
+def config_values(config: Any) -> dict[str, Any]:
+    """A config's fields by name, those marked :data:`SAVED_WHEN_SET` only where not None."""
+    values = dataclasses.asdict(config)
+    for f in fields(config):
+        if f.metadata.get(SAVED_WHEN_SET) and values[f.name] is None:
+            del values[f.name]
+    return values
 
 
 __all__ = [
     "MIN_TEMPERATURE", "PRESETS", "ActorCriticConfig", "AgentConfig", "InterruptionSettings",
     "OptionCriticConfig", "OptionInterruptionConfig", "check_bool", "check_choice", "check_count",
     "check_finite", "check_positive", "check_range", "check_rate", "config_from_dict",
-    "config_to_dict", "interrupt_weight", "parse_setting", "preset",
+    "config_to_dict", "config_values", "interrupt_weight", "method_of", "parse_setting", "preset",
 ]

@@ -17,17 +17,16 @@ def _agent(meta_update="option", interruption=True, V=(0.5, 0.2, 0.4), **setting
                                       meta_update=meta_update, interruption=interruption,
                                       advantage_scale=settings.pop("advantage_scale", "none"),
                                       **settings)
-    hp, flags = oi_parameters(config)
     s, k = 3, 2
     arrays = K.OIArrays(np.zeros((s, k)), np.zeros((s, k)), np.array(V, dtype=float), np.zeros((s, k)))
-    return hp, flags, arrays, K.new_work(k, 8)
+    return oi_parameters(config), config, arrays, K.new_work(k, 8)
 
 
 def _observe(s, r, s_next, u, agent, *, finished=False, terminated=False, truncated=False,
              weight=1.0):
-    hp, flags, arrays, work = agent
+    parameters, _, arrays, work = agent
     return K.oi_observe(s, r, s_next, terminated, truncated, finished, u, weight, arrays, work,
-                        hp, flags)
+                        parameters)
 
 
 def test_eq6_and_eq7_one_option_step():
@@ -123,8 +122,8 @@ def test_masked_option_is_never_chosen():
 
 def test_actor_critic_step():
     theta, V = np.zeros((2, 4)), np.array([0.5, 0.2])
-    hp = np.array([0.5, 0.1, 0.9, 1.0])
-    AK.ac_observe(0, 2, 1.0, 1, False, theta, V, np.ones(4, dtype=bool), hp, np.zeros(4))
+    p = AK.ACParameters(lr_policy=0.5, lr_critic=0.1, gamma=0.9, temperature=1.0)
+    AK.ac_observe(0, 2, 1.0, 1, False, theta, V, np.ones(4, dtype=bool), p, np.zeros(4))
     assert V[0] == pytest.approx(0.568)
     assert theta[0] == pytest.approx([-0.085, -0.085, 0.255, -0.085])
 
@@ -184,3 +183,19 @@ def test_option_values_are_not_learned_where_nothing_reads_them():
     K.option_choose(0, 0.1, ALL, agent[2], agent[3], 1.0)
     _observe(0, 1.0, 1, 0.99, agent, finished=True)
     assert not agent[2].Q.any()
+
+
+def test_packed_parameters_keep_every_field():
+    """The Python agents hand their parameters over packed; unpacking restores each by name."""
+    from oi.agents.config import ActorCriticConfig
+    from oi.agents.tabular import ac_parameters
+
+    oi = oi_parameters(OptionInterruptionConfig(meta_update="nstep", termination_rule="option_critic",
+                                                advantage_scale="reward", lr_meta=0.3))
+    oc = oc_parameters(OptionCriticConfig(state_value="max", intra_update_at="next", lr_intra=0.7))
+    ac = ac_parameters(ActorCriticConfig(lr_policy=0.2, temperature=0.5))
+    assert K.unpack_oi(K.pack_parameters(oi)) == oi
+    assert (oi.nstep, oi.option_critic_rule, oi.advantage_scale, oi.lr_meta) == (True, True,
+                                                                                K.SCALE_REWARD, 0.3)
+    assert OK.unpack_oc(K.pack_parameters(oc)) == oc
+    assert AK.unpack_ac(K.pack_parameters(ac)) == ac

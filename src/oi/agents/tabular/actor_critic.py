@@ -17,6 +17,12 @@ class ActorCriticAgent(TabularAgent):
 
     config: ActorCriticConfig
 
+    @classmethod
+    def array_shapes(cls, config: ActorCriticConfig, n_states: int, n_actions: int,
+                     n_options: int) -> dict[str, tuple[int, ...]]:
+        """``theta``: ``(n_states, n_actions)``; ``V``: ``(n_states,)``."""
+        return {"theta": (n_states, n_actions), "V": (n_states,)}
+
     def __init__(self, n_states: int, n_actions: int, config: ActorCriticConfig | None = None,
                  seed: int | None = None) -> None:
         super().__init__(n_states, n_actions, seed)
@@ -26,7 +32,8 @@ class ActorCriticAgent(TabularAgent):
         self.config = config if config is not None else ActorCriticConfig()
         self.theta = np.zeros((n_states, n_actions))
         self.V = np.zeros(n_states)
-        self.hp = ac_parameters(self.config)
+        self.parameters = ac_parameters(self.config)
+        self._packed = K.pack_parameters(self.parameters)
         self.all_actions = np.ones(n_actions, dtype=bool)
         self.aprobs = np.zeros(n_actions)
 
@@ -44,8 +51,9 @@ class ActorCriticAgent(TabularAgent):
     def observe(self, observation: int, action: int, reward: float, next_observation: int,
                 terminated: bool, truncated: bool) -> int:
         """One-step actor-critic update."""
-        AK.ac_observe(int(observation), int(action), float(reward), int(next_observation),
-                     bool(terminated), self.theta, self.V, self.all_actions, self.hp, self.aprobs)
+        AK.ac_observe_packed(int(observation), int(action), float(reward), int(next_observation),
+                             bool(terminated), self.theta, self.V, self.all_actions, self._packed,
+                             self.aprobs)
         if not (terminated or truncated):
             return K.CONTINUE
         if not D.ac_finite(self.theta, self.V, int(observation)):
@@ -67,11 +75,7 @@ class ActorCriticAgent(TabularAgent):
         return {"theta": self.theta, "V": self.V}
 
 
-def ac_parameters(config: ActorCriticConfig) -> np.ndarray:
-    """Pack an Actor-Critic config into the kernels' float vector."""
-    hp = np.zeros(4)
-    hp[AK.AC_LR_POLICY] = config.lr_policy
-    hp[AK.AC_LR_CRITIC] = config.lr_critic
-    hp[AK.AC_GAMMA] = config.gamma
-    hp[AK.AC_TEMP] = config.temperature
-    return hp
+def ac_parameters(config: ActorCriticConfig) -> AK.ACParameters:
+    """The kernels' named parameters of an Actor-Critic config."""
+    return AK.ACParameters(lr_policy=float(config.lr_policy), lr_critic=float(config.lr_critic),
+                           gamma=float(config.gamma), temperature=float(config.temperature))

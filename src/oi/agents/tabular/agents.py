@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from oi.agents.config import OptionInterruptionConfig
-from oi.agents.deployment import untried
+from oi.agents.deployment import deployed_termination, untried
 from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.agents.tabular.base import TabularAgent
@@ -31,8 +31,6 @@ from oi.learn.tabular import boltzmann, sample_categorical, sigmoid
 from oi.options.option import OptionSet, OptionTables
 from oi.utils.numbers import check_integer
 
-#: ``β_ω(s)`` above which greedy execution treats a termination as firing.
-GREEDY_THRESHOLD = 0.5
 #: Longest option the n-step (Algorithm 1) buffer may be asked to hold.
 MAX_OPTION_DURATION = 10**7
 
@@ -50,6 +48,8 @@ class OptionInterruptionAgent(TabularAgent):
     """
 
     config: OptionInterruptionConfig
+    needs_option_tables = True
+    chooses_options = True
 
     def __init__(self, tables: OptionTables | None, n_actions: int,
                  config: OptionInterruptionConfig | None = None, seed: int | None = None,
@@ -74,7 +74,8 @@ class OptionInterruptionAgent(TabularAgent):
         self._check_size(s * (3 * k + 1), f"{s} states x {k} options")
         self.learned = K.OIArrays(np.zeros((s, k)), np.zeros((s, k)), np.zeros(s), np.zeros((s, k)))
         self.work = K.new_work(k, max_duration)
-        self.hp, self.flags = oi_parameters(self.config)
+        self.parameters = oi_parameters(self.config)
+        self._packed = K.pack_parameters(self.parameters)
         self.option_start = True
         self.episodes_done = 0
         self._weight = self.config.interrupt_weight(0)
@@ -96,6 +97,25 @@ class OptionInterruptionAgent(TabularAgent):
         return cls(None, n_actions, config, seed, max_duration, n_states=n_states,
                    option_names=tuple(options.names))
 
+    @classmethod
+    def build(cls, config: OptionInterruptionConfig, n_states: int, n_actions: int,
+              tables: OptionTables | None, seed: int | None) -> OptionInterruptionAgent:
+        """The agent of ``config`` over the options ``tables`` (over ``n_states`` states)."""
+        if tables is None:
+            raise ConfigError("Option-Interruption needs options: pass tables=OptionSet.tabulate()")
+        if tables.n_states != n_states:
+            raise ConfigError(
+                f"option tables cover {tables.n_states} states, the environment has {n_states}"
+            )
+        return cls(tables, n_actions, config, seed)
+
+    @classmethod
+    def array_shapes(cls, config: OptionInterruptionConfig, n_states: int, n_actions: int,
+                     n_options: int) -> dict[str, tuple[int, ...]]:
+        """``theta``, ``vartheta``, ``Q``: ``(n_states, n_options)``; ``V``: ``(n_states,)``."""
+        n, k = n_states, n_options
+        return {"theta": (n, k), "vartheta": (n, k), "V": (n,), "Q": (n, k)}
+
     # ------------------------------------------------------------------ learned tables
     @property
     def theta(self) -> np.ndarray:
@@ -116,11 +136,6 @@ class OptionInterruptionAgent(TabularAgent):
     def Q(self) -> np.ndarray:  # noqa: N802 - the paper's notation
         """``Q_Ω[s, ω]``: option values by intra-option TD."""
         return self.learned.Q
-
-    @property
-    def method(self) -> str:
-        """``oi``, or ``noint`` without interruption."""
-        return "oi" if self.config.interruption else "noint"
 
     @property
     def n_options(self) -> int:
@@ -187,10 +202,10 @@ class OptionInterruptionAgent(TabularAgent):
             available: Live mode: ``info["option_available"]`` at the next state.
         """
         s_next = int(next_observation)
-        end = K.oi_observe(
+        end = K.oi_observe_packed(
             int(observation), float(reward), s_next, bool(terminated), bool(truncated),
             self._finished(s_next, finished), self.rng.random(), self._weight, self.learned,
-            self.work, self.hp, self.flags,
+            self.work, self._packed,
         )
         self._count(end)
         self.option_start = False
@@ -253,15 +268,13 @@ class OptionInterruptionAgent(TabularAgent):
         if not self.config.interruption or mode == "never":
             return running
         beta = self.termination_prob(s, running)
-        if mode == "threshold":
-            return best if beta > GREEDY_THRESHOLD else running
-        if mode == "sampled":
-            return best if rng.random() < beta else running
-        if mode in ("preferred", "loop_free"):
-            return best if beta > GREEDY_THRESHOLD and best != running else running
-        values = np.where(mask, self.Q[s], -np.inf)  # "value": Sutton, Precup and Singh, Sec. 5
-        better = int(np.argmax(values))
-        return better if values[better] > self.Q[s, running] else running
+        if mode == "value":  # Sutton, Precup and Singh, Sec. 5: the option of highest Q_Ω
+            values = np.where(mask, self.Q[s], -np.inf)
+            better = int(np.argmax(values))
+            return better if deployed_termination(
+                mode, beta, value_better=values[better] > self.Q[s, running]) else running
+        draw = rng.random() if mode == "sampled" else None
+        return best if deployed_termination(mode, beta, best, running, draw) else running
 
     def greedy_action(self, observation: int, new_episode: bool) -> int:
         """Greedy execution with tabulated options: the primitive action of :meth:`greedy_option`."""
@@ -288,24 +301,16 @@ class OptionInterruptionAgent(TabularAgent):
         return self.tables.to_arrays()
 
 
-def oi_parameters(config: OptionInterruptionConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Pack an Option-Interruption config into the kernels' float and int vectors."""
-    hp = np.zeros(8)
-    hp[K.OI_LR_META] = config.lr_meta
-    hp[K.OI_LR_TERM] = config.lr_termination
-    hp[K.OI_LR_CRITIC] = config.lr_critic
-    hp[K.OI_GAMMA] = config.gamma
-    hp[K.OI_TEMP] = config.temperature
-    hp[K.OI_XI] = config.deliberation_cost
-    hp[K.OI_LR_Q] = config.lr_option_value
-    hp[K.OI_SCALE_DECAY] = config.scale_decay
-    flags = np.zeros(6, dtype=np.int64)
-    flags[K.OI_INTERRUPTION] = int(config.interruption)
-    flags[K.OI_NSTEP] = int(config.meta_update == "nstep")
-    flags[K.OI_RULE_OC] = int(config.termination_rule == "option_critic")
-    flags[K.OI_CREDIT_SAMPLED] = int(config.termination_credit == "sampled_state")
-    flags[K.OI_SCALE] = {"none": K.SCALE_NONE, "rms": K.SCALE_RMS,
-                         "reward": K.SCALE_REWARD}[config.advantage_scale]
-    flags[K.OI_LEARN_Q] = int(config.termination_rule == "option_critic"
-                              or config.greedy_termination == "value")
-    return hp, flags
+def oi_parameters(config: OptionInterruptionConfig) -> K.OIParameters:
+    """The kernels' named parameters of an Option-Interruption config."""
+    return K.OIParameters(
+        lr_meta=float(config.lr_meta), lr_termination=float(config.lr_termination),
+        lr_critic=float(config.lr_critic), lr_option_value=float(config.lr_option_value),
+        gamma=float(config.gamma), temperature=float(config.temperature),
+        deliberation_cost=float(config.deliberation_cost), scale_decay=float(config.scale_decay),
+        interruption=bool(config.interruption), nstep=config.meta_update == "nstep",
+        option_critic_rule=config.termination_rule == "option_critic",
+        credit_sampled_state=config.termination_credit == "sampled_state",
+        advantage_scale={"none": K.SCALE_NONE, "rms": K.SCALE_RMS,
+                         "reward": K.SCALE_REWARD}[config.advantage_scale],
+        learn_option_values=config.learns_option_values)

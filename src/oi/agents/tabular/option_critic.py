@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from oi.agents.config import OptionCriticConfig
+from oi.agents.deployment import deployed_termination
 from oi.agents.tabular import divergence as D
 from oi.agents.tabular import kernels as K
 from oi.agents.tabular import oc_kernels as OK
@@ -21,6 +22,15 @@ class OptionCriticAgent(TabularAgent):
     """
 
     config: OptionCriticConfig
+    chooses_options = True
+
+    @classmethod
+    def array_shapes(cls, config: OptionCriticConfig, n_states: int, n_actions: int,
+                     n_options: int) -> dict[str, tuple[int, ...]]:
+        """``Q_omega``, ``vartheta``: ``(S, k)``; ``Q_U``, ``theta_intra``: ``(S, k, A)``, with
+        ``k = config.n_options`` (it learns its own options)."""
+        n, k, a = n_states, config.n_options, n_actions
+        return {"Q_omega": (n, k), "Q_U": (n, k, a), "theta_intra": (n, k, a), "vartheta": (n, k)}
 
     def __init__(self, n_states: int, n_actions: int, config: OptionCriticConfig | None = None,
                  seed: int | None = None) -> None:
@@ -35,7 +45,8 @@ class OptionCriticAgent(TabularAgent):
         self.Q_U = np.zeros((n_states, k, n_actions))
         self.theta_intra = np.zeros((n_states, k, n_actions))
         self.vartheta = np.zeros((n_states, k))
-        self.hp = oc_parameters(self.config)
+        self.parameters = oc_parameters(self.config)
+        self._packed = K.pack_parameters(self.parameters)
         self.learned = OK.OCArrays(self.Q_omega, self.Q_U, self.theta_intra, self.vartheta)
         self.work = OK.new_oc_work(k, n_actions)
         self.run = self.work.run
@@ -47,7 +58,7 @@ class OptionCriticAgent(TabularAgent):
     def begin_episode(self, observation: int) -> None:
         """Choose the first option from the Boltzmann policy over ``Q_Ω``."""
         self._top_up_draws()
-        OK.oc_begin(int(observation), self.learned, self.work, self.hp)
+        OK.oc_begin_packed(int(observation), self.learned, self.work, self._packed)
         self.options_started += 1
 
     def act(self, observation: int) -> int:
@@ -66,8 +77,9 @@ class OptionCriticAgent(TabularAgent):
                 terminated: bool, truncated: bool) -> int:
         """Learn critic, intra-option policy and termination; re-choose if the option ended."""
         self._top_up_draws()
-        end = OK.oc_observe(int(observation), int(action), float(reward), int(next_observation),
-                            bool(terminated), bool(truncated), self.learned, self.work, self.hp)
+        end = OK.oc_observe_packed(int(observation), int(action), float(reward),
+                                   int(next_observation), bool(terminated), bool(truncated),
+                                   self.learned, self.work, self._packed)
         self._count(end)
         if end == K.INTERRUPTED:
             self.options_started += 1
@@ -77,10 +89,11 @@ class OptionCriticAgent(TabularAgent):
         return int(end)
 
     def greedy_action(self, observation: int, new_episode: bool) -> int:
-        """Greedy option over ``Q_Ω`` (re-chosen where ``β_ω(s) > 1/2``), greedy action within."""
+        """Greedy option over ``Q_Ω`` (re-chosen where ``β_ω(s) > 1/2``: the ``threshold`` rule of
+        :func:`oi.agents.deployment.deployed_termination`), greedy action within."""
         s = int(observation)
         omega = int(self.run[K.RUN_OMEGA])
-        if new_episode or sigmoid(self.vartheta[s, omega]) > 0.5:
+        if new_episode or deployed_termination("threshold", sigmoid(self.vartheta[s, omega])):
             omega = int(np.argmax(self.Q_omega[s]))
             self.run[K.RUN_OMEGA] = omega
         return int(np.argmax(self.theta_intra[s, omega]))
@@ -91,21 +104,16 @@ class OptionCriticAgent(TabularAgent):
                 "vartheta": self.vartheta}
 
 
-def oc_parameters(config: OptionCriticConfig) -> np.ndarray:
-    """Pack an Option-Critic config into the kernels' float vector: step sizes, ``γ``,
-    temperatures, ``ξ``, then each setting as 1.0 where it takes Bacon et al.'s code's value
-    (:mod:`oi.agents.tabular.oc_kernels`)."""
-    hp = np.zeros(OK.N_OC_PARAMETERS)
-    hp[OK.OC_LR_CRITIC] = config.lr_critic
-    hp[OK.OC_LR_INTRA] = config.lr_intra
-    hp[OK.OC_LR_TERM] = config.lr_termination
-    hp[OK.OC_GAMMA] = config.gamma
-    hp[OK.OC_TEMP] = config.temperature
-    hp[OK.OC_TEMP_INTRA] = config.intra_temperature
-    hp[OK.OC_XI] = config.deliberation_cost
-    hp[OK.OC_MAX_VALUE] = float(config.state_value == "max")
-    hp[OK.OC_SAMPLE_FIRST] = float(config.termination_order == "sample_then_update")
-    hp[OK.OC_INTRA_NEXT] = float(config.intra_update_at == "next")
-    hp[OK.OC_TD_ON_ARRIVAL] = float(config.td_reference == "on_arrival")
-    hp[OK.OC_TARGETS_AFTER] = float(config.target_values == "after_update")
-    return hp
+def oc_parameters(config: OptionCriticConfig) -> OK.OCParameters:
+    """The kernels' named parameters of an Option-Critic config (each setting True where it takes
+    Bacon et al.'s code's value, :mod:`oi.agents.tabular.oc_kernels`)."""
+    return OK.OCParameters(
+        lr_critic=float(config.lr_critic), lr_intra=float(config.lr_intra),
+        lr_termination=float(config.lr_termination), gamma=float(config.gamma),
+        temperature=float(config.temperature), intra_temperature=float(config.intra_temperature),
+        deliberation_cost=float(config.deliberation_cost),
+        max_value=config.state_value == "max",
+        sample_first=config.termination_order == "sample_then_update",
+        intra_next=config.intra_update_at == "next",
+        td_on_arrival=config.td_reference == "on_arrival",
+        targets_after=config.target_values == "after_update")

@@ -1,5 +1,6 @@
-"""The Four-Rooms worlds as the compiled loops see them: plain arrays, and reset and step kernels
-that draw from a NumPy generator in the order the Gymnasium environments draw."""
+"""The Four-Rooms worlds as the compiled training loops (:mod:`oi.agents.tabular.loops`) see them:
+plain arrays, and reset and step kernels that draw from a NumPy generator in the order the
+Gymnasium environments draw."""
 
 from __future__ import annotations
 
@@ -44,7 +45,7 @@ def generators(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
     return np.random.default_rng(world_seq), np.random.default_rng(agent_seq)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reset_world(rng: np.random.Generator, w: World, world: np.ndarray) -> int:
     """Reset the world state ``[cell, block, block_left]``; returns the observation.
 
@@ -62,7 +63,7 @@ def reset_world(rng: np.random.Generator, w: World, world: np.ndarray) -> int:
     return world[0] + w.n_cells * world[1]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step_world(rng: np.random.Generator, w: World, action: int, world: np.ndarray) -> int:
     """Advance the world by one primitive action; returns the observation.
 
