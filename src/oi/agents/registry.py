@@ -67,7 +67,9 @@ class Method:
                 f"method {self.name!r}: config_class must be a class, got {self.config_class!r}")
 
 
-_METHODS: dict[str, Method] = {}
+#: Registered methods by kind, then name: a tabular and a deep method may share a name (``oi``
+#: is both), since every caller knows which kind it needs.
+_METHODS: dict[str, dict[str, Method]] = {kind: {} for kind in KINDS}
 _loaded = False
 
 
@@ -75,15 +77,25 @@ def register(method: Method, *, replace: bool = False) -> Method:
     """Add ``method`` to the registry (``replace=True`` to redefine a name) and return it."""
     if not isinstance(method, Method):
         raise ConfigError(f"register takes a Method, got {type(method).__name__}")
-    if method.name in _METHODS and not replace and _METHODS[method.name] != method:
-        raise ConfigError(f"method {method.name!r} is already registered; pass replace=True to redefine it")
-    _METHODS[method.name] = method
+    known = _METHODS[method.kind]
+    if method.name in known and not replace and known[method.name] != method:
+        raise ConfigError(f"{method.kind} method {method.name!r} is already registered; pass replace=True "
+                          "to redefine it")
+    known[method.name] = method
     return method
 
 
-def unregister(name: str) -> None:
-    """Remove a method added by :func:`register` (tests and notebooks)."""
-    _METHODS.pop(name, None)
+def unregister(name: str, kind: str | None = None) -> None:
+    """Remove a method added by :func:`register` (of ``kind``, or of every kind; tests and
+    notebooks)."""
+    for k in KINDS if kind is None else (_check_kind(kind),):
+        _METHODS[k].pop(name, None)
+
+
+def _check_kind(kind: str) -> str:
+    if kind not in KINDS:
+        raise ConfigError(f"kind must be one of {KINDS}, got {kind!r}")
+    return kind
 
 
 def _load_builtins() -> None:
@@ -98,19 +110,15 @@ def _load_builtins() -> None:
                     raise
 
 
-def methods(kind: str | None = None) -> dict[str, Method]:
-    """The registered methods by name (of one ``kind`` if given), in registration order."""
+def methods(kind: str) -> dict[str, Method]:
+    """The registered methods of ``kind`` by name, in registration order."""
     _load_builtins()
-    if kind is not None and kind not in KINDS:
-        raise ConfigError(f"kind must be one of {KINDS}, got {kind!r}")
-    return {name: m for name, m in _METHODS.items() if kind is None or m.kind == kind}
+    return dict(_METHODS[_check_kind(kind)])
 
 
-def get(name: str, kind: str | None = None) -> Method:
-    """The method called ``name`` (of ``kind`` if given); a :class:`ConfigError` naming the
-    known ones otherwise."""
+def get(name: str, kind: str) -> Method:
+    """The ``kind`` method called ``name``; a :class:`ConfigError` naming the known ones otherwise."""
     known = methods(kind)
     if name not in known:
-        what = f"{kind} method" if kind else "method"
-        raise ConfigError(f"unknown {what} {name!r}; expected one of {sorted(known)}")
+        raise ConfigError(f"unknown {kind} method {name!r}; expected one of {sorted(known)}")
     return known[name]
