@@ -9,10 +9,8 @@ import os
 import shutil
 import tempfile
 
-from oi.utils.cores import default_jobs
-
 __all__ = ["DEEP_RUN_BYTES", "INT64_MAX", "MAX_SEED", "MIN_FREE_BYTES", "add_run_arguments",
-           "check_output_dir", "check_output_file", "default_jobs", "non_negative_float",
+           "check_output_dir", "check_output_file", "non_negative_float",
            "non_negative_int", "positive_float", "positive_int", "seed_int"]
 
 

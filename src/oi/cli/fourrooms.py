@@ -16,11 +16,11 @@ from oi.cli.common import (
     add_run_arguments,
     check_output_dir,
     check_output_file,
-    default_jobs,
     positive_int,
     seed_int,
 )
 from oi.envs.fourrooms.dynamics import SLIP_MODELS
+from oi.utils.cores import default_jobs
 
 TABLE1_METHODS = ("ac", "oc", "oi", "noint")
 JOBS_HELP = "worker processes, at most one per run and 2 per core (all cores)"

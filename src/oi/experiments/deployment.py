@@ -45,7 +45,7 @@ def deployment_runs(task_name: str, config: OptionInterruptionConfig, seeds: Seq
     """
     spec = task(task_name)
     tables = spec.tables()
-    learn = dataclasses.replace(config, greedy_termination="value")  # so Q_Ω is learned
+    learn = dataclasses.replace(config, learn_option_values=True)  # Q_Ω, read by the "value" mode
     rows = []
     for seed in seeds:
         env = spec.make_env()

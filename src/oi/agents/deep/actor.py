@@ -21,13 +21,10 @@ import torch
 
 from oi.agents.deep.config import DeepActorCriticConfig, DeepOptionInterruptionConfig
 from oi.agents.deep.network import HeadsOutput
-from oi.agents.deployment import ChoiceMemory, state_key, untried
+from oi.agents.deployment import ChoiceMemory, deployed_termination, state_key, untried
 from oi.errors import DivergenceError
 from oi.learn.torch_losses import masked_logits
 from oi.options.wrapper import NO_OPTION
-
-#: ``β_ω(s)`` above which greedy execution treats a termination as firing.
-GREEDY_THRESHOLD = 0.5
 
 
 class Choice(NamedTuple):
@@ -192,14 +189,8 @@ class Actor:
 
     def _greedy_interrupt(self, beta: np.ndarray, draw: np.ndarray, best: np.ndarray) -> np.ndarray:
         assert isinstance(self.config, DeepOptionInterruptionConfig)
-        mode = self.config.greedy_termination
-        if mode == "never":
-            return np.zeros(beta.shape, dtype=bool)
-        if mode == "sampled":
-            return draw < beta
-        if mode in ("preferred", "loop_free"):
-            return (beta > GREEDY_THRESHOLD) & (best != self.option)
-        return beta > GREEDY_THRESHOLD  # "threshold"
+        # the one rule of both sides ("value" is refused by the deep config)
+        return np.asarray(deployed_termination(self.config.greedy_termination, beta, best, self.option, draw))
 
     def _choose(self, logits: torch.Tensor) -> np.ndarray:
         probs = torch.softmax(logits, dim=-1)
