@@ -29,14 +29,14 @@ from oi.envs.fourrooms.dynamics import SLIP_PAPER
 from oi.envs.fourrooms.layout import GridLayout
 from oi.options.library.hallways import hallway_name, hallway_policy_table
 from oi.options.option import OptionTables
-from oi.runners.compiled import World
+from oi.runners.compiled import FourRoomsArrays
 
 #: Value iteration and policy evaluation stop when no value moves by more than this (steps).
 TOLERANCE = 1e-9
 MAX_ITERATIONS = 100_000
 
 
-def cell_transitions(world: World) -> np.ndarray:
+def cell_transitions(world: FourRoomsArrays) -> np.ndarray:
     """``P[b, a, c, c']``: the cell after action ``a`` in cell ``c`` with block code ``b`` (0: none
     blocked, ``1 + i``: ``world.blockable[i]``), for the world's slip model."""
     n = world.n_cells
@@ -71,7 +71,7 @@ def block_belief(max_block: int) -> np.ndarray:
     return weights / weights.sum()
 
 
-def _fresh_block(world: World) -> np.ndarray:
+def _fresh_block(world: FourRoomsArrays) -> np.ndarray:
     """``P(code)`` of a newly drawn block."""
     n_blockable = world.blockable.shape[0]
     probs = np.full(1 + n_blockable, (1.0 - world.p_open) / n_blockable)
@@ -79,7 +79,7 @@ def _fresh_block(world: World) -> np.ndarray:
     return probs
 
 
-def _next_values(V: np.ndarray, world: World) -> np.ndarray:
+def _next_values(V: np.ndarray, world: FourRoomsArrays) -> np.ndarray:
     """``V`` of the state after one clock tick, ``[codes, left, cells]``, goal valued 0."""
     fresh = np.tensordot(_fresh_block(world), V.mean(axis=1), axes=(0, 0))  # [cells]
     nxt = np.empty_like(V)
@@ -89,7 +89,7 @@ def _next_values(V: np.ndarray, world: World) -> np.ndarray:
     return nxt
 
 
-def optimal_action_values(world: World, P: np.ndarray) -> np.ndarray:
+def optimal_action_values(world: FourRoomsArrays, P: np.ndarray) -> np.ndarray:
     """``Q*[code, left - 1, action, cell]``: expected steps to the goal of the world with its block
     clock visible, acting optimally after this action."""
     codes, n = P.shape[0], world.n_cells
@@ -107,7 +107,7 @@ def optimal_action_values(world: World, P: np.ndarray) -> np.ndarray:
     raise RuntimeError("value iteration did not converge")  # pragma: no cover
 
 
-def evaluate(world: World, P: np.ndarray, policy: np.ndarray) -> np.ndarray:
+def evaluate(world: FourRoomsArrays, P: np.ndarray, policy: np.ndarray) -> np.ndarray:
     """``V[code, left - 1, cell]`` of a policy ``policy[code, cell]`` of what the agent sees."""
     cells = np.arange(world.n_cells)
     M = P[np.arange(P.shape[0])[:, None], policy, cells[None, :]]  # [codes, cells, cells]
@@ -122,7 +122,7 @@ def evaluate(world: World, P: np.ndarray, policy: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Choice:
+class HallwayChoice:
     """Wait for the blocked hallway or take the detour, from one room.
 
     Attributes:
@@ -164,7 +164,7 @@ class Choice:
                 "cells_where_waiting_is_shorter": int(self.blocked_better.sum())}
 
 
-def wait_or_detour(world: World, layout: GridLayout) -> list[Choice]:
+def wait_or_detour(world: FourRoomsArrays, layout: GridLayout) -> list[HallwayChoice]:
     """For each block and each room next to the blocked hallway whose other hallway is not the
     goal, the exact expected steps of waiting versus the detour (see the module docstring)."""
     P = cell_transitions(world)
@@ -186,7 +186,7 @@ def wait_or_detour(world: World, layout: GridLayout) -> list[Choice]:
                 policy[block, cells] = hallway_policy_table(layout, target)[cells]
                 V = evaluate(world, P, policy)
                 values.append(belief @ V[block][:, cells])  # [room cells]
-            choices.append(Choice(
+            choices.append(HallwayChoice(
                 block, tuple(int(v) for v in layout.cells[hallway]),  # type: ignore[arg-type]
                 tuple(int(v) for v in layout.cells[other]),  # type: ignore[arg-type]
                 cells, float(values[0].mean()), float(values[1].mean()), values[0] < values[1]))

@@ -12,7 +12,7 @@ from oi.envs.fourrooms import FourRoomsBlockedEnv, FourRoomsEnv
 from oi.errors import ConfigError
 from oi.options.library.hallways import hallway_options
 from oi.options.option import OptionTables
-from oi.runners.compiled import World
+from oi.runners.compiled import FourRoomsArrays
 from oi.utils.numbers import check_integer
 
 ENV_IDS = ("oi/FourRooms-v0", "oi/FourRoomsBlocked-v0")
@@ -36,7 +36,7 @@ class Problem:
     max_steps: int
     n_states: int
     tables: OptionTables
-    world: World
+    world: FourRoomsArrays
 
     def make_env(self) -> gym.Env:
         """A fresh Gymnasium environment of this problem (with its ``TimeLimit``)."""
@@ -60,4 +60,4 @@ def make_problem(env_id: str = "oi/FourRooms-v0", max_steps: int = 1000,
         options = hallway_options(layout)
         terminal = [layout.goal]
     tables = options.tabulate(env.n_states, 4, terminal_states=terminal)
-    return Problem(env_id, dict(env_kwargs), max_steps, env.n_states, tables, World.of(env))
+    return Problem(env_id, dict(env_kwargs), max_steps, env.n_states, tables, FourRoomsArrays.of(env))

@@ -12,14 +12,14 @@ import numpy as np
 from oi.agents import registry
 from oi.agents.config import AgentConfig, method_of
 from oi.agents.tabular import divergence as D
-from oi.agents.tabular.world import World, generators
+from oi.agents.tabular.world import FourRoomsArrays, generators
 from oi.errors import ConfigError
 from oi.options.option import OptionTables
 
-__all__ = ["World", "generators", "train_fast"]
+__all__ = ["FourRoomsArrays", "generators", "train_fast"]
 
 
-def train_fast(config: AgentConfig, world: World, n_states: int, tables: OptionTables | None,
+def train_fast(config: AgentConfig, world: FourRoomsArrays, n_states: int, tables: OptionTables | None,
                n_episodes: int, max_steps: int, seed: int,
                rngs: tuple[np.random.Generator, np.random.Generator] | None = None,
                method: str | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]]:

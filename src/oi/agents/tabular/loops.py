@@ -29,7 +29,7 @@ from oi.agents.tabular import oc_kernels as OK
 from oi.agents.tabular.actor_critic import ac_parameters
 from oi.agents.tabular.agents import oi_parameters
 from oi.agents.tabular.option_critic import oc_parameters
-from oi.agents.tabular.world import World, reset_world, step_world
+from oi.agents.tabular.world import FourRoomsArrays, reset_world, step_world
 from oi.options.option import OptionTables
 
 #: A method's compiled loop: ``(config, world, n_states, tables, n_episodes, max_steps,
@@ -42,7 +42,7 @@ CompiledLoop = Callable[..., tuple[int, dict[str, np.ndarray]]]
 
 @njit(cache=True)
 def run_option_interruption(
-    world_rng: np.random.Generator, agent_rng: np.random.Generator, w: World, n_episodes: int,
+    world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, available: np.ndarray, action: np.ndarray, finished: np.ndarray,
     option_max_steps: np.ndarray, interrupt_weights: np.ndarray, arrays: K.OIArrays,
     work: K.OIWork, p: K.OIParameters, stats: np.ndarray,
@@ -91,7 +91,7 @@ def run_option_interruption(
 
 @njit(cache=True)
 def run_option_critic(
-    world_rng: np.random.Generator, agent_rng: np.random.Generator, w: World, n_episodes: int,
+    world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, p: OK.OCParameters, Q_omega: np.ndarray, Q_U: np.ndarray,
     theta_intra: np.ndarray, vartheta: np.ndarray, stats: np.ndarray,
 ) -> int:
@@ -143,7 +143,7 @@ def run_option_critic(
 
 @njit(cache=True)
 def run_actor_critic(
-    world_rng: np.random.Generator, agent_rng: np.random.Generator, w: World, n_episodes: int,
+    world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, p: AK.ACParameters, theta: np.ndarray, V: np.ndarray, stats: np.ndarray,
 ) -> int:
     """Train Actor-Critic for ``n_episodes``; ``stats`` and the returned value as in
@@ -171,7 +171,7 @@ def run_actor_critic(
     return -1
 
 
-def oi_loop(config: Any, world: World, n_states: int, tables: OptionTables | None,
+def oi_loop(config: Any, world: FourRoomsArrays, n_states: int, tables: OptionTables | None,
             n_episodes: int, max_steps: int, world_rng: np.random.Generator,
             agent_rng: np.random.Generator, stats: np.ndarray) -> tuple[int, dict[str, np.ndarray]]:
     """:data:`CompiledLoop` of Option-Interruption and No-Interruption (needs the ``tables``)."""
@@ -188,7 +188,7 @@ def oi_loop(config: Any, world: World, n_states: int, tables: OptionTables | Non
     return diverged, learned._asdict()
 
 
-def oc_loop(config: Any, world: World, n_states: int, tables: OptionTables | None,
+def oc_loop(config: Any, world: FourRoomsArrays, n_states: int, tables: OptionTables | None,
             n_episodes: int, max_steps: int, world_rng: np.random.Generator,
             agent_rng: np.random.Generator, stats: np.ndarray) -> tuple[int, dict[str, np.ndarray]]:
     """:data:`CompiledLoop` of Option-Critic (learns its own options: ``tables`` unread)."""
@@ -201,7 +201,7 @@ def oc_loop(config: Any, world: World, n_states: int, tables: OptionTables | Non
     return diverged, arrays
 
 
-def ac_loop(config: Any, world: World, n_states: int, tables: OptionTables | None,
+def ac_loop(config: Any, world: FourRoomsArrays, n_states: int, tables: OptionTables | None,
             n_episodes: int, max_steps: int, world_rng: np.random.Generator,
             agent_rng: np.random.Generator, stats: np.ndarray) -> tuple[int, dict[str, np.ndarray]]:
     """:data:`CompiledLoop` of Actor-Critic (primitive actions: ``tables`` unread)."""

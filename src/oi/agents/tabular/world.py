@@ -13,7 +13,7 @@ from oi.envs.fourrooms import FourRoomsBlockedEnv, FourRoomsEnv
 from oi.envs.fourrooms import dynamics as dyn
 
 
-class World(NamedTuple):
+class FourRoomsArrays(NamedTuple):
     """The arrays of a Four-Rooms world that the compiled loops need (passed into numba whole)."""
 
     move: np.ndarray
@@ -28,7 +28,7 @@ class World(NamedTuple):
     p_open: float
 
     @classmethod
-    def of(cls, env: FourRoomsEnv) -> World:
+    def of(cls, env: FourRoomsEnv) -> FourRoomsArrays:
         """Read the world off a (unwrapped) Four-Rooms environment."""
         layout = env.layout
         blockable, max_block, p_open = np.zeros(0, dtype=np.int64), 1, 0.0
@@ -46,7 +46,7 @@ def generators(seed: int) -> tuple[np.random.Generator, np.random.Generator]:
 
 
 @njit(cache=True, inline="always")
-def reset_world(rng: np.random.Generator, w: World, world: np.ndarray) -> int:
+def reset_world(rng: np.random.Generator, w: FourRoomsArrays, world: np.ndarray) -> int:
     """Reset the world state ``[cell, block, block_left]``; returns the observation.
 
     Draws as :meth:`oi.envs.fourrooms.FourRoomsBlockedEnv.reset`: three for the block (blocked
@@ -64,7 +64,7 @@ def reset_world(rng: np.random.Generator, w: World, world: np.ndarray) -> int:
 
 
 @njit(cache=True, inline="always")
-def step_world(rng: np.random.Generator, w: World, action: int, world: np.ndarray) -> int:
+def step_world(rng: np.random.Generator, w: FourRoomsArrays, action: int, world: np.ndarray) -> int:
     """Advance the world by one primitive action; returns the observation.
 
     Draws as :meth:`oi.envs.fourrooms.FourRoomsEnv.step`: two for the move, then three for the
