@@ -115,7 +115,7 @@ HOSTILE: list[tuple[Callable[[], Any], str]] = [
     (lambda: sweep_from_dict({"experiment": "fourrooms", "grid": {"lr_meta": [1]}, "seeds": True}),
      "seeds must be an integer"),
     (lambda: sweep_from_dict({"experiment": "fourrooms", "grid": {"lr_meta": ["x"]}}),
-     "lr_meta must be a float, got 'x'"),
+     "lr_meta must be a number, got 'x'"),
     (lambda: sweep_from_dict({"experiment": "fourrooms", "grid": {"lr_meta": [1]},
                               "cpus_per_trial": np.inf}), "cpus_per_trial must be a positive number"),
     (lambda: FourRoomsBlockedEnv(max_block=True), "max_block must be an integer"),

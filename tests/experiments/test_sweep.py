@@ -34,7 +34,7 @@ def test_the_example_files_parse() -> None:
     ({"experiment": "fourrooms", "grid": {"lr_meta": []}}, "grid.lr_meta must be a non-empty list"),
     ({"experiment": "fourrooms", "grid": {"lr_meta": [1]}, "colour": 1}, "unknown key(s) ['colour']"),
     ({"experiment": "fourrooms", "grid": {"lr_meat": [1]}}, "grid.lr_meat is not a setting of method 'oi'"),
-    ({"experiment": "fourrooms", "grid": {"lr_meta": ["fast"]}}, "grid.lr_meta must be a float, got 'fast'"),
+    ({"experiment": "fourrooms", "grid": {"lr_meta": ["fast"]}}, "grid.lr_meta must be a number, got 'fast'"),
     ({"experiment": "fourrooms", "grid": {"lr_meta": [-1]}}, "lr_meta"),
     ({"experiment": "fourrooms", "grid": {"lr_meta": [1]}, "settings": {"lr_meta": 2}},
      "both in settings and in the grid"),

@@ -34,6 +34,7 @@ from oi.agents.validate import (
     plain_fields,
 )
 from oi.errors import ConfigError
+from oi.utils.settings import typed_setting
 
 #: Metadata key of a config field written to saved configs only where it is not None (a setting
 #: added later whose None means the earlier behaviour: results files stay byte-identical).
@@ -270,28 +271,7 @@ def parse_setting(cls: type[Any], key: str, text: str) -> Any:
             f"unknown setting {key!r} for {cls.__name__}; expected one of "
             f"{sorted(f.name for f in fields(cls))}"
         )
-    kind = hints[key]
-    if kind == bool | None:
-        if text.lower() in ("none", "auto"):
-            return None
-        kind = bool
-    if kind is bool:
-        if text.lower() in ("1", "true", "yes", "on"):
-            return True
-        if text.lower() in ("0", "false", "no", "off"):
-            return False
-        raise ConfigError(f"{key} must be true or false, got {text!r}")
-    if kind is int:
-        try:
-            return int(text)
-        except ValueError:
-            raise ConfigError(f"{key} must be an integer, got {text!r}") from None
-    if kind is float:
-        try:
-            return float(text)
-        except ValueError:
-            raise ConfigError(f"{key} must be a number, got {text!r}") from None
-    return text
+    return typed_setting(key, text, hints[key])
 
 
 def config_to_dict(config: AgentConfig) -> dict[str, Any]:

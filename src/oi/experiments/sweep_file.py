@@ -37,7 +37,8 @@ from pathlib import Path
 from typing import Any
 
 from oi.errors import ConfigError
-from oi.utils.numbers import MAX_SEED, check_integer, is_integer, is_real
+from oi.utils.numbers import MAX_SEED, check_integer, is_real
+from oi.utils.settings import typed_setting
 
 #: Experiments a sweep file may name.
 EXPERIMENTS = ("fourrooms", "exploration")
@@ -254,35 +255,8 @@ def _name(where: str, value: Any) -> str:
 
 
 def _typed(where: str, key: str, value: Any, kind: Any) -> Any:
-    """``value`` as a ``kind`` (bool, int, float or str): text is parsed, ints widen to floats."""
-    if kind is bool:
-        if isinstance(value, bool):
-            return value
-        if isinstance(value, str) and value.lower() in ("true", "false"):
-            return value.lower() == "true"
-    elif kind is int:
-        if is_integer(value):
-            return int(value)
-        if isinstance(value, str):
-            try:
-                return int(value)
-            except ValueError:
-                pass
-    elif kind is float:
-        if is_real(value) and (not isinstance(value, int) or abs(value) < 2**1023):
-            return float(value)
-        if isinstance(value, str):
-            try:
-                return float(value)
-            except ValueError:
-                pass
-    elif kind is str:
-        if isinstance(value, str):
-            return value
-    else:
-        return value
-    name = getattr(kind, "__name__", str(kind))
-    raise ConfigError(f"{where}: {key} must be a {name}, got {value!r}")
+    """``value`` as a ``kind``, read as ``--set`` reads it (:func:`oi.utils.settings.typed_setting`)."""
+    return typed_setting(f"{where}: {key}", value, kind)
 
 
 def _field_types(*classes: type) -> dict[str, Any]:
