@@ -160,3 +160,44 @@ def test_the_compiled_teacher_gives_the_python_teachers_answers() -> None:
             break
     assert compared > 10
     assert teachers[(True, True)].memo_hits == teachers[(False, True)].memo_hits > 0
+
+
+def test_under_the_nodes_rule_its_candidates_are_the_nodes_ranking_and_its_rests_follow_it() -> None:
+    from dataclasses import replace
+
+    from oi.planning.targets import FRONTIER_NODES_RULE
+
+    env = ExplorationEnv(map_name="studio")
+    explorer = UtilityExplorer(env, FRONTIER_NODES_RULE)
+    _advance(env, explorer, 5)
+    teacher = Teacher(3, slack=1000, rule=FRONTIER_NODES_RULE)
+    label = teacher.label(env, explorer.planner, explorer.route)
+    view = explorer.planner.prepare(env.option_state().view())
+    targets = explorer.planner.targets(view, "frontier_nodes")
+    order = explorer.planner.order(view, FRONTIER_NODES_RULE)[:3]
+    assert label.targets == tuple((int(targets.cells[i, 0]), int(targets.cells[i, 1]),
+                                   int(targets.gain_pixels[i])) for i in order.tolist())
+    assert label.targets != Teacher(3, slack=1000).label(env, explorer.planner, explorer.route).targets
+
+    def rest(route) -> int:  # followed, then the nodes rule
+        snapshot = env.snapshot()
+        follower = UtilityExplorer(env, FRONTIER_NODES_RULE)
+        start = follower.planner.prepare(env.option_state().view())
+        for cell in explorer.planner.reached:
+            follower.planner.note_reached(start, cell)
+        follower.follow(route)
+        steps = 0
+        while True:
+            _, _, terminated, truncated, _ = env.step(follower.act(None, {}))
+            steps += 1
+            if terminated or truncated:
+                break
+        env.restore(snapshot)
+        return steps
+
+    for i, (row, col, gain) in enumerate(label.targets):
+        assert label.costs[i] == rest(plan_route(view, (row, col), gain))
+    assert explorer.route is not None
+    assert label.continue_cost == rest(replace(explorer.route))
+    acting = TeacherExplorer(env, teacher)
+    assert acting.rule == FRONTIER_NODES_RULE

@@ -115,7 +115,18 @@ def test_the_run_folder_deploys(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("fields", [{"k": 0}, {"houses": 0}, {"mid_route_rate": 2.0}, {"reward": "area"},
-                                    {"observation": "pixels"}, {"slack": -1.0}])
+                                    {"observation": "pixels"}, {"slack": -1.0}, {"ranking": "rooms"}])
 def test_bad_settings_are_refused(fields: dict) -> None:
     with pytest.raises(ConfigError):
         _config(**fields)
+
+
+def test_the_nodes_ranking_names_its_options_and_its_teacher() -> None:
+    from oi.planning.targets import FRONTIER_NODES_RULE
+
+    config = _config(ranking="nodes")
+    assert config.run_config().options == "targets-nodes-2"
+    assert config.teacher().rule == FRONTIER_NODES_RULE and config.teacher().k == 2
+    assert _config().run_config().options == "targets-2"
+    with pytest.raises(ConfigError, match="ranking must be one of"):
+        _config(ranking="rooms")

@@ -22,6 +22,9 @@ _IMITATION_FLAGS: dict[str, tuple[str, Any, str]] = {
     "--dagger-iterations": ("dagger_iterations", non_negative_int,
                             "iterations on the learner's own states after the teacher's (2)"),
     "--k": ("k", positive_int, "target options targets-K and the teacher's candidates (4)"),
+    "--ranking": ("ranking", str,
+                  "clusters: options targets-K ranked by the cluster rule, the teacher continuing with it; "
+                  "nodes: targets-nodes-K and frontier-gain-nodes, the strongest classic (clusters)"),
     "--observation": ("observation", str, "what the network sees (paper+global+trail)"),
     "--mid-route-rate": ("mid_route_rate", float,
                          "share of the states along routes that are labelled (0.25)"),
@@ -60,6 +63,8 @@ def _add_imitation_arguments(p: argparse.ArgumentParser) -> None:
             extra["choices"] = ("eq8", "steps")
         if flag == "--target":
             extra["choices"] = ("hard", "soft")
+        if flag == "--ranking":
+            extra["choices"] = ("clusters", "nodes")
         p.add_argument(flag, type=kind, default=None, help=text, **extra)
     p.add_argument("--sampled-rollouts", action="store_true",
                    help="the learner samples its policy in its DAgger episodes (default: greedy, "

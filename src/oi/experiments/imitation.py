@@ -55,8 +55,11 @@ REFERENCE = "frontier-gain-nodes"
 CLASSIC_LABEL = "frontier-gain-nodes (strongest classic, reference)"
 #: The cluster rule: the rule the ``targets-K`` options rank by, and the teacher's continuation.
 CLUSTER = "frontier-gain"
-#: The table's label of the cluster rule.
+#: The table's label of the cluster rule (with the ranking ``clusters``: the options' ranking rule;
+#: with ``nodes`` the options rank by the reference itself).
 CLUSTER_LABEL = "frontier-gain (clusters: the options' ranking rule)"
+#: The cluster rule's label when the options rank by the reference (``ranking="nodes"``).
+CLUSTER_LABEL_NODES = "frontier-gain (clusters)"
 #: The table's label of the teacher.
 TEACHER_LABEL = "teacher (simulates its starts, reference)"
 #: Suffix of the sampled rows.
@@ -234,12 +237,12 @@ def _explorer_row(name: str, factory: Callable[[Any, int], Any] | None, map_name
 
 
 def _teacher_factory(experiment: ImitationExperiment) -> Callable[[Any, int], Any]:
-    from oi.explorers.teacher import Teacher, TeacherExplorer
+    from oi.explorers.teacher import TeacherExplorer
 
     config = experiment.imitation
 
     def make(env: Any, start: int) -> Any:
-        return TeacherExplorer(env, Teacher(config.k, slack=config.slack), margin=config.loss.switch_margin,
+        return TeacherExplorer(env, config.teacher(), margin=config.loss.switch_margin,
                                mid_route_rate=experiment.teacher_mid_route_rate, seed=start)
 
     return make
@@ -275,8 +278,9 @@ def stage_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
 
 
 #: The table's order of rows, by the start of their labels (a sampled row after its greedy one).
-ROW_ORDER = (CLASSIC_LABEL, CLUSTER_LABEL, TEACHER_LABEL, "imitation (behaviour cloning)",
-             "imitation (DAgger", "imitation, no interruption", "imitation + Eq. 6/7 (OI)",
+ROW_ORDER = (CLASSIC_LABEL, CLUSTER_LABEL, CLUSTER_LABEL_NODES, TEACHER_LABEL,
+             "imitation (behaviour cloning)", "imitation (DAgger", "imitation, no interruption",
+             "imitation + Eq. 6/7 (OI)",
              "imitation + Eq. 6/7, no interruption", "Eq. 6/7 alone")
 
 
@@ -366,7 +370,8 @@ def _evaluate_set(experiment: ImitationExperiment, stages: list[tuple[str, Path,
     try:
         rows += evaluate_cached(CLASSIC_LABEL, maps, experiment.eval_starts,
                           partial(_explorer_row, REFERENCE, None), out, bar)
-        rows += evaluate_cached(CLUSTER_LABEL, maps, experiment.eval_starts,
+        cluster_label = CLUSTER_LABEL if experiment.imitation.ranking == "clusters" else CLUSTER_LABEL_NODES
+        rows += evaluate_cached(cluster_label, maps, experiment.eval_starts,
                           partial(_explorer_row, CLUSTER, None), out, bar)
         if teacher_maps:
             rows += evaluate_cached(TEACHER_LABEL, teacher_maps, experiment.eval_starts,

@@ -172,7 +172,7 @@ class Teacher:
     def candidates(self, view: RobotView, planner: FrontierPlanner) -> tuple[tuple[int, int, int], ...]:
         """``(row, col, gain_pixels)`` of the ``k`` best targets of ``view``'s moment, best first
         (the targets of ``target_1`` .. ``target_k``)."""
-        targets = planner.targets(view)
+        targets = planner.targets(view, self.rule.candidates)
         order = planner.order(view, self.rule)[: self.k]
         return tuple((int(targets.cells[i, 0]), int(targets.cells[i, 1]), int(targets.gain_pixels[i]))
                      for i in order.tolist())
@@ -343,10 +343,12 @@ class TeacherExplorer(UtilityExplorer):
 
     def __init__(self, env: gym.Env[Any, Any] | ExplorationEnv, teacher: TeacherLike | None = None, *,
                  margin: float = 2.0, mid_route_rate: float = 0.0, seed: int = 0) -> None:
-        super().__init__(env, CONTINUATION_RULE)
+        teacher = teacher if teacher is not None else Teacher(4)
+        # its own routes end, and its candidates are drawn, as the teacher's rule says
+        super().__init__(env, getattr(teacher, "rule", CONTINUATION_RULE))
         if not (isinstance(mid_route_rate, (int, float)) and 0 <= mid_route_rate <= 1):
             raise ConfigError(f"mid_route_rate must lie in [0, 1], got {mid_route_rate!r}")
-        self.teacher: TeacherLike = teacher if teacher is not None else Teacher(4)
+        self.teacher: TeacherLike = teacher
         self.margin = float(margin)
         self.mid_route_rate = float(mid_route_rate)
         self.rng = np.random.default_rng(seed)
@@ -378,7 +380,7 @@ class TeacherExplorer(UtilityExplorer):
 
     def choose(self, view: RobotView) -> Route | None:
         """The route to the cheapest start, or None when no target is left."""
-        if not len(self.planner.targets(view)):
+        if not len(self.planner.targets(view, self.rule.candidates)):
             return None
         label = self.teacher.label(self.env, self.planner, None)
         self.labels += 1

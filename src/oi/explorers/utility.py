@@ -28,18 +28,15 @@ import numpy as np
 
 from oi.envs.exploration.env import ExplorationEnv
 from oi.explorers.episode import exploration_env
-from oi.planning.targets import BEST_CLASSIC_RULE, FrontierPlanner, Route, SelectionRule
-from oi.planning.view import RobotView
-
-#: Gain / distance with the early switch on the candidate set ``"frontier_nodes"``: every
-#: reachable lattice pose within 1 m of a frontier pixel is a target, and a route also ends once
-#: its target's remaining gain is below 16 pixels (the "careful implementation" of issue 13).
-FRONTIER_NODES_RULE: SelectionRule = SelectionRule(
-    "gain_per_distance", switch_fraction=0.5, switch_below_pixels=16, candidates="frontier_nodes"
+from oi.planning.targets import (
+    BEST_CLASSIC_RULE,
+    CLUSTER_RULE,
+    FRONTIER_NODES_RULE,
+    FrontierPlanner,
+    Route,
+    SelectionRule,
 )
-#: Gain / distance with the early switch on the candidate set ``"clusters"`` (a target per 1 m
-#: piece of frontier), as first shipped.
-CLUSTER_RULE: SelectionRule = SelectionRule("gain_per_distance", switch_fraction=0.5, candidates="clusters")
+from oi.planning.view import RobotView
 
 #: The classic rules measured by ``oi bench explorers`` (name -> rule). ``frontier-gain`` is
 #: :data:`oi.planning.targets.BEST_CLASSIC_RULE`, one of the two ``frontier-gain-*`` rules.

@@ -668,6 +668,32 @@ class SelectionRule:
 BEST_CLASSIC_RULE: SelectionRule = SelectionRule(
     "gain_per_distance", switch_fraction=0.5, candidates="clusters"
 )
+#: Gain / distance with the early switch on the candidate set ``"frontier_nodes"``: every
+#: reachable lattice pose within 1 m of a frontier pixel is a target, and a route also ends once
+#: its target's remaining gain is below 16 pixels (the "careful implementation" of issue 13; the
+#: ``frontier-gain-nodes`` explorer, the strongest classic of ``oi bench explorers`` on the
+#: evaluation houses, docs/explorer.md).
+FRONTIER_NODES_RULE: SelectionRule = SelectionRule(
+    "gain_per_distance", switch_fraction=0.5, switch_below_pixels=16, candidates="frontier_nodes"
+)
+#: Gain / distance with the early switch on the candidate set ``"clusters"`` (a target per 1 m
+#: piece of frontier), as first shipped.
+CLUSTER_RULE: SelectionRule = SelectionRule("gain_per_distance", switch_fraction=0.5, candidates="clusters")
+#: Rankings of the ranked target options (``targets-K``: ``clusters``; ``targets-nodes-K``:
+#: ``nodes``) and of the teacher's candidates and continuation: name -> the rule whose candidate
+#: set and order they take.
+RANKINGS: dict[str, SelectionRule] = {"clusters": CLUSTER_RULE, "nodes": FRONTIER_NODES_RULE}
+
+
+def ranking_rule(name: str) -> SelectionRule:
+    """The rule of the ranking ``name`` (a key of :data:`RANKINGS`).
+
+    Raises:
+        ValueError: an unknown name (the message lists the names).
+    """
+    if name not in RANKINGS:
+        raise ValueError(f"unknown ranking {name!r}; expected one of {sorted(RANKINGS)}")
+    return RANKINGS[name]
 
 
 def rule_order(targets: Targets, rule: SelectionRule) -> np.ndarray:

@@ -34,7 +34,7 @@ from oi.explorers.utility import UtilityExplorer
 from oi.options import OptionsWrapper
 from oi.options.library import resolve_options
 from oi.options.library.planners import PlannerOption
-from oi.planning.targets import Route
+from oi.planning.targets import Route, SelectionRule
 from oi.runners.envs import env_factory
 
 
@@ -174,7 +174,7 @@ def collect_episode(run: RunConfig, teacher: TeacherLike, seed: int, settings: C
         if terminated or truncated:
             break
     env.close()
-    classic = _classic_steps(run, seed)
+    classic = _classic_steps(run, seed, getattr(teacher, "rule", CONTINUATION_RULE))
     returns = np.zeros(step, dtype=np.float64)
     running_return = 0.0
     for t in range(step - 1, -1, -1):
@@ -202,10 +202,11 @@ def collect_episode(run: RunConfig, teacher: TeacherLike, seed: int, settings: C
     return out_rows, episode
 
 
-def _classic_steps(run: RunConfig, seed: int) -> int:
-    """Steps of the best classic explorer from the same house and start (-1: it did not reach the
-    threshold), for a paired figure on the training houses."""
+def _classic_steps(run: RunConfig, seed: int, rule: SelectionRule = CONTINUATION_RULE) -> int:
+    """Steps of the classic explorer ``rule`` (the teacher's ranking and continuation) from the
+    same house and start (-1: it did not reach the threshold), for a paired figure on the
+    training houses."""
     env = env_factory(run)()
-    result = run_episode(env, UtilityExplorer(env, CONTINUATION_RULE), seed=seed)
+    result = run_episode(env, UtilityExplorer(env, rule), seed=seed)
     env.close()
     return int(result.steps) if result.success else -1

@@ -46,6 +46,8 @@ from oi.agents.deep.network import build_network
 from oi.envs.exploration.observation import parse_observation
 from oi.errors import CheckpointError, ConfigError
 from oi.explorers.teacher import Teacher, TeacherLike
+from oi.options.library import targets_library
+from oi.planning.targets import RANKINGS
 from oi.runners.checkpoint import load_checkpoint, save_checkpoint
 from oi.runners.dagger import CollectSettings, collect_episode, episode_seed
 from oi.runners.envs import network_spec
@@ -95,6 +97,11 @@ class ImitationConfig:
         score_hidden: Hidden units of the scored heads.
         max_steps: Step cap of the labelled episodes (a lost learner's episode would otherwise
             run to the environment's cap, labelled at every decision); not the deployed cap.
+        ranking: Whose candidates and order the target options and the teacher take, and the
+            rule the teacher continues with (a key of :data:`oi.planning.targets.RANKINGS`):
+            ``clusters`` (options ``targets-K``, the cluster rule ``frontier-gain``) or ``nodes``
+            (options ``targets-nodes-K``, ``frontier-gain-nodes``, the strongest classic: a
+            learner that only ever takes option 1 is then that explorer).
         maps: Where the episodes run: ``"generated"`` (a new training house each episode, the
             default), a folder of map files (one drawn each episode), or one map (a built-in
             name, ``house-SEED`` or a file; small tests).
@@ -119,6 +126,7 @@ class ImitationConfig:
     gamma: float = 0.99
     score_hidden: int = 64
     max_steps: int = 600
+    ranking: str = "clusters"
     maps: str = "generated"
     seed: int = 0
 
@@ -145,7 +153,9 @@ class ImitationConfig:
             raise ConfigError(f"weight_decay must be a finite number >= 0, got {self.weight_decay!r}")
         if self.reward not in REWARDS:
             raise ConfigError(f"reward must be one of {sorted(REWARDS)}, got {self.reward!r}")
-        Teacher(self.k, slack=self.slack)  # checks the slack
+        if self.ranking not in RANKINGS:
+            raise ConfigError(f"ranking must be one of {sorted(RANKINGS)}, got {self.ranking!r}")
+        self.teacher()  # checks the slack
         parse_observation(self.observation)
 
     def run_config(self, **fields: Any) -> RunConfig:
@@ -157,10 +167,14 @@ class ImitationConfig:
         else:
             env_kwargs["map_name"] = self.maps
         settings: dict[str, Any] = {
-            "env_kwargs": env_kwargs, "options": f"targets-{self.k}", "max_episode_steps": 0, "mode": "sync",
-            "seed": self.seed, "threads": 1}
+            "env_kwargs": env_kwargs, "options": targets_library(self.k, self.ranking),
+            "max_episode_steps": 0, "mode": "sync", "seed": self.seed, "threads": 1}
         settings.update(fields)
         return RunConfig(**settings)
+
+    def teacher(self) -> Teacher:
+        """The teacher of this run: ``k`` candidates and the ranking's rule, ``slack``."""
+        return Teacher(self.k, slack=self.slack, rule=RANKINGS[self.ranking])
 
     def agent_config(self) -> DeepOptionInterruptionConfig:
         """The agent: Option-Interruption with scored heads (its other settings the defaults,
@@ -342,10 +356,10 @@ def train_imitation(config: ImitationConfig, out: str | Path, *, show_progress: 
     capped = dataclasses.replace(run, env_kwargs={**run.env_kwargs, "max_steps": config.max_steps})
     write_json(folder / "config.json", document)
     if teacher is None:
-        teacher = Teacher(config.k, slack=config.slack)
+        teacher = config.teacher()
     elif teacher.k != config.k:
         raise ConfigError(f"the teacher labels {teacher.k} targets; this run's options are "
-                          f"targets-{config.k}")
+                          f"{targets_library(config.k, config.ranking)}")
     model = _new_model(config, run)
     say = log if log is not None else (lambda line: None)
     iterations: list[dict[str, Any]] = list(record["iterations"])

@@ -12,11 +12,13 @@ from oi.envs.exploration.env import ExplorationEnv
 from oi.errors import ConfigError
 from oi.explorers.utility import FRONTIER_NODES_RULE, UtilityExplorer
 from oi.options import OptionError, OptionSet, OptionsWrapper
+from oi.options.library import resolve_options, targets_library
 from oi.options.library.planners import (
     PLANNER_OPTIONS,
     RANKED_OPTIONS,
     PlannerOption,
     planner_options,
+    target_options,
 )
 from oi.planning.targets import SelectionRule, in_direction
 
@@ -195,3 +197,33 @@ def test_the_ranked_options_go_to_the_lookaheads_candidates_in_order() -> None:
         if terminated:
             break
     assert checked > 40
+
+
+@pytest.mark.parametrize(("map_name", "seed"), [("apartment", 0), ("house-1000003", 1)])
+def test_target_1_of_targets_nodes_never_interrupted_is_the_frontier_gain_nodes_explorer(
+    map_name: str, seed: int
+) -> None:
+    expected = _explorer_cells(ExplorationEnv(map_name=map_name), seed, FRONTIER_NODES_RULE)
+    env = OptionsWrapper(ExplorationEnv(map_name=map_name), resolve_options("targets-nodes-4"))
+    assert env.options.names[:4] == ("target_1", "target_2", "target_3", "target_4")
+    _, info = env.reset(seed=seed)
+    cells = [env.unwrapped.robot_cell]
+    while info["option_available"][0]:
+        _, _, terminated, truncated, info = env.step(0)
+        cells.append(env.unwrapped.robot_cell)
+        if terminated or truncated:
+            break
+    assert cells == expected
+    # and it is not the cluster rule's path (the ranking changes what target_1 is)
+    assert cells != _explorer_cells(ExplorationEnv(map_name=map_name), seed)
+
+
+def test_the_targets_nodes_library_ranks_by_the_nodes_rule_and_refuses_a_bad_ranking() -> None:
+    env = ExplorationEnv(map_name="studio")
+    assert resolve_options("targets-nodes-3")(env).names[:3] == ("target_1", "target_2", "target_3")
+    for bad in ("targets-nodes-0", "targets-nodes-65", "targets-node-3", "targets-nodes-"):
+        with pytest.raises(ConfigError, match="unknown options"):
+            resolve_options(bad)
+    with pytest.raises(ConfigError, match="unknown ranking 'rooms'"):
+        target_options(env, k=2, ranking="rooms")
+    assert targets_library(4) == "targets-4" and targets_library(4, "nodes") == "targets-nodes-4"

@@ -32,12 +32,20 @@ LIBRARIES: dict[str, tuple[str, dict[str, Any]]] = {
     "planners-ranked": ("oi.options.library.planners:planner_options",
                         {"names": ("gain_rate", "gain_rate_2", "gain_rate_3", "gain_rate_4")}),
 }
-#: ``targets-K``, K in 1..64: the top-K targets by gain / distance as options.
-TARGETS_LIBRARY = re.compile(r"targets-([1-9]|[1-5][0-9]|6[0-4])")
+#: ``targets-K``, K in 1..64: the top-K targets by gain / distance as options (the cluster
+#: candidates, ranking ``clusters``); ``targets-nodes-K``: the same over the candidates and order
+#: of ``frontier-gain-nodes`` (ranking ``nodes``).
+TARGETS_LIBRARY = re.compile(r"targets-(?:(nodes)-)?([1-9]|[1-5][0-9]|6[0-4])")
 
 #: What an options name must be, for error messages.
-EXPECTED = (f"one of {sorted(LIBRARIES)}, 'targets-K' (K in 1..64) or 'package.module:function' "
-            "(a Python function env -> OptionSet)")
+EXPECTED = (f"one of {sorted(LIBRARIES)}, 'targets-K' or 'targets-nodes-K' (K in 1..64) or "
+            "'package.module:function' (a Python function env -> OptionSet)")
+
+
+def targets_library(k: int, ranking: str = "clusters") -> str:
+    """The library name of the top-``k`` target options under ``ranking`` (``targets-K`` or
+    ``targets-nodes-K``)."""
+    return f"targets-{k}" if ranking == "clusters" else f"targets-{ranking}-{k}"
 
 
 def is_own_module(module_name: str) -> bool:
@@ -107,7 +115,9 @@ def resolve_options(spec: str) -> Callable[[Any], OptionSet]:
     if ranked:
         from oi.options.library.planners import target_options
 
-        return partial(target_options, k=int(ranked.group(1)))
+        if ranked.group(1):
+            return partial(target_options, k=int(ranked.group(2)), ranking=ranked.group(1))
+        return partial(target_options, k=int(ranked.group(2)))
     options_module(spec)  # the form of the name, before anything is imported
     target, kwargs = LIBRARIES.get(spec, (spec, {}))
     module_name, _, function_name = target.partition(":")

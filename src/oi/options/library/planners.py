@@ -91,6 +91,7 @@ from oi.planning.targets import (
     Targets,
     in_directions,
     in_room,
+    ranking_rule,
 )
 from oi.planning.view import RobotView
 
@@ -441,12 +442,17 @@ def target_options(
     k: int = 8,
     switch_fraction: float | None = None,
     moves: bool = True,
+    ranking: str = "clusters",
 ) -> OptionSet:
     """The top-``k`` targets as options: ``target_1`` .. ``target_k``, option ``i`` heading for
-    the i-th best target by gain / distance when it starts (the libraries ``targets-K``).
+    the i-th best target by gain / distance when it starts (the libraries ``targets-K``, ranking
+    ``clusters``, and ``targets-nodes-K``, ranking ``nodes``).
 
     Option ``i`` may start where at least ``i`` targets exist; while it runs, it follows its own
-    route (and describes it), whatever the ranking becomes. ``target_1`` is ``gain_rate``.
+    route (and describes it), whatever the ranking becomes. ``target_1`` always chosen and never
+    interrupted is the ranking's classic explorer: ``frontier-gain`` (clusters) or
+    ``frontier-gain-nodes`` (nodes: every lattice pose within 1 m of a frontier pixel a
+    candidate, the 16-pixel switch floor).
 
     Args:
         env: An exploration environment, wrapped or not (one option set per environment).
@@ -454,13 +460,21 @@ def target_options(
         switch_fraction: The early switch (see :func:`planner_options`).
         moves: Append the four described move options (so that some option is available
             wherever the robot can move, also when no target is left).
+        ranking: Whose candidates and order: a key of :data:`oi.planning.targets.RANKINGS`
+            (``clusters``: :data:`~oi.planning.targets.CLUSTER_RULE`; ``nodes``:
+            :data:`~oi.planning.targets.FRONTIER_NODES_RULE`).
 
     Raises:
-        ConfigError: not an exploration environment, a bad ``k`` or ``switch_fraction``.
+        ConfigError: not an exploration environment, a bad ``k``, ``switch_fraction`` or
+            ``ranking``.
     """
     if isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= MAX_TARGET_OPTIONS:
         raise ConfigError(f"k must be an integer in [1, {MAX_TARGET_OPTIONS}], got {k!r}")
-    base, shared, rate = _planner_parts(env, switch_fraction)
+    try:
+        rule = ranking_rule(ranking)
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
+    base, shared, rate = _planner_parts(env, switch_fraction, rule)
     options = [PlannerOption(f"target_{i}", shared, rate, rank=i).option() for i in range(1, k + 1)]
     if moves:
         options.extend(described_moves(base, shared))
