@@ -43,8 +43,10 @@ _IMITATION_FLAGS: dict[str, tuple[str, Any, str]] = {
 #: Flags of the imitation loss: flag -> (ImitationLoss field, type, help with its default).
 _LOSS_FLAGS: dict[str, tuple[str, Any, str]] = {
     "--target": ("target", str,
-                 "hard: the teacher's choice; soft: softmax(-(cost - min) / temperature) (hard)"),
-    "--temperature": ("temperature", float, "of the soft target, steps (2)"),
+                 "hard: the teacher's choice; soft: softmax(-(cost - min) / temperature); value: the "
+                 "logits regressed on -min(cost - min, cost cap) / temperature (hard)"),
+    "--temperature": ("temperature", float, "of the soft and value targets, steps (2)"),
+    "--cost-cap": ("cost_cap", float, "steps past the best start where the value target is capped (10)"),
     "--tie-margin": ("tie_margin", float,
                      "steps a start must save over a better-ranked one to be taught (2)"),
     "--switch-margin": ("switch_margin", float, "steps a start must save over continuing to interrupt (2)"),
@@ -62,7 +64,7 @@ def _add_imitation_arguments(p: argparse.ArgumentParser) -> None:
         if flag == "--reward":
             extra["choices"] = ("eq8", "steps")
         if flag == "--target":
-            extra["choices"] = ("hard", "soft")
+            extra["choices"] = ("hard", "soft", "value")
         if flag == "--ranking":
             extra["choices"] = ("clusters", "nodes")
         p.add_argument(flag, type=kind, default=None, help=text, **extra)

@@ -15,6 +15,7 @@ from oi.agents.deep.imitation import (
     imitation_loss,
     policy_targets,
     switch_labels,
+    value_targets,
 )
 from oi.agents.deep.network import OptionInterruptionNet
 from oi.errors import ConfigError
@@ -68,7 +69,7 @@ def test_regret_of_greedy_choices() -> None:
 
 
 @pytest.mark.parametrize("kwargs", [{"target": "argmax"}, {"temperature": 0.0}, {"switch_margin": -1.0},
-                                    {"value_coef": math.nan}])
+                                    {"value_coef": math.nan}, {"cost_cap": 0.0}, {"cost_cap": INF}])
 def test_bad_loss_settings_are_refused(kwargs: dict) -> None:
     with pytest.raises(ConfigError):
         ImitationLoss(**kwargs)
@@ -179,3 +180,54 @@ def test_departure_and_switch_weights_are_weighted_means_by_hand() -> None:
 def test_bad_weights_are_refused(kwargs: dict) -> None:
     with pytest.raises(ConfigError, match="must be a finite number > 0"):
         ImitationLoss(**kwargs)
+
+
+def test_value_targets_by_hand_and_a_model_that_matches_them_has_zero_policy_loss() -> None:
+    costs = torch.tensor([[12.0, 10.0, 40.0, INF], [5.0, 7.0, INF, INF]])
+    available = torch.tensor([[True, True, True, True], [True, False, True, True]])
+    loss = ImitationLoss(target="value", temperature=2.0, tie_margin=0.0, cost_cap=10.0)
+    values, labelled = value_targets(costs, available, loss)
+    assert labelled.tolist() == [[True, True, True, False], [True, False, False, False]]
+    assert values.tolist() == [[-1.0, 0.0, -5.0, 0.0], [0.0, 0.0, 0.0, 0.0]]  # 30 steps worse: capped at 10
+    # the running option's own start is left out
+    _, labelled = value_targets(costs, available, loss, torch.tensor([1, -1]))
+    assert labelled[0].tolist() == [True, False, True, False]
+
+    class Fixed(torch.nn.Module):
+        def __init__(self, logits: torch.Tensor) -> None:
+            super().__init__()
+            self.logits = logits
+
+        def forward(self, observation: torch.Tensor, features: torch.Tensor | None) -> object:
+            from types import SimpleNamespace
+            return SimpleNamespace(logits=self.logits, termination_prob=None, value=torch.zeros(2))
+
+    batch = ImitationBatch(torch.zeros(2, 1, 4, 4, dtype=torch.uint8), None, available,
+                           torch.tensor([-1, -1]), costs, torch.full((2,), math.nan), torch.zeros(2))
+    exact = torch.tensor([[-1.0, 0.0, -5.0, 7.0], [0.0, 3.0, 1.0, 1.0]])  # unlabelled entries: anything
+    _, parts = imitation_loss(Fixed(exact), batch, loss)
+    assert parts["imitation/policy_loss"] == 0.0
+    _, parts = imitation_loss(Fixed(exact + torch.tensor([[1.0, 0, 0, 0], [0, 0, 0, 0]])), batch, loss)
+    # row 0: one squared error of 1 over its 3 labelled starts; row 1: none; then the mean of the rows
+    assert parts["imitation/policy_loss"] == pytest.approx((1.0 / 3) / 2)
+
+
+def test_value_target_learns_the_cheapest_start() -> None:
+    torch.manual_seed(0)
+    generator = torch.Generator().manual_seed(1)
+    model = OptionInterruptionNet(5, (1, 36, 36), heads="scored", n_features=3, hidden=32)
+    train, held_out = _synthetic(512, generator), _synthetic(256, generator)
+    loss = ImitationLoss(target="value", temperature=2.0, tie_margin=0.0)
+    optimizer = torch.optim.Adam(model.parameters(), lr=5e-3)
+    for _ in range(200):
+        index = torch.randint(0, 512, (32,), generator=generator)
+        batch = ImitationBatch(*(None if x is None else x[index] for x in train))
+        total, _ = imitation_loss(model, batch, loss)
+        optimizer.zero_grad()
+        total.backward()
+        optimizer.step()
+    with torch.no_grad():
+        out = model(held_out.observation, held_out.features)
+    agree, regret, _ = choice_regret(out.logits, held_out.available, held_out.costs)
+    assert agree.float().mean() > 0.8
+    assert regret.mean() < 0.5  # of up to 10 steps

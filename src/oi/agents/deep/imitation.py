@@ -8,7 +8,13 @@ Option-Interruption network is taught both of its learned parts from these answe
 * the meta-policy ``π_Ω(·|s)`` (the logits Eq. 6 later moves) by cross-entropy, over the
   available options, to the teacher's choice ``argmin_ω c'_ω(s)`` (``target="hard"``) or to
   ``softmax_ω(−(c'_ω(s) − min c'(s)) / τ)`` (``target="soft"``: nearly as good starts keep some
-  probability, ``τ`` in steps). ``c' = c`` but for a tie margin ``m`` (``tie_margin``): the
+  probability, ``τ`` in steps), or, ``target="value"``, by regression of the logits themselves on
+  the scaled costs: squared error of ``logit_ω(s)`` to ``−min(c'_ω(s) − min c'(s), cap) / τ``
+  over the labelled, available starts (an option-value target: the logits become the teacher's
+  cost of each start relative to the best, in units of ``τ`` steps, capped at ``cost_cap``
+  steps, beyond which the teacher's costs are only bounds; the Boltzmann policy of Eq. 6 over
+  them is then the soft target's, and its greedy choice the predicted cheapest start).
+  ``c' = c`` but for a tie margin ``m`` (``tie_margin``): the
   lowest-index option within ``m`` steps of the best, ``ω*``, keeps its cost and every other
   is charged ``m`` more, so a start that saves less than ``m`` steps over a better-ranked one
   is not taught (for ranked options such as ``targets-K``, index 0 is the classic rule's
@@ -46,7 +52,9 @@ from oi.errors import ConfigError
 from oi.learn.torch_losses import masked_logits
 
 #: Kinds of policy target.
-ImitationTarget = Literal["hard", "soft"]
+ImitationTarget = Literal["hard", "soft", "value"]
+#: The policy targets, for validation and the CLI.
+IMITATION_TARGETS: tuple[str, ...] = ("hard", "soft", "value")
 
 #: Scalar names of an imitation update, as logged.
 IMITATION_LOSS_NAMES = (
@@ -62,9 +70,12 @@ class ImitationLoss:
     """How the teacher's answers become targets.
 
     Attributes:
-        target: ``"hard"`` (the teacher's choice) or ``"soft"`` (a Boltzmann target over its
-            costs with temperature ``temperature``).
-        temperature: ``τ`` of the soft target, in steps.
+        target: ``"hard"`` (the teacher's choice), ``"soft"`` (a Boltzmann target over its
+            costs with temperature ``temperature``) or ``"value"`` (the logits regressed on the
+            costs relative to the best, divided by ``temperature``, capped at ``cost_cap``).
+        temperature: ``τ`` of the soft and value targets, in steps.
+        cost_cap: Steps beyond the best start at which the value target is capped (the
+            teacher's costs past its slack are lower bounds).
         tie_margin: ``m`` (see the module docstring), steps; 0: the costs as they are.
         switch_margin: Steps a start must save over continuing for the interruption label.
         termination_coef: Weight of the termination loss.
@@ -83,11 +94,13 @@ class ImitationLoss:
     value_coef: float = 0.0
     departure_weight: float = 1.0
     switch_weight: float = 1.0
+    cost_cap: float = 10.0
 
     def __post_init__(self) -> None:
-        if self.target not in ("hard", "soft"):
-            raise ConfigError(f"the imitation target must be 'hard' or 'soft', got {self.target!r}")
-        for name in ("temperature",):
+        if self.target not in IMITATION_TARGETS:
+            raise ConfigError(f"the imitation target must be one of {list(IMITATION_TARGETS)}, got "
+                              f"{self.target!r}")
+        for name in ("temperature", "cost_cap"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0
                     and math.isfinite(value)):
@@ -165,6 +178,22 @@ def policy_targets(costs: torch.Tensor, available: torch.Tensor, loss: Imitation
     return target * has.unsqueeze(-1).to(costs.dtype)
 
 
+def value_targets(costs: torch.Tensor, available: torch.Tensor, loss: ImitationLoss,
+                  running: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """``(values, labelled)``, ``[N, n]``: the value target ``−min(c' − min c', cap) / τ`` of
+    each labelled, available start (0 elsewhere) and where it exists (``running`` as in
+    :func:`policy_targets`: the running option's own start is left out)."""
+    labelled = available & torch.isfinite(costs)
+    if running is not None:
+        labelled = labelled & (torch.arange(costs.shape[-1], device=costs.device) != running.unsqueeze(-1))
+    costs = tie_broken(costs, labelled, loss.tie_margin)
+    filled = torch.where(labelled, costs, torch.full_like(costs, math.inf))
+    best = filled.min(dim=-1, keepdim=True).values
+    safe_best = torch.where(torch.isfinite(best), best, torch.zeros_like(best))
+    gap = torch.where(labelled, costs - safe_best, torch.zeros_like(costs)).clamp(max=loss.cost_cap)
+    return -gap / loss.temperature, labelled
+
+
 def switch_labels(costs: torch.Tensor, available: torch.Tensor, continue_cost: torch.Tensor,
                   margin: float) -> tuple[torch.Tensor, torch.Tensor]:
     """``(y, labelled)``, ``[N]``: the teacher's interruption label (``min_ω c_ω < c_cont −
@@ -186,14 +215,21 @@ def imitation_loss(model: nn.Module, batch: ImitationBatch, loss: ImitationLoss
     all).
     """
     out = model(batch.observation, batch.features)
-    log_p = torch.log_softmax(masked_logits(out.logits, batch.available), dim=-1)
-    target = policy_targets(batch.costs, batch.available, loss, batch.running)
-    rows = target.sum(dim=-1) > 0
-    # masked options have log p of about -1e9 and target 0: leave them out of the product
-    picked = torch.where(target > 0, target * log_p, torch.zeros_like(log_p)).sum(dim=-1)
+    if loss.target == "value":
+        values, labelled = value_targets(batch.costs, batch.available, loss, batch.running)
+        rows = labelled.any(dim=-1)
+        error = torch.where(labelled, (out.logits - values) ** 2, torch.zeros_like(values))
+        picked = -error.sum(dim=-1) / labelled.sum(dim=-1).clamp(min=1)
+        departing = values.argmax(dim=-1) != 0
+    else:
+        log_p = torch.log_softmax(masked_logits(out.logits, batch.available), dim=-1)
+        target = policy_targets(batch.costs, batch.available, loss, batch.running)
+        rows = target.sum(dim=-1) > 0
+        # masked options have log p of about -1e9 and target 0: leave them out of the product
+        picked = torch.where(target > 0, target * log_p, torch.zeros_like(log_p)).sum(dim=-1)
+        departing = target.argmax(dim=-1) != 0
     weight = rows.to(picked.dtype)
     if loss.departure_weight != 1.0:
-        departing = target.argmax(dim=-1) != 0
         weight = weight * torch.where(departing, loss.departure_weight, 1.0)
     policy = -(picked * weight).sum() / weight.sum().clamp(min=1e-12)
     termination = torch.zeros((), device=policy.device)
