@@ -187,11 +187,14 @@ def test_value_targets_by_hand_and_a_model_that_matches_them_has_zero_policy_los
     available = torch.tensor([[True, True, True, True], [True, False, True, True]])
     loss = ImitationLoss(target="value", temperature=2.0, tie_margin=0.0, cost_cap=10.0)
     values, labelled = value_targets(costs, available, loss)
-    assert labelled.tolist() == [[True, True, True, False], [True, False, False, False]]
-    assert values.tolist() == [[-1.0, 0.0, -5.0, 0.0], [0.0, 0.0, 0.0, 0.0]]  # 30 steps worse: capped at 10
-    # the running option's own start is left out
+    assert labelled.tolist() == [[True, True, True, True], [True, False, True, True]]
+    # 30 steps worse: capped at 10; not costed (inf) but available: the cap
+    assert values.tolist() == [[-1.0, 0.0, -5.0, -5.0], [0.0, 0.0, -5.0, -5.0]]
+    # the running option's own start is left out; a state without a labelled start has none
     _, labelled = value_targets(costs, available, loss, torch.tensor([1, -1]))
-    assert labelled[0].tolist() == [True, False, True, False]
+    assert labelled[0].tolist() == [True, False, True, True]
+    none = value_targets(torch.full((1, 4), INF), available[:1], loss)[1]
+    assert not none.any()
 
     class Fixed(torch.nn.Module):
         def __init__(self, logits: torch.Tensor) -> None:
@@ -204,12 +207,12 @@ def test_value_targets_by_hand_and_a_model_that_matches_them_has_zero_policy_los
 
     batch = ImitationBatch(torch.zeros(2, 1, 4, 4, dtype=torch.uint8), None, available,
                            torch.tensor([-1, -1]), costs, torch.full((2,), math.nan), torch.zeros(2))
-    exact = torch.tensor([[-1.0, 0.0, -5.0, 7.0], [0.0, 3.0, 1.0, 1.0]])  # unlabelled entries: anything
+    exact = torch.tensor([[-1.0, 0.0, -5.0, -5.0], [0.0, 3.0, -5.0, -5.0]])  # unavailable: anything
     _, parts = imitation_loss(Fixed(exact), batch, loss)
     assert parts["imitation/policy_loss"] == 0.0
     _, parts = imitation_loss(Fixed(exact + torch.tensor([[1.0, 0, 0, 0], [0, 0, 0, 0]])), batch, loss)
-    # row 0: one squared error of 1 over its 3 labelled starts; row 1: none; then the mean of the rows
-    assert parts["imitation/policy_loss"] == pytest.approx((1.0 / 3) / 2)
+    # row 0: one squared error of 1 over its 4 available options; row 1: none; then the mean of the rows
+    assert parts["imitation/policy_loss"] == pytest.approx((1.0 / 4) / 2)
 
 
 def test_value_target_learns_the_cheapest_start() -> None:

@@ -10,7 +10,8 @@ Option-Interruption network is taught both of its learned parts from these answe
   ``softmax_ω(−(c'_ω(s) − min c'(s)) / τ)`` (``target="soft"``: nearly as good starts keep some
   probability, ``τ`` in steps), or, ``target="value"``, by regression of the logits themselves on
   the scaled costs: squared error of ``logit_ω(s)`` to ``−min(c'_ω(s) − min c'(s), cap) / τ``
-  over the labelled, available starts (an option-value target: the logits become the teacher's
+  over the available options at a state with a labelled start, an option the teacher did not
+  cost counting as capped (an option-value target: the logits become the teacher's
   cost of each start relative to the best, in units of ``τ`` steps, capped at ``cost_cap``
   steps, beyond which the teacher's costs are only bounds; the Boltzmann policy of Eq. 6 over
   them is then the soft target's, and its greedy choice the predicted cheapest start).
@@ -180,18 +181,25 @@ def policy_targets(costs: torch.Tensor, available: torch.Tensor, loss: Imitation
 
 def value_targets(costs: torch.Tensor, available: torch.Tensor, loss: ImitationLoss,
                   running: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
-    """``(values, labelled)``, ``[N, n]``: the value target ``−min(c' − min c', cap) / τ`` of
-    each labelled, available start (0 elsewhere) and where it exists (``running`` as in
-    :func:`policy_targets`: the running option's own start is left out)."""
+    """``(values, where)``, ``[N, n]``: the value target ``−min(c' − min c', cap) / τ`` of each
+    available option at a state with a labelled start (an available option the teacher did not
+    cost, such as a move, gets the cap: the soft target gives it no probability either), 0
+    elsewhere, and where it applies (``running`` as in :func:`policy_targets`: the running
+    option's own start is left out)."""
     labelled = available & torch.isfinite(costs)
+    others = available
     if running is not None:
-        labelled = labelled & (torch.arange(costs.shape[-1], device=costs.device) != running.unsqueeze(-1))
+        own = torch.arange(costs.shape[-1], device=costs.device) == running.unsqueeze(-1)
+        labelled, others = labelled & ~own, others & ~own
     costs = tie_broken(costs, labelled, loss.tie_margin)
     filled = torch.where(labelled, costs, torch.full_like(costs, math.inf))
     best = filled.min(dim=-1, keepdim=True).values
-    safe_best = torch.where(torch.isfinite(best), best, torch.zeros_like(best))
-    gap = torch.where(labelled, costs - safe_best, torch.zeros_like(costs)).clamp(max=loss.cost_cap)
-    return -gap / loss.temperature, labelled
+    has = torch.isfinite(best)
+    safe_best = torch.where(has, best, torch.zeros_like(best))
+    cap = torch.full_like(costs, loss.cost_cap)
+    gap = torch.where(labelled, costs - safe_best, cap).clamp(max=loss.cost_cap)
+    where = others & has
+    return torch.where(where, -gap / loss.temperature, torch.zeros_like(gap)), where
 
 
 def switch_labels(costs: torch.Tensor, available: torch.Tensor, continue_cost: torch.Tensor,
