@@ -22,6 +22,9 @@ _IMITATION_FLAGS: dict[str, tuple[str, Any, str]] = {
     "--dagger-iterations": ("dagger_iterations", non_negative_int,
                             "iterations on the learner's own states after the teacher's (2)"),
     "--k": ("k", positive_int, "target options targets-K and the teacher's candidates (4)"),
+    "--ranking": ("ranking", str,
+                  "clusters: options targets-K ranked by the cluster rule, the teacher continuing with it; "
+                  "nodes: targets-nodes-K and frontier-gain-nodes, the strongest classic (clusters)"),
     "--observation": ("observation", str, "what the network sees (paper+global+trail)"),
     "--mid-route-rate": ("mid_route_rate", float,
                          "share of the states along routes that are labelled (0.25)"),
@@ -40,8 +43,10 @@ _IMITATION_FLAGS: dict[str, tuple[str, Any, str]] = {
 #: Flags of the imitation loss: flag -> (ImitationLoss field, type, help with its default).
 _LOSS_FLAGS: dict[str, tuple[str, Any, str]] = {
     "--target": ("target", str,
-                 "hard: the teacher's choice; soft: softmax(-(cost - min) / temperature) (hard)"),
-    "--temperature": ("temperature", float, "of the soft target, steps (2)"),
+                 "hard: the teacher's choice; soft: softmax(-(cost - min) / temperature); value: the "
+                 "logits regressed on -min(cost - min, cost cap) / temperature (hard)"),
+    "--temperature": ("temperature", float, "of the soft and value targets, steps (2)"),
+    "--cost-cap": ("cost_cap", float, "steps past the best start where the value target is capped (10)"),
     "--tie-margin": ("tie_margin", float,
                      "steps a start must save over a better-ranked one to be taught (2)"),
     "--switch-margin": ("switch_margin", float, "steps a start must save over continuing to interrupt (2)"),
@@ -59,7 +64,9 @@ def _add_imitation_arguments(p: argparse.ArgumentParser) -> None:
         if flag == "--reward":
             extra["choices"] = ("eq8", "steps")
         if flag == "--target":
-            extra["choices"] = ("hard", "soft")
+            extra["choices"] = ("hard", "soft", "value")
+        if flag == "--ranking":
+            extra["choices"] = ("clusters", "nodes")
         p.add_argument(flag, type=kind, default=None, help=text, **extra)
     p.add_argument("--sampled-rollouts", action="store_true",
                    help="the learner samples its policy in its DAgger episodes (default: greedy, "
