@@ -23,10 +23,10 @@ from oi.envs.exploration.config import ExplorationConfig
 from oi.envs.exploration.generator import HouseDistribution, HouseSpec, house_for_seed
 from oi.envs.fourrooms import FourRoomsBlockedEnv, FourRoomsEnv
 from oi.errors import ConfigError
-from oi.experiments.explorer import ExplorerSettings
-from oi.experiments.fig6 import Fig6Config
-from oi.experiments.observations import ObservationSettings
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.fig6 import Fig6Config
+from oi.experiments.paper.problems import make_problem
+from oi.experiments.studies.explorer import ExplorerSettings
+from oi.experiments.studies.observations import ObservationSettings
 from oi.experiments.sweep_file import sweep_from_dict
 from oi.options import Option, OptionSet
 from oi.utils.numbers import check_integer, check_real

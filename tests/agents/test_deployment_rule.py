@@ -11,7 +11,7 @@ from oi.agents.config import config_to_dict, config_values, parse_setting, prese
 from oi.agents.deployment import GREEDY_THRESHOLD, deployed_termination
 from oi.agents.tabular import load_agent, make_agent
 from oi.errors import ConfigError
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.runners.compiled import train_fast
 
 

@@ -310,7 +310,7 @@ def test_paper_takes_the_papers_size_and_refuses_a_conflicting_one(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """``--paper`` used to override ``--workers`` and ``--mode`` silently."""
-    import oi.experiments.fig6 as fig6
+    import oi.experiments.paper.fig6 as fig6
     from oi.agents.deep.config import RunConfig, effective_optimizer
 
     seen = []

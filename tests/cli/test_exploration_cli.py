@@ -225,7 +225,7 @@ def test_render_refuses_frames_too_large_before_the_episode(
 
 
 def test_bench_reports_the_laser_it_ran_with() -> None:
-    from oi.experiments.bench_exploration import bench_exploration
+    from oi.experiments.bench.exploration import bench_exploration
 
     report = bench_exploration(steps=50, houses=1, laser_range=1.0, laser_fov=180.0)
     assert report["laser"] == {"range_m": 1.0, "fov_degrees": 180.0, "resolution_degrees": 1.0}

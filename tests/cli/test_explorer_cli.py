@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from oi.cli.main import main
-from oi.experiments.explorer import CLASSIC, LEARNED
+from oi.experiments.studies.explorer import CLASSIC, LEARNED
 
 
 def test_every_policy_key_is_in_the_help_and_has_no_comma(capsys: pytest.CaptureFixture[str],

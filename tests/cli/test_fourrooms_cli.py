@@ -337,7 +337,7 @@ def test_every_option_has_a_description_and_its_default(command):
 
 
 def test_readme_table_i_uses_the_programs_column_names():
-    from oi.experiments.table1 import format_table
+    from oi.experiments.paper.table1 import format_table
 
     header = format_table({}).splitlines()[0].split()
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()

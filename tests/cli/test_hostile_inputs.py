@@ -335,7 +335,7 @@ def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
     from oi.agents.deep.network import build_network
     from oi.agents.tabular import OptionInterruptionAgent
     from oi.envs.registration import register_envs
-    from oi.experiments.problems import make_problem
+    from oi.experiments.paper.problems import make_problem
     from oi.runners.checkpoint import save_checkpoint
     from oi.runners.run_folder import config_document
 

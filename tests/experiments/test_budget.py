@@ -6,7 +6,7 @@ import pytest
 from oi.agents.config import preset
 from oi.errors import ConfigError
 from oi.experiments import budget
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.experiments.runs import check_configs, run_methods
 from oi.utils.cores import default_jobs
 

@@ -5,9 +5,9 @@ import pytest
 
 from oi.agents.config import preset
 from oi.envs.fourrooms.layout import four_rooms_layout
-from oi.experiments.blocked_analysis import wait_or_detour
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.experiments.runs import run_methods
+from oi.experiments.studies.blocked_analysis import wait_or_detour
 
 
 def test_option_interruption_learns_four_rooms():

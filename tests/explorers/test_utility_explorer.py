@@ -97,7 +97,7 @@ def test_registry_names_every_policy_and_refuses_others() -> None:
 
 
 def test_the_lookahead_records_which_candidate_it_took_and_what_that_saved() -> None:
-    from oi.experiments.explorers import lookahead_choices
+    from oi.experiments.studies.explorers import lookahead_choices
 
     env = ExplorationEnv(map_name="apartment")
     lookahead = LookaheadExplorer(env)

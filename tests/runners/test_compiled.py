@@ -7,7 +7,7 @@ from scipy import stats as st
 
 from oi.agents.config import preset
 from oi.agents.tabular import make_agent
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.runners.compiled import train_fast
 from oi.runners.sequential import train
 

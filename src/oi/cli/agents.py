@@ -17,7 +17,7 @@ MAX_SEEDS, MAX_EVAL_EPISODES = 1000, 100_000
 
 
 def _deployment_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
-    from oi.experiments.gym_tasks import TASKS
+    from oi.experiments.studies.gym_tasks import TASKS
 
     p = groups["reproduce"].add_parser(
         "deployment",
@@ -44,8 +44,13 @@ def _deployment(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from oi.errors import ConfigError
-    from oi.experiments.deployment import default_config, format_summary, reproduce_deployment, summarise
-    from oi.experiments.gym_tasks import TASKS
+    from oi.experiments.studies.deployment import (
+        default_config,
+        format_summary,
+        reproduce_deployment,
+        summarise,
+    )
+    from oi.experiments.studies.gym_tasks import TASKS
     from oi.utils.atomic import write_json, write_text
 
     tasks = [t.strip() for t in args.tasks.split(",") if t.strip()]
@@ -93,7 +98,7 @@ def _schedule_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
 
 def _schedule(args: argparse.Namespace) -> int:
     from oi.errors import ConfigError
-    from oi.experiments.schedule import reproduce_schedule
+    from oi.experiments.studies.schedule import reproduce_schedule
 
     if args.runs * args.episodes > 10**7:
         raise ConfigError(f"--runs x --episodes = {args.runs * args.episodes} is more than the "
@@ -138,7 +143,7 @@ def _frozenlake(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from oi.errors import ConfigError
-    from oi.experiments.frozenlake import VARIANTS, format_table, reproduce_frozenlake
+    from oi.experiments.studies.frozenlake import VARIANTS, format_table, reproduce_frozenlake
     from oi.utils.atomic import write_json, write_text
 
     try:

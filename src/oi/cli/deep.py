@@ -498,7 +498,7 @@ def _fig6_size(args: argparse.Namespace) -> tuple[str, int, int, float | None]:
 
 def _reproduce(args: argparse.Namespace) -> int:
     _quiet_openmp()
-    from oi.experiments.fig6 import Fig6Config, reproduce_fig6
+    from oi.experiments.paper.fig6 import Fig6Config, reproduce_fig6
 
     mode, workers, episodes, lr = _fig6_size(args)
     threads = args.threads or (args.jobs or 0)
@@ -545,7 +545,7 @@ def _bench_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
 
 def _bench(args: argparse.Namespace) -> int:
     _quiet_openmp()
-    from oi.experiments.bench_train import bench_train
+    from oi.experiments.bench.train import bench_train
 
     result = bench_train(
         workers=args.workers,

@@ -248,7 +248,7 @@ def _write_eval_set(args: argparse.Namespace) -> int:
 
 def _write_large_set(args: argparse.Namespace) -> int:
     from oi.envs.exploration.generator import large_house_seeds
-    from oi.experiments.explorers import write_large_houses
+    from oi.experiments.studies.explorers import write_large_houses
 
     seeds = large_house_seeds(args.large_set)  # checks the size before anything is written
     check_output_dir(args.out)
@@ -400,7 +400,7 @@ def _explore_learned(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     from oi.envs.registration import EXPLORATION_MAX_EPISODE_STEPS
-    from oi.experiments.bench_exploration import bench_exploration
+    from oi.experiments.bench.exploration import bench_exploration
     from oi.experiments.budget import check_exploration_steps
 
     check_exploration_steps(3 * args.steps + args.houses * EXPLORATION_MAX_EPISODE_STEPS,
@@ -433,7 +433,7 @@ def _bench_explorers(args: argparse.Namespace) -> int:
     from oi.envs.exploration.maps import EVAL_SET_SIZE
     from oi.errors import ConfigError
     from oi.experiments.budget import check_exploration_steps
-    from oi.experiments.explorers import compare_explorers, format_report
+    from oi.experiments.studies.explorers import compare_explorers, format_report
     from oi.utils.atomic import write_json
 
     if args.houses > EVAL_SET_SIZE:

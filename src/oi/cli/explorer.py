@@ -1,5 +1,5 @@
 """``oi reproduce explorer``: learned exploration over planner options on houses never seen in
-training, against the classic explorers (:mod:`oi.experiments.explorer`)."""
+training, against the classic explorers (:mod:`oi.experiments.studies.explorer`)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from oi.cli.common import DEEP_RUN_BYTES, check_output_dir, non_negative_int, po
 
 
 def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
-    from oi.experiments.explorer import CLASSIC, LEARNED, SIZES
+    from oi.experiments.studies.explorer import CLASSIC, LEARNED, SIZES
 
     names = [f"{p.key} ({p.name}{', optional' if p.optional else ''})" for p in LEARNED] + [
         f"{key} ({label})" for key, label in CLASSIC.items()]
@@ -48,7 +48,7 @@ def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
 def _reproduce(args: argparse.Namespace) -> int:
     os.environ.setdefault("GOMP_SPINCOUNT", "10000")
     from oi.errors import ConfigError
-    from oi.experiments.explorer import LEARNED, SIZES, check_maps, reproduce_explorer
+    from oi.experiments.studies.explorer import LEARNED, SIZES, check_maps, reproduce_explorer
 
     settings = SIZES[args.size]
     changes = {k: getattr(args, k) for k in ("frames", "eval_maps", "eval_starts", "lookahead_maps",
@@ -62,7 +62,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     check_maps(settings)
     check_output_dir(args.out, need=len(LEARNED) * DEEP_RUN_BYTES)
     summary = reproduce_explorer(settings, args.out, show_progress=not args.no_progress)
-    from oi.experiments.explorer import format_table
+    from oi.experiments.studies.explorer import format_table
 
     print(format_table(summary))
     print(f"wrote explorer.json, explorer.md and coverage.png to {args.out}", file=sys.stderr)
@@ -70,7 +70,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _observations_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
-    from oi.experiments.observations import OBSERVATIONS, SIZES
+    from oi.experiments.studies.observations import OBSERVATIONS, SIZES
 
     p = groups["reproduce"].add_parser(
         "observations",
@@ -98,7 +98,7 @@ def _observations_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
 
 def _observations(args: argparse.Namespace) -> int:
     os.environ.setdefault("GOMP_SPINCOUNT", "10000")
-    from oi.experiments.observations import SIZES, format_table, reproduce_observations
+    from oi.experiments.studies.observations import SIZES, format_table, reproduce_observations
 
     changes: dict[str, object] = {k: getattr(args, k) for k in ("seeds", "episodes", "eval_starts")
                                   if getattr(args, k) is not None}

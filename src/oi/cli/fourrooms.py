@@ -100,14 +100,14 @@ def _methods(text: str) -> list[str]:
 
 
 def _reproduce_fourrooms(args: argparse.Namespace) -> int:
-    from oi.experiments.problems import make_problem
-    from oi.experiments.runs import check_request
-    from oi.experiments.table1 import (
+    from oi.experiments.paper.problems import make_problem
+    from oi.experiments.paper.table1 import (
         Table1Settings,
         format_table,
         reproduce_table1,
         table_caption,
     )
+    from oi.experiments.runs import check_request
 
     configs = _configs(_methods(args.methods), args.preset, args.settings)
     problem = make_problem("oi/FourRooms-v0", args.max_steps, slip=args.slip)
@@ -130,8 +130,8 @@ def _reproduce_fourrooms(args: argparse.Namespace) -> int:
 
 
 def _reproduce_blocked(args: argparse.Namespace) -> int:
-    from oi.experiments.fig4 import reproduce_fig4
-    from oi.experiments.problems import make_problem
+    from oi.experiments.paper.fig4 import reproduce_fig4
+    from oi.experiments.paper.problems import make_problem
     from oi.experiments.runs import check_request
 
     configs = _configs(["oi", "noint"], args.preset, args.settings)
@@ -167,7 +167,7 @@ def _reproduce_blocked(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from oi.experiments.bench_fourrooms import bench_fourrooms, check_bench
+    from oi.experiments.bench.fourrooms import bench_fourrooms, check_bench
 
     check_bench(args.episodes, args.repeats)
     report = bench_fourrooms(args.episodes, args.repeats, args.slip)
@@ -205,7 +205,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _train(args: argparse.Namespace) -> int:
     from oi.experiments.budget import check_episode_cap, check_gym_episodes
-    from oi.experiments.problems import make_problem
+    from oi.experiments.paper.problems import make_problem
     from oi.experiments.runs import train_saved_agent
     from oi.runners.ray_cluster import current_backend
     from oi.utils.atomic import atomic_open
@@ -229,7 +229,7 @@ def _play(args: argparse.Namespace) -> int:
     from oi.agents.tabular import load_agent
     from oi.errors import CheckpointError
     from oi.experiments.budget import check_episode_cap, check_gym_episodes
-    from oi.experiments.problems import ENV_IDS, make_problem
+    from oi.experiments.paper.problems import ENV_IDS, make_problem
     from oi.runners.sequential import evaluate
 
     check_gym_episodes(args.episodes)

@@ -131,7 +131,7 @@ def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
 
 def _train(args: argparse.Namespace) -> int:
     os.environ.setdefault("GOMP_SPINCOUNT", "10000")
-    from oi.experiments.imitation import ImitationExperiment, fine_tune
+    from oi.experiments.studies.imitation import ImitationExperiment, fine_tune
     from oi.runners.imitation import train_imitation
 
     config = _imitation_config(args)
@@ -185,7 +185,7 @@ def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
 
 def _reproduce(args: argparse.Namespace) -> int:
     os.environ.setdefault("GOMP_SPINCOUNT", "10000")
-    from oi.experiments.imitation import SIZES, format_tables, reproduce_imitation
+    from oi.experiments.studies.imitation import SIZES, format_tables, reproduce_imitation
 
     experiment = SIZES[args.size]
     changes: dict[str, Any] = {k: getattr(args, k) for k in ("fine_tune_frames", "pure_frames", "eval_maps",

@@ -10,7 +10,7 @@ from oi.cli.common import non_negative_int, positive_int, seed_int
 
 
 def _bench_features(args: argparse.Namespace) -> int:
-    from oi.experiments.bench_features import bench_features, format_bench_features
+    from oi.experiments.bench.features import bench_features, format_bench_features
     from oi.options.library import resolve_options
 
     resolve_options(args.options)  # an unknown library is one line, before any work
@@ -21,7 +21,7 @@ def _bench_features(args: argparse.Namespace) -> int:
 
 
 def _bench_planners(args: argparse.Namespace) -> int:
-    from oi.experiments.bench_planners import bench_planners, format_bench_planners
+    from oi.experiments.bench.planners import bench_planners, format_bench_planners
 
     result = bench_planners(maps=tuple(args.maps), seed=args.seed, repeats=args.repeats,
                             lookahead=not args.no_lookahead, labels=args.labels, k=args.k)

@@ -347,8 +347,8 @@ def deployment(docs: Sequence[Any]) -> str:
 def frozenlake(docs: Sequence[Any]) -> str:
     """Slippery FrozenLake (``frozenlake.json`` of ``oi reproduce frozenlake``): the exact
     ceilings of the user's options, then success per learner
-    (:func:`oi.experiments.frozenlake.format_table`)."""
-    from oi.experiments.frozenlake import format_table
+    (:func:`oi.experiments.studies.frozenlake.format_table`)."""
+    from oi.experiments.studies.frozenlake import format_table
 
     return format_table(_one(docs, "frozenlake"))
 
@@ -370,7 +370,7 @@ def frozenlake_ceiling(options: str, key: str) -> Generator:
 def imitation(docs: Sequence[Any]) -> str:
     """The learned explorer's stages against the strongest classic and the teacher
     (``imitation.json`` of ``oi reproduce imitation``): its own tables, one per map set."""
-    from oi.experiments.imitation import format_tables
+    from oi.experiments.studies.imitation import format_tables
 
     summary = _one(docs, "imitation").get("summary")
     if not isinstance(summary, dict) or "evaluation" not in summary:

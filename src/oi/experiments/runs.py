@@ -1,5 +1,5 @@
-"""Independent runs of tabular methods, spread over worker processes or Ray tasks, with a
-progress bar.
+"""Independent runs of tabular methods, spread over worker processes or Ray tasks
+(:func:`oi.runners.spread.spread`), with a progress bar.
 
 Each run's seed is derived from the master seed, the method and the run index alone
 (``SeedSequence([seed, method, run])``), and results are stored by index, so the outcome does not
@@ -10,12 +10,10 @@ for byte.
 
 from __future__ import annotations
 
-import multiprocessing as mp
 import os
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import partial
 from typing import Any
 
 import numpy as np
@@ -24,11 +22,11 @@ from tqdm import tqdm
 from oi.agents.config import METHODS, AgentConfig, OptionInterruptionConfig
 from oi.errors import ConfigError
 from oi.experiments.budget import check_episode_cap, check_runs, effective_jobs
-from oi.experiments.problems import Problem, make_problem
+from oi.experiments.paper.problems import Problem, make_problem
 from oi.runners.compiled import train_fast
 from oi.runners.ray_cluster import Backend, current_backend, ray_session
 from oi.runners.ray_tasks import map_tasks
-from oi.utils.workers import init_worker
+from oi.runners.spread import spread
 
 #: Stable method numbers for seeding.
 METHOD_NUMBER = {name: i for i, name in enumerate(sorted(METHODS))}
@@ -161,40 +159,6 @@ def run_methods(problem: Problem, configs: dict[str, AgentConfig], runs: int, ep
     finally:
         bar.close()
     return results
-
-
-def _indexed(fn: Callable[[Any], Any], pair: tuple[int, Any]) -> tuple[int, Any]:
-    index, item = pair
-    return index, fn(item)
-
-
-def spread(fn: Callable[[Any], Any], items: Sequence[Any], *, jobs: int = 1,
-           backend: Backend | None = None, chunksize: int = 1) -> Iterator[tuple[int, Any]]:
-    """``fn(item)`` for every item: in this process (``jobs`` 1), over ``jobs`` local worker
-    processes, or as one Ray task per item (retried if its worker is lost); yields
-    ``(index, result)`` as each finishes (in order only in this process). What every independent
-    run of the experiments goes through, so that they all take ``--backend``.
-
-    Args:
-        fn: A module-level function of one item (every seed in the item): it gives the same
-            result wherever it runs.
-        items: The work.
-        jobs: Local worker processes (not read by Ray).
-        backend: Where (None: :func:`oi.runners.ray_cluster.current_backend`).
-        chunksize: Items per hand-out to a local worker.
-    """
-    backend = current_backend() if backend is None else backend
-    if backend.is_ray:
-        with ray_session(backend):
-            yield from map_tasks(fn, items)
-    elif jobs <= 1 or len(items) <= 1:
-        for index, item in enumerate(items):
-            yield index, fn(item)
-    else:
-        context = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-        with context.Pool(min(jobs, len(items)), initializer=init_worker,
-                          initargs=(os.getpid(),)) as pool:
-            yield from pool.imap_unordered(partial(_indexed, fn), enumerate(items), chunksize=chunksize)
 
 
 def _collect(outputs: Any, results: dict[str, MethodResult], keep: Sequence[str], runs: int,

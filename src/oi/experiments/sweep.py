@@ -30,7 +30,7 @@ from oi.agents.config import METHODS, parse_setting, preset
 from oi.agents.deep.config import check_segment
 from oi.errors import ConfigError
 from oi.experiments.budget import check_frames
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.experiments.runs import check_request, run_methods
 from oi.experiments.stats import bootstrap_indices, mean_estimate
 from oi.experiments.sweep_file import SweepSpec, deep_configs

@@ -7,7 +7,7 @@ environment's own step cap; the classic explorer (by default ``frontier-gain-nod
 same house from the same start. The figure of merit is the path length (m) to 95% coverage; the
 paired difference ``learned / classic - 1`` (positive: the learned explorer is longer) is given
 per episode and in total, with paired bootstrap 95% intervals
-(:func:`oi.experiments.explorers.paired_difference`), over the episodes where both reached
+(:func:`oi.experiments.studies.explorers.paired_difference`), over the episodes where both reached
 95%; success, collisions, wins and losses are counted over all.
 """
 
@@ -63,7 +63,7 @@ def evaluate_against_classic(
     from oi.envs.exploration.env import ExplorationEnv
     from oi.envs.exploration.maps import evaluation_seeds
     from oi.experiments.evaluate import frontier_episode, policy_episode
-    from oi.experiments.explorers import paired_difference
+    from oi.experiments.studies.explorers import paired_difference
     from oi.explorers.registry import EXPLORERS, VARIANTS
 
     torch.set_num_threads(1)  # one episode at a time; a second thread only spins on a busy machine

@@ -7,7 +7,7 @@ import pytest
 
 from oi.agents import load_agent, make_agent, preset
 from oi.errors import CheckpointError
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.runners.sequential import evaluate, train
 
 

@@ -13,7 +13,7 @@ from oi.agents.tabular import ActorCriticAgent, OptionInterruptionAgent
 from oi.agents.tabular.divergence import check_finite, divergence_error
 from oi.cli.main import main
 from oi.errors import ConfigError, DivergenceError
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.runners.compiled import train_fast
 from oi.runners.sequential import train
 

@@ -12,7 +12,7 @@ from oi.agents.tabular import OptionInterruptionAgent, load_agent, make_agent
 from oi.agents.tabular.io import expected_shapes
 from oi.agents.tabular.loops import oi_loop
 from oi.cli.main import main
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.runners.compiled import train_fast
 from oi.runners.sequential import evaluate, train
 

@@ -357,7 +357,7 @@ def test_the_irregular_style_is_seeded_one_contour_and_leaves_the_default_style_
 
 def test_large_houses_have_many_rooms_a_large_area_and_seeds_of_their_own(tmp_path: Path) -> None:
     from oi.envs.exploration.generator import LARGE_SEED_START, large_house, large_house_seeds
-    from oi.experiments.explorers import write_large_houses
+    from oi.experiments.studies.explorers import write_large_houses
 
     seeds = large_house_seeds(4)
     assert seeds[0] == LARGE_SEED_START > EVAL_SEED_START + 10_000  # past the evaluation set

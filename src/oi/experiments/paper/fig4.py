@@ -12,12 +12,12 @@ import numpy as np
 from oi.agents import registry
 from oi.agents.config import OptionInterruptionConfig, config_to_dict
 from oi.envs.fourrooms.layout import four_rooms_layout
-from oi.experiments.blocked_analysis import wait_or_detour
-from oi.experiments.diagnostics import ending_shares, write_diagnostics
+from oi.experiments.paper.problems import Problem
 from oi.experiments.plots import save_curves_figure
-from oi.experiments.problems import Problem
 from oi.experiments.runs import check_request, run_methods
 from oi.experiments.stats import mean_band
+from oi.experiments.studies.blocked_analysis import wait_or_detour
+from oi.experiments.studies.diagnostics import ending_shares, write_diagnostics
 from oi.utils.atomic import write_json, write_text
 
 

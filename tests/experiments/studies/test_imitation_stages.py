@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from oi.experiments.imitation import (
+from oi.experiments.studies.imitation import (
     CLASSIC_LABEL,
     CLUSTER_LABEL,
     SAMPLED,

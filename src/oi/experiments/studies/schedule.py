@@ -18,11 +18,12 @@ from typing import Any
 import numpy as np
 
 from oi.agents.config import OptionInterruptionConfig, preset
+from oi.experiments.paper.problems import make_problem
 from oi.experiments.plots import save_curves_figure
-from oi.experiments.problems import make_problem
-from oi.experiments.runs import one_run, run_seed, spread
+from oi.experiments.runs import one_run, run_seed
 from oi.experiments.stats import bootstrap_indices, mean_estimate
 from oi.runners.ray_cluster import Backend
+from oi.runners.spread import spread
 from oi.utils.atomic import write_json
 
 #: Windows of episodes reported (start, end).
@@ -47,7 +48,7 @@ def reproduce_schedule(out: str | Path, runs: int = 100, episodes: int = 600, se
     """Train every variant ``runs`` times and write ``schedule.json`` and ``schedule.png``.
 
     Run ``r`` of every variant has seed ``run_seed(seed, "oi", r)``; the runs go through
-    :func:`oi.experiments.runs.spread` (``jobs`` local processes, or one Ray task each on the
+    :func:`oi.runners.spread.spread` (``jobs`` local processes, or one Ray task each on the
     ``ray`` backend; None: the current backend), with the same results everywhere.
     """
     out = Path(out)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from oi.errors import ConfigError
-from oi.experiments.observations import ObservationSettings, format_table, reproduce_observations
+from oi.experiments.studies.observations import ObservationSettings, format_table, reproduce_observations
 
 TINY = ObservationSettings(observations=("paper", "paper+trail"), seeds=1, episodes=2, workers=2,
                            max_episode_steps=60, eval_starts=2)

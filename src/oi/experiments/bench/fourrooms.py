@@ -10,7 +10,7 @@ from typing import Any
 from oi.agents.config import preset
 from oi.agents.tabular import make_agent
 from oi.experiments.budget import check_gym_episodes, check_runs
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
 from oi.runners.compiled import train_fast
 from oi.runners.sequential import train
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oi.experiments.fig6 import Fig6Config, episode_curve, largest_gap, reproduce_fig6, write_results
+from oi.experiments.paper.fig6 import Fig6Config, episode_curve, largest_gap, reproduce_fig6, write_results
 
 
 def rows(lengths: dict[int, list[int]]) -> list[dict[str, float]]:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from oi.cli.main import main
-from oi.experiments.frozenlake import (
+from oi.experiments.studies.frozenlake import (
     VARIANTS,
     best_success,
     ceilings,
@@ -19,7 +19,7 @@ from oi.experiments.frozenlake import (
     summarise,
     variant_run,
 )
-from oi.experiments.gym_tasks import frozen_lake
+from oi.experiments.studies.gym_tasks import frozen_lake
 
 # A start (0), the goal (1) and a hole (2): action 0 reaches the goal one time in two and
 # otherwise stays; action 1 reaches it at once six times in ten, else falls into the hole.

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from oi.experiments.explorer import CLASSIC, LEARNED, ExplorerSettings, reproduce_explorer, summarise
+from oi.experiments.studies.explorer import CLASSIC, LEARNED, ExplorerSettings, reproduce_explorer, summarise
 
 
 def test_the_experiment_runs_end_to_end_and_resumes(tmp_path: Path) -> None:

@@ -8,7 +8,7 @@ from typing import Any
 import pytest
 
 from oi.cli.main import main
-from oi.experiments.bench_planners import bench_planners, format_bench_planners
+from oi.experiments.bench.planners import bench_planners, format_bench_planners
 
 
 def test_the_bench_compares_like_with_like() -> None:

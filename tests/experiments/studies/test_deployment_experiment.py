@@ -3,7 +3,13 @@
 
 from __future__ import annotations
 
-from oi.experiments.deployment import GREEDY_MODES, default_config, deployment_runs, format_summary, summarise
+from oi.experiments.studies.deployment import (
+    GREEDY_MODES,
+    default_config,
+    deployment_runs,
+    format_summary,
+    summarise,
+)
 
 
 def test_deployment_rows_and_the_default_rule_on_a_cost_per_step_task() -> None:

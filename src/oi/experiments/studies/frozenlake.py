@@ -10,7 +10,7 @@ Two kinds of figures:
   their natural ends (no interruption); and with the one option that is a whole policy
   (``route_to_goal``) followed alone.
 * **Learning**: tabular Option-Interruption with the user's options, with them and one one-step
-  option per action (:func:`oi.experiments.gym_tasks.frozen_lake`), and with the one-step options
+  option per action (:func:`oi.experiments.studies.gym_tasks.frozen_lake`), and with the one-step options
   alone, at the scale-free defaults, at the ``fourrooms`` learning rates and with a ten times
   smaller meta-policy step (``lr_meta`` 0.1), and Actor-Critic on the primitive actions; each run is
   evaluated (greedy and sampled, on a separate environment, so training is not disturbed) after
@@ -28,10 +28,10 @@ from typing import Any
 import numpy as np
 
 from oi.agents.config import preset
-from oi.experiments.gym_tasks import Task, frozen_lake
-from oi.experiments.runs import spread
 from oi.experiments.stats import bootstrap_indices, mean_estimate
+from oi.experiments.studies.gym_tasks import Task, frozen_lake
 from oi.runners.ray_cluster import Backend
+from oi.runners.spread import spread
 
 #: Training episodes after which every run is evaluated (one run, evaluated on the way).
 CHECKPOINTS = (3000, 10_000)
@@ -220,7 +220,7 @@ def reproduce_frozenlake(seeds: Sequence[int], checkpoints: Sequence[int] = CHEC
                          eval_episodes: int = 1000, jobs: int = 1, progress: bool = True,
                          backend: Backend | None = None) -> dict[str, Any]:
     """Every variant and seed (spread over ``jobs`` local processes or Ray tasks,
-    :func:`oi.experiments.runs.spread`; None: the current backend), the ceilings, and a summary:
+    :func:`oi.runners.spread.spread`; None: the current backend), the ceilings, and a summary:
     per variant and checkpoint the mean success over seeds with a 95% bootstrap interval. Rows
     are in the order (variant, seed) whatever the backend, so the same seeds give the same file."""
     from tqdm import tqdm

@@ -23,7 +23,7 @@ whole episodes at every decision). The table gives success, path and steps to 95
 bootstrap intervals, collisions, the paired difference with the reference, the share of the
 teacher's own reduction each stage keeps (on the teacher's episodes) and the wall time per
 episode against the reference's. With ``large_maps``, the same rows (the teacher left out) also
-run on the first large houses (:func:`oi.experiments.explorers.write_large_houses`), a table of
+run on the first large houses (:func:`oi.experiments.studies.explorers.write_large_houses`), a table of
 their own.
 
 Started again on the same output folder it goes on from its files (the imitation run folder,
@@ -45,7 +45,7 @@ import numpy as np
 
 from oi.agents.deep.imitation import ImitationLoss
 from oi.errors import ConfigError
-from oi.experiments.explorer import evaluate_cached
+from oi.experiments.studies.explorer import evaluate_cached
 from oi.runners.imitation import ImitationConfig
 from oi.utils.atomic import write_json, write_text
 
@@ -224,14 +224,14 @@ def _timed(episode: Callable[[], dict[str, Any]]) -> dict[str, Any]:
 
 
 def _learned_row(model: Any, agent: Any, run: Any, greedy: bool, map_name: str, start: int) -> dict[str, Any]:
-    from oi.experiments.explorer import learned_episode
+    from oi.experiments.studies.explorer import learned_episode
 
     return _timed(lambda: learned_episode(model, agent, run, map_name, start, greedy=greedy))
 
 
 def _explorer_row(name: str, factory: Callable[[Any, int], Any] | None, map_name: str, start: int
                   ) -> dict[str, Any]:
-    from oi.experiments.explorer import classic_episode
+    from oi.experiments.studies.explorer import classic_episode
 
     return _timed(lambda: classic_episode(name, map_name, start, factory))
 
@@ -249,10 +249,10 @@ def _teacher_factory(experiment: ImitationExperiment) -> Callable[[Any, int], An
 
 
 def stage_summary(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """:func:`oi.experiments.explorer.summarise` against the best classic explorer, with, per
+    """:func:`oi.experiments.studies.explorer.summarise` against the best classic explorer, with, per
     policy, the share of the teacher's reduction it keeps on the teacher's episodes and its wall
     time per episode against the classic's."""
-    from oi.experiments.explorer import summarise
+    from oi.experiments.studies.explorer import summarise
 
     summary = summarise(rows, CLASSIC_LABEL)
     by: dict[str, dict[tuple[str, int], dict[str, Any]]] = {}
@@ -322,7 +322,7 @@ def _reward_note(experiment: ImitationExperiment) -> str:
 def _large_maps(out: Path, count: int) -> list[str]:
     """The first ``count`` large houses, written once into ``out/large-houses``."""
     from oi.envs.exploration.generator import large_house_seeds
-    from oi.experiments.explorers import write_large_houses
+    from oi.experiments.studies.explorers import write_large_houses
 
     folder = out / "large-houses"
     paths = [folder / f"large-{seed}.json" for seed in large_house_seeds(count)]
@@ -399,7 +399,7 @@ def reproduce_imitation(experiment: ImitationExperiment, out: str | Path, *, sho
     by map set, the large houses only with ``large_maps``)."""
     import torch
 
-    from oi.experiments.explorer import ExplorerSettings, maps_of
+    from oi.experiments.studies.explorer import ExplorerSettings, maps_of
     from oi.runners.imitation import train_imitation
 
     began = time.perf_counter()

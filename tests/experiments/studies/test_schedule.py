@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from oi.experiments.schedule import reproduce_schedule
+from oi.experiments.studies.schedule import reproduce_schedule
 
 
 def test_interruption_off_at_first_shortens_the_first_episodes(tmp_path: Path) -> None:

@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from oi.experiments.gym_tasks import TASKS, _taxi_decode, task
+from oi.experiments.studies.gym_tasks import TASKS, _taxi_decode, task
 
 
 @pytest.mark.parametrize("name", sorted(TASKS))

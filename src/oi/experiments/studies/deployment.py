@@ -1,6 +1,6 @@
 """Trained agents as they are deployed: greedy execution (each way of treating terminations)
 against the agent's own sampled behaviour, per seed, on the paper's worlds and on Gymnasium tasks
-the project did not write (:mod:`oi.experiments.gym_tasks`).
+the project did not write (:mod:`oi.experiments.studies.gym_tasks`).
 
 For each task and seed an Option-Interruption agent is trained on the plain Gymnasium path, then
 run without learning: sampled (options from ``π_Ω``, terminations from ``β_ω``) and greedy under
@@ -18,10 +18,10 @@ import numpy as np
 
 from oi.agents.config import OptionInterruptionConfig, preset
 from oi.agents.tabular import OptionInterruptionAgent
-from oi.experiments.gym_tasks import task
-from oi.experiments.runs import spread
+from oi.experiments.studies.gym_tasks import task
 from oi.runners.ray_cluster import Backend
 from oi.runners.sequential import evaluate, train
+from oi.runners.spread import spread
 
 #: The greedy modes measured (``OptionInterruptionConfig.greedy_termination``).
 GREEDY_MODES = ("threshold", "sampled", "preferred", "value", "never", "loop_free")
@@ -32,7 +32,7 @@ def deployment_runs(task_name: str, config: OptionInterruptionConfig, seeds: Seq
     """Train one agent per seed on ``task_name`` and evaluate it every way.
 
     Args:
-        task_name: A task of :data:`oi.experiments.gym_tasks.TASKS`.
+        task_name: A task of :data:`oi.experiments.studies.gym_tasks.TASKS`.
         config: The agent's config (its ``greedy_termination`` is varied at evaluation; option
             values are learned for the ``value`` mode).
         seeds: Seeds of the runs (training resets, the agent's draws, and the evaluation's).
@@ -92,7 +92,7 @@ def reproduce_deployment(tasks: Sequence[str], seeds: Sequence[int], config: Opt
                          eval_episodes: int = 100, jobs: int = 1, progress: bool = True,
                          backend: Backend | None = None) -> list[dict[str, Any]]:
     """:func:`deployment_runs` for every task and seed, spread over ``jobs`` processes or one Ray
-    task each (:func:`oi.experiments.runs.spread`; None: the current backend); rows in the order
+    task each (:func:`oi.runners.spread.spread`; None: the current backend); rows in the order
     (task, seed), the same on every backend."""
     import sys
 

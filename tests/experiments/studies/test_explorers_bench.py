@@ -11,7 +11,7 @@ import pytest
 
 from oi.cli.main import main
 from oi.errors import ConfigError
-from oi.experiments.explorers import _analyse, compare_explorers, format_report, paired_difference
+from oi.experiments.studies.explorers import _analyse, compare_explorers, format_report, paired_difference
 
 
 def test_paired_difference_per_episode_and_in_total() -> None:
@@ -81,7 +81,7 @@ def test_the_commands_refuse_a_bad_folder_and_write_the_large_set(
 
 
 def test_the_recorder_counts_idle_steps_and_backtracks() -> None:
-    from oi.experiments.explorers import BACKTRACK_STEPS, NewAreaRecorder
+    from oi.experiments.studies.explorers import BACKTRACK_STEPS, NewAreaRecorder
 
     class Done:
         done = True

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from oi.agents.config import preset
-from oi.experiments.problems import make_problem
+from oi.experiments.paper.problems import make_problem
+from oi.experiments.paper.table1 import Table1Settings, reproduce_table1
 from oi.experiments.stats import first_below, first_below_estimate, mean_estimate
-from oi.experiments.table1 import Table1Settings, reproduce_table1
 
 METHODS = ("ac", "oc", "oi", "noint")
 
@@ -112,7 +112,7 @@ def test_figures_say_what_they_show(tmp_path, monkeypatch):
 
 
 def test_blocked_diagnostics_are_per_block_and_say_which(tmp_path, monkeypatch):
-    from oi.experiments.fig4 import reproduce_fig4
+    from oi.experiments.paper.fig4 import reproduce_fig4
 
     seen = _figure_texts(monkeypatch)
     problem = make_problem("oi/FourRoomsBlocked-v0", 1000)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from oi.agents.deep.config import RunConfig, agent_config
-from oi.experiments.bench_train import bench_train, learner_ceiling
+from oi.experiments.bench.train import bench_train, learner_ceiling
 
 
 def test_bench_train_reports_each_mode_against_the_learner_ceiling_of_the_same_run() -> None:

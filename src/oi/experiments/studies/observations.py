@@ -163,7 +163,7 @@ def reproduce_observations(settings: ObservationSettings, out: str | Path, *,
     ``observations.md`` into ``out``; returns the document."""
     import torch
 
-    from oi.experiments.fig6 import episode_curve
+    from oi.experiments.paper.fig6 import episode_curve
     from oi.runners.metrics import read_episodes
 
     out = Path(out)

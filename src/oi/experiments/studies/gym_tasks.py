@@ -240,7 +240,7 @@ def taxi(rainy: bool = False) -> Task:
 # --------------------------------------------------------------------------- the paper's worlds
 def four_rooms(blocked: bool = False) -> Task:
     """The paper's Four-Rooms (or blocked) world with its hallway options."""
-    from oi.experiments.problems import make_problem
+    from oi.experiments.paper.problems import make_problem
 
     env_id = "oi/FourRoomsBlocked-v0" if blocked else "oi/FourRooms-v0"
     problem = make_problem(env_id, 1000)

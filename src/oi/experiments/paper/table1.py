@@ -13,9 +13,8 @@ import numpy as np
 from oi.agents import registry
 from oi.agents.config import AgentConfig, config_to_dict
 from oi.envs.fourrooms.layout import four_rooms_layout
-from oi.experiments.diagnostics import ending_shares, write_diagnostics
+from oi.experiments.paper.problems import Problem
 from oi.experiments.plots import save_curves_figure
-from oi.experiments.problems import Problem
 from oi.experiments.runs import METHOD_NUMBER, MethodResult, check_request, run_methods
 from oi.experiments.stats import (
     bootstrap_indices,
@@ -23,6 +22,7 @@ from oi.experiments.stats import (
     mean_band,
     mean_estimate,
 )
+from oi.experiments.studies.diagnostics import ending_shares, write_diagnostics
 from oi.utils.atomic import write_json, write_text
 
 #: The paper's Table I (t=0, t=1000, n<50, n<20; None where the paper prints "-").
