@@ -175,15 +175,27 @@ def collect_episode(run: RunConfig, teacher: TeacherLike, seed: int, settings: C
             break
     env.close()
     classic = _classic_steps(run, seed, getattr(teacher, "rule", CONTINUATION_RULE))
+    out_rows = _packed_rows(rows, rewards, settings.gamma, wrapper)
+    episode: dict[str, Any] = {"seed": seed, "steps": step, "success": bool(info.get("success", terminated)),
+               "path_length": float(info.get("path_length", math.nan)), "classic_steps": classic,
+               **figures}
+    return out_rows, episode
+
+
+def _packed_rows(rows: dict[str, list[Any]], rewards: list[float], gamma: float,
+                 wrapper: OptionsWrapper) -> dict[str, np.ndarray]:
+    """The labelled rows of one episode as arrays, with each row's discounted return to go and
+    steps to go (from the episode's ``rewards``)."""
+    step = len(rewards)
     returns = np.zeros(step, dtype=np.float64)
     running_return = 0.0
     for t in range(step - 1, -1, -1):
-        running_return = rewards[t] + settings.gamma * running_return
+        running_return = rewards[t] + gamma * running_return
         returns[t] = running_return
     steps_at = np.asarray(rows["step"], dtype=np.int32)
     shape = wrapper.observation_space.shape
-    d = wrapper.options.n_features
-    out_rows: dict[str, np.ndarray] = {
+    n, d = len(wrapper.options), wrapper.options.n_features
+    return {
         "observation": np.asarray(rows["observation"], dtype=np.uint8).reshape(-1, *tuple(shape or ())),
         "features": np.asarray(rows["features"], dtype=np.float32).reshape(-1, n, d),
         "available": np.asarray(rows["available"], dtype=bool).reshape(-1, n),
@@ -196,10 +208,6 @@ def collect_episode(run: RunConfig, teacher: TeacherLike, seed: int, settings: C
         "return_to_go": returns[steps_at].astype(np.float32) if step else np.zeros(0, np.float32),
         "steps_to_go": (step - steps_at).astype(np.int32),
     }
-    episode: dict[str, Any] = {"seed": seed, "steps": step, "success": bool(info.get("success", terminated)),
-               "path_length": float(info.get("path_length", math.nan)), "classic_steps": classic,
-               **figures}
-    return out_rows, episode
 
 
 def _classic_steps(run: RunConfig, seed: int, rule: SelectionRule = CONTINUATION_RULE) -> int:
