@@ -17,10 +17,10 @@ from oi.explorers.utility import UtilityExplorer
 from oi.planning.targets import BEST_CLASSIC_RULE, plan_route
 
 
-def _classic_rest(env: ExplorationEnv, planner, route) -> int:
-    """Steps to the threshold from now when ``route`` is followed, then the classic rule."""
+def _classic_rest(env: ExplorationEnv, planner, route, rule=CONTINUATION_RULE) -> int:
+    """Steps to the threshold from now when ``route`` is followed, then the classic ``rule``."""
     snapshot = env.snapshot()
-    follower = UtilityExplorer(env, CONTINUATION_RULE)
+    follower = UtilityExplorer(env, rule)
     view = follower.planner.prepare(env.option_state().view())
     for cell in planner.reached:
         follower.planner.note_reached(view, cell)
@@ -179,25 +179,10 @@ def test_under_the_nodes_rule_its_candidates_are_the_nodes_ranking_and_its_rests
                                    int(targets.gain_pixels[i])) for i in order.tolist())
     assert label.targets != Teacher(3, slack=1000).label(env, explorer.planner, explorer.route).targets
 
-    def rest(route) -> int:  # followed, then the nodes rule
-        snapshot = env.snapshot()
-        follower = UtilityExplorer(env, FRONTIER_NODES_RULE)
-        start = follower.planner.prepare(env.option_state().view())
-        for cell in explorer.planner.reached:
-            follower.planner.note_reached(start, cell)
-        follower.follow(route)
-        steps = 0
-        while True:
-            _, _, terminated, truncated, _ = env.step(follower.act(None, {}))
-            steps += 1
-            if terminated or truncated:
-                break
-        env.restore(snapshot)
-        return steps
-
     for i, (row, col, gain) in enumerate(label.targets):
-        assert label.costs[i] == rest(plan_route(view, (row, col), gain))
+        assert label.costs[i] == _classic_rest(env, explorer.planner, plan_route(view, (row, col), gain),
+                                              FRONTIER_NODES_RULE)
     assert explorer.route is not None
-    assert label.continue_cost == rest(replace(explorer.route))
+    assert label.continue_cost == _classic_rest(env, explorer.planner, replace(explorer.route), FRONTIER_NODES_RULE)
     acting = TeacherExplorer(env, teacher)
     assert acting.rule == FRONTIER_NODES_RULE

@@ -100,13 +100,14 @@ def _synthetic(n: int, generator: torch.Generator) -> ImitationBatch:
     )
 
 
-def test_behaviour_cloning_reaches_the_teachers_choices_and_interruptions() -> None:
+def _fit(loss: ImitationLoss, generator: torch.Generator) -> tuple[dict[str, float], object, ImitationBatch]:
+    """A small scored network fitted for 200 steps of ``loss`` on synthetic teacher labels; its
+    last loss parts, its outputs on held-out labels and those labels."""
     torch.manual_seed(0)
-    generator = torch.Generator().manual_seed(1)
     model = OptionInterruptionNet(5, (1, 36, 36), heads="scored", n_features=3, hidden=32)
     train, held_out = _synthetic(512, generator), _synthetic(256, generator)
-    loss = ImitationLoss(target="hard", switch_margin=2.0, tie_margin=0.0)
     optimizer = torch.optim.Adam(model.parameters(), lr=5e-3)
+    parts: dict[str, float] = {}
     for _ in range(200):
         index = torch.randint(0, 512, (32,), generator=generator)
         batch = ImitationBatch(*(None if x is None else x[index] for x in train))
@@ -116,6 +117,12 @@ def test_behaviour_cloning_reaches_the_teachers_choices_and_interruptions() -> N
         optimizer.step()
     with torch.no_grad():
         out = model(held_out.observation, held_out.features)
+    return parts, out, held_out
+
+
+def test_behaviour_cloning_reaches_the_teachers_choices_and_interruptions() -> None:
+    generator = torch.Generator().manual_seed(1)
+    parts, out, held_out = _fit(ImitationLoss(target="hard", switch_margin=2.0, tie_margin=0.0), generator)
     agree, regret, _ = choice_regret(out.logits, held_out.available, held_out.costs)
     assert agree.float().mean() > 0.9
     assert regret.mean() < 0.3  # of up to 10 steps
@@ -216,21 +223,8 @@ def test_value_targets_by_hand_and_a_model_that_matches_them_has_zero_policy_los
 
 
 def test_value_target_learns_the_cheapest_start() -> None:
-    torch.manual_seed(0)
     generator = torch.Generator().manual_seed(1)
-    model = OptionInterruptionNet(5, (1, 36, 36), heads="scored", n_features=3, hidden=32)
-    train, held_out = _synthetic(512, generator), _synthetic(256, generator)
-    loss = ImitationLoss(target="value", temperature=2.0, tie_margin=0.0)
-    optimizer = torch.optim.Adam(model.parameters(), lr=5e-3)
-    for _ in range(200):
-        index = torch.randint(0, 512, (32,), generator=generator)
-        batch = ImitationBatch(*(None if x is None else x[index] for x in train))
-        total, _ = imitation_loss(model, batch, loss)
-        optimizer.zero_grad()
-        total.backward()
-        optimizer.step()
-    with torch.no_grad():
-        out = model(held_out.observation, held_out.features)
+    _, out, held_out = _fit(ImitationLoss(target="value", temperature=2.0, tie_margin=0.0), generator)
     agree, regret, _ = choice_regret(out.logits, held_out.available, held_out.costs)
     assert agree.float().mean() > 0.8
     assert regret.mean() < 0.5  # of up to 10 steps

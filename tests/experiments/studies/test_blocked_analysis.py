@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from oi.envs.fourrooms.layout import four_rooms_layout
-from oi.experiments.studies import blocked_analysis as ba
 from oi.experiments.paper.problems import make_problem
+from oi.experiments.studies import blocked_analysis as ba
 
 
 @pytest.fixture(scope="module")
