@@ -183,6 +183,7 @@ def test_under_the_nodes_rule_its_candidates_are_the_nodes_ranking_and_its_rests
         assert label.costs[i] == _classic_rest(env, explorer.planner, plan_route(view, (row, col), gain),
                                               FRONTIER_NODES_RULE)
     assert explorer.route is not None
-    assert label.continue_cost == _classic_rest(env, explorer.planner, replace(explorer.route), FRONTIER_NODES_RULE)
+    assert label.continue_cost == _classic_rest(env, explorer.planner, replace(explorer.route),
+                                                FRONTIER_NODES_RULE)
     acting = TeacherExplorer(env, teacher)
     assert acting.rule == FRONTIER_NODES_RULE
