@@ -51,3 +51,17 @@ def spread(fn: Callable[[Any], Any], items: Sequence[Any], *, jobs: int = 1,
         with context.Pool(min(jobs, len(items)), initializer=init_worker,
                           initargs=(os.getpid(),)) as pool:
             yield from pool.imap_unordered(partial(_indexed, fn), enumerate(items), chunksize=chunksize)
+
+
+def gather(fn: Callable[[Any], Any], items: Sequence[Any], *, jobs: int = 1, backend: Backend | None = None,
+           desc: str = "run", progress: bool = True) -> list[Any]:
+    """:func:`spread` with a progress bar (one tick per item, on stderr), the results in the
+    order of ``items`` whatever order they finished in."""
+    from tqdm import tqdm
+
+    results: list[Any] = [None] * len(items)
+    with tqdm(total=len(items), desc=desc, unit="run", disable=not progress, file=sys.stderr) as bar:
+        for index, result in spread(fn, items, jobs=jobs, backend=backend):
+            results[index] = result
+            bar.update(1)
+    return results

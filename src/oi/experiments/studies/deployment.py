@@ -21,7 +21,7 @@ from oi.agents.tabular import OptionInterruptionAgent
 from oi.experiments.studies.gym_tasks import task
 from oi.runners.ray_cluster import Backend
 from oi.runners.sequential import evaluate, train
-from oi.runners.spread import spread
+from oi.runners.spread import gather
 
 #: The greedy modes measured (``OptionInterruptionConfig.greedy_termination``).
 GREEDY_MODES = ("threshold", "sampled", "preferred", "value", "never", "loop_free")
@@ -94,21 +94,11 @@ def reproduce_deployment(tasks: Sequence[str], seeds: Sequence[int], config: Opt
     """:func:`deployment_runs` for every task and seed, spread over ``jobs`` processes or one Ray
     task each (:func:`oi.runners.spread.spread`; None: the current backend); rows in the order
     (task, seed), the same on every backend."""
-    import sys
 
-    from tqdm import tqdm
 
     fields = {f.name: getattr(config, f.name) for f in dataclasses.fields(config)}
     work = [(name, int(seed), fields, eval_episodes) for name in tasks for seed in seeds]
-    bar = tqdm(total=len(work), desc="task x seed", unit="run", disable=not progress, file=sys.stderr)
-    rows: list[dict[str, Any] | None] = [None] * len(work)
-    try:
-        for index, row in spread(_one, work, jobs=jobs, backend=backend):
-            rows[index] = row
-            bar.update(1)
-    finally:
-        bar.close()
-    return [row for row in rows if row is not None]
+    return gather(_one, work, jobs=jobs, backend=backend, desc="task x seed", progress=progress)
 
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, dict[str, dict[str, float]]]:

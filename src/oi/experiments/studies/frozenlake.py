@@ -20,7 +20,6 @@ Two kinds of figures:
 from __future__ import annotations
 
 import dataclasses
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -31,7 +30,7 @@ from oi.agents.config import preset
 from oi.experiments.stats import bootstrap_indices, mean_estimate
 from oi.experiments.studies.gym_tasks import Task, frozen_lake
 from oi.runners.ray_cluster import Backend
-from oi.runners.spread import spread
+from oi.runners.spread import gather
 
 #: Training episodes after which every run is evaluated (one run, evaluated on the way).
 CHECKPOINTS = (3000, 10_000)
@@ -223,18 +222,9 @@ def reproduce_frozenlake(seeds: Sequence[int], checkpoints: Sequence[int] = CHEC
     :func:`oi.runners.spread.spread`; None: the current backend), the ceilings, and a summary:
     per variant and checkpoint the mean success over seeds with a 95% bootstrap interval. Rows
     are in the order (variant, seed) whatever the backend, so the same seeds give the same file."""
-    from tqdm import tqdm
 
     work = [(i, int(s), tuple(checkpoints), eval_episodes) for i in range(len(VARIANTS)) for s in seeds]
-    bar = tqdm(total=len(work), desc="variant x seed", unit="run", disable=not progress, file=sys.stderr)
-    done: dict[int, dict[str, Any]] = {}
-    try:
-        for index, row in spread(_one, work, jobs=jobs, backend=backend):
-            done[index] = row
-            bar.update(1)
-    finally:
-        bar.close()
-    rows = [done[i] for i in range(len(work))]
+    rows = gather(_one, work, jobs=jobs, backend=backend, desc="variant x seed", progress=progress)
     return {
         "seeds": [int(s) for s in seeds],
         "checkpoints": [int(c) for c in sorted(checkpoints)],
