@@ -163,6 +163,7 @@ def test_a_2x2_sweep_on_tune_gives_the_local_table(cluster: Cluster, tmp_path: P
     assert "had finished: reading its 4 results back" in again.stderr
 
 
+@pytest.mark.slow  # 21 s; a sweep's trials finishing on Tune is in the default suite (the 2x2 sweep)
 def test_an_interrupted_sweep_resumes_where_it_stopped(cluster: Cluster, tmp_path: Path) -> None:
     """Ctrl-C stops Tune with two of four trials done; started again, only the others run."""
     release = tmp_path / "release"
@@ -213,6 +214,7 @@ def _episodes(run: Path) -> list[dict[str, float]]:
     return read_episodes(run / "episodes.csv") if (run / "episodes.csv").is_file() else []
 
 
+@pytest.mark.slow  # 29 s; the local A3C's killed-worker test is in the default suite
 def test_ray_a3c_survives_a_killed_worker(cluster: Cluster, tmp_path: Path) -> None:
     """Four A3C workers on three 1-CPU nodes (an equal share of the CPUs, 0.74 each, fits once
     per node: the fourth was never placed); a killed one is restarted; only oi's lines reach the
@@ -350,6 +352,7 @@ def test_schedule_on_ray_is_byte_for_byte_the_local_one(cluster: Cluster, tmp_pa
     assert json.loads((tmp_path / "ray" / "complete.json").read_text())["arguments"]["backend"] == "ray"
 
 
+@pytest.mark.slow  # 20 s; Ctrl-C of local A3C workers is in the default suite
 def test_ctrl_c_of_a_sweep_with_trials_pending_is_one_line(cluster: Cluster, tmp_path: Path) -> None:
     """Ctrl-C while three trials run (one per CPU) and two wait for a CPU: a waiting trial has no
     result and no config (Tune's ``KeyError: 'index'`` before); the sweep says how far it got."""
