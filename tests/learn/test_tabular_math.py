@@ -65,12 +65,6 @@ def test_termination_gradient_sign_follows_eq7():
     assert logits[1] == pytest.approx(0.25)
 
 
-def test_discounted_returns_backward_recursion():
-    out = np.zeros(4)
-    T.discounted_returns(np.array([0.0, 1.0, 9.0, 9.0]), 2, 0.4, 0.9, out)
-    assert out[:2] == pytest.approx([1.224, 1.36])
-
-
 def test_upon_arrival_and_expected_value():
     assert T.upon_arrival_value(1.0, 0.5, 0.7311) == pytest.approx(0.86555)
     assert T.expected_value(np.array([1.0, 3.0]), np.array([0.25, 0.75])) == pytest.approx(2.5)

@@ -140,17 +140,6 @@ def expected_value(q_row: np.ndarray, probs: np.ndarray) -> float:
 
 
 @njit(cache=True)
-def discounted_returns(rewards: np.ndarray, n: int, bootstrap: float, gamma: float,
-                       out: np.ndarray) -> None:
-    """Algorithm 1's backward recursion ``R ← r_i + γ R`` over ``rewards[:n]``, from ``bootstrap``
-    (``V(s_t)`` at the option's last state, or 0 if terminal); ``out[i]`` is ``R_i``."""
-    ret = bootstrap
-    for i in range(n - 1, -1, -1):
-        ret = rewards[i] + gamma * ret
-        out[i] = ret
-
-
-@njit(cache=True)
 def max_value(q_row: np.ndarray) -> float:
     """``V(s) = max_ω Q_Ω(s, ω)``, the greedy state value of intra-option Q-learning (Sutton,
     Precup and Singh 1999), which Bacon et al.'s four-rooms code bootstraps from."""
