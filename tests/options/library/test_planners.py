@@ -10,7 +10,7 @@ import pytest
 import oi  # noqa: F401  (registers the environments)
 from oi.envs.exploration.env import ExplorationEnv
 from oi.errors import ConfigError
-from oi.explorers.utility import FRONTIER_NODES_RULE, UtilityExplorer
+from oi.explorers.utility import FRONTIER_NODES_RULE
 from oi.options import OptionError, OptionSet, OptionsWrapper
 from oi.options.library import resolve_options, targets_library
 from oi.options.library.planners import (
@@ -21,22 +21,7 @@ from oi.options.library.planners import (
     target_options,
 )
 from oi.planning.targets import SelectionRule, in_direction
-
-
-def _explorer_cells(
-    env: ExplorationEnv, seed: int, rule: SelectionRule | None = None
-) -> list[tuple[int, int]]:
-    explorer = UtilityExplorer(env, rule)
-    obs, info = env.reset(seed=seed)
-    cells = [env.robot_cell]
-    while True:
-        action = explorer(obs, info)
-        if explorer.done:
-            return cells
-        obs, _, terminated, truncated, info = env.step(action)
-        cells.append(env.robot_cell)
-        if terminated or truncated:
-            return cells
+from option_helpers import explorer_cells, first_option_cells
 
 
 @pytest.mark.parametrize(("map_name", "seed", "rule"), [
@@ -46,7 +31,7 @@ def _explorer_cells(
 def test_always_gain_rate_never_interrupted_is_the_frontier_gain_explorer(
     map_name: str, seed: int, rule: SelectionRule | None
 ) -> None:
-    expected = _explorer_cells(ExplorationEnv(map_name=map_name), seed, rule)
+    expected = explorer_cells(ExplorationEnv(map_name=map_name), seed, rule)
     env = OptionsWrapper(ExplorationEnv(map_name=map_name), lambda e: planner_options(e, rule=rule))
     assert env.options.names[0] == "gain_rate"
     _, info = env.reset(seed=seed)
@@ -203,19 +188,13 @@ def test_the_ranked_options_go_to_the_lookaheads_candidates_in_order() -> None:
 def test_target_1_of_targets_nodes_never_interrupted_is_the_frontier_gain_nodes_explorer(
     map_name: str, seed: int
 ) -> None:
-    expected = _explorer_cells(ExplorationEnv(map_name=map_name), seed, FRONTIER_NODES_RULE)
+    expected = explorer_cells(ExplorationEnv(map_name=map_name), seed, FRONTIER_NODES_RULE)
     env = OptionsWrapper(ExplorationEnv(map_name=map_name), resolve_options("targets-nodes-4"))
     assert env.options.names[:4] == ("target_1", "target_2", "target_3", "target_4")
-    _, info = env.reset(seed=seed)
-    cells = [env.unwrapped.robot_cell]
-    while info["option_available"][0]:
-        _, _, terminated, truncated, info = env.step(0)
-        cells.append(env.unwrapped.robot_cell)
-        if terminated or truncated:
-            break
+    cells = first_option_cells(env, seed)
     assert cells == expected
     # and it is not the cluster rule's path (the ranking changes what target_1 is)
-    assert cells != _explorer_cells(ExplorationEnv(map_name=map_name), seed)
+    assert cells != explorer_cells(ExplorationEnv(map_name=map_name), seed)
 
 
 def test_the_targets_nodes_library_ranks_by_the_nodes_rule_and_refuses_a_bad_ranking() -> None:

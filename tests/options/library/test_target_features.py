@@ -9,11 +9,11 @@ import pytest
 import oi  # noqa: F401  (registers the environments)
 from oi.envs.exploration.env import ExplorationEnv
 from oi.errors import ConfigError
-from oi.explorers.utility import UtilityExplorer
 from oi.options import OptionsWrapper
 from oi.options.library import resolve_options
 from oi.options.library.planners import PlannerOption, target_options
 from oi.options.library.target_features import PLANNER_FEATURES
+from option_helpers import explorer_cells, first_option_cells
 
 AT = {name: k for k, name in enumerate(PLANNER_FEATURES)}
 
@@ -37,27 +37,9 @@ def test_the_targets_library_builds_k_ranked_options_and_refuses_a_bad_k() -> No
 
 
 def test_target_1_never_interrupted_is_the_frontier_gain_explorer() -> None:
-    reference = ExplorationEnv(map_name="apartment")
-    explorer = UtilityExplorer(reference)
-    obs, info = reference.reset(seed=0)
-    expected = [reference.robot_cell]
-    while True:
-        action = explorer(obs, info)
-        if explorer.done:
-            break
-        obs, _, terminated, truncated, info = reference.step(action)
-        expected.append(reference.robot_cell)
-        if terminated or truncated:
-            break
+    expected = explorer_cells(ExplorationEnv(map_name="apartment"), 0)
     env = OptionsWrapper(ExplorationEnv(map_name="apartment"), resolve_options("targets-4"))
-    _, info = env.reset(seed=0)
-    cells = [env.unwrapped.robot_cell]
-    while info["option_available"][0]:
-        _, _, terminated, truncated, info = env.step(0)
-        cells.append(env.unwrapped.robot_cell)
-        if terminated or truncated:
-            break
-    assert cells == expected
+    assert first_option_cells(env, 0) == expected
 
 
 def _expected_row(planner: PlannerOption, state) -> tuple[int, dict[str, float]]:
