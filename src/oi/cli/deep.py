@@ -465,6 +465,11 @@ def _reproduce_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--lr", type=positive_float, default=None,
                    help="Adam step size of both agents per A2C update; A3C workers step with "
                    "lr / workers (2.5e-4)")
+    p.add_argument("--lr-oi", type=positive_float, default=None,
+                   help="Option-Interruption's step size, in place of --lr (e.g. the rate "
+                   "docs/sweeps/fig6_rates_oi.yaml chose)")
+    p.add_argument("--lr-ac", type=positive_float, default=None,
+                   help="AC's step size, in place of --lr (docs/sweeps/fig6_rates_ac.yaml)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_backend_arguments(p)
     # None: not given (--paper fills in its own, and refuses a conflicting one).
@@ -513,12 +518,15 @@ def _reproduce(args: argparse.Namespace) -> int:
         threads=threads,
         device=args.device,
         learning_rate=lr,
+        oi_learning_rate=args.lr_oi,
+        ac_learning_rate=args.lr_ac,
     )
     check_output_dir(args.out, need=2 * args.runs * DEEP_RUN_BYTES)
     summary = reproduce_fig6(config, args.out, show_progress=not args.no_progress)
     gap = summary["largest_gap"]
+    ci = f", 95% CI [{gap['ci'][0]:.1f}, {gap['ci'][1]:.1f}] over {args.runs} runs" if args.runs > 1 else ""
     print(
-        f"largest gap AC - OI: {gap['steps']:.1f} steps at episode {gap['episode']} "
+        f"largest gap AC - OI: {gap['steps']:.1f} steps at episode {gap['episode']}{ci} "
         f"(paper: 143 at episode 14); results in {args.out}"
     )
     return 0

@@ -8,7 +8,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from oi.experiments.paper.fig6 import Fig6Config, episode_curve, largest_gap, reproduce_fig6, write_results
+from oi.experiments.paper.fig6 import (
+    Fig6Config,
+    episode_curve,
+    fig6_agent,
+    gap_interval,
+    largest_gap,
+    mean_interval,
+    reproduce_fig6,
+    t_quantile,
+    write_results,
+)
 
 
 def rows(lengths: dict[int, list[int]]) -> list[dict[str, float]]:
@@ -41,12 +51,12 @@ def test_write_results(tmp_path: Path) -> None:
         {"oi": np.array([10.0, 5.0]), "ac": np.array([20.0, 30.0])},
         {"workers": 2},
     )
-    assert summary["largest_gap"] == {"steps": 25.0, "episode": 2}
+    assert summary["largest_gap"] == {"steps": 25.0, "episode": 2, "ci": [25.0, 25.0]}
     assert (tmp_path / "fig6.png").stat().st_size > 1000
     assert (tmp_path / "curves.csv").read_text().splitlines() == [
-        "episode,oi,ac,gap",
-        "1,10.000,20.000,10.000",
-        "2,5.000,30.000,25.000",
+        "episode,oi,oi_low,oi_high,ac,ac_low,ac_high,gap,gap_low,gap_high",
+        "1,10.000,10.000,10.000,20.000,20.000,20.000,10.000,10.000,10.000",
+        "2,5.000,5.000,5.000,30.000,30.000,30.000,25.000,25.000,25.000",
     ]
     assert json.loads((tmp_path / "fig6.json").read_text())["paper"] == {
         "steps": 143,
@@ -63,3 +73,67 @@ def test_reproduce_tiny(tmp_path: Path) -> None:
     assert (tmp_path / "fig6.png").is_file() and (tmp_path / "curves.csv").is_file()
     # the thread count a sync run repeats at is recorded with the results
     assert summary["threads"] == {"setting": 1, "oi": [1], "ac": [1]}
+
+
+def test_t_quantiles() -> None:
+    assert t_quantile(2) == 4.303 and t_quantile(2.9) == 4.303  # Welch's df rounds down
+    assert t_quantile(100) == pytest.approx(1.984, abs=1e-3)
+    assert t_quantile(10_000) == pytest.approx(1.960, abs=1e-3)
+    with pytest.raises(ValueError, match=r"0\.5"):
+        t_quantile(0.5)
+
+
+def test_mean_interval_is_students_over_runs() -> None:
+    mean, low, high = mean_interval(np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]))
+    half = 4.303 * 2.0 / np.sqrt(3)  # sd 2 over 3 runs
+    assert mean.tolist() == [3.0, 4.0]
+    assert low == pytest.approx([3.0 - half, 4.0 - half]) and high == pytest.approx([3.0 + half, 4.0 + half])
+    one = mean_interval(np.array([[7.0, 8.0]]))
+    assert [x.tolist() for x in one] == [[7.0, 8.0]] * 3
+
+
+def test_gap_interval_is_welchs() -> None:
+    oi = np.array([[10.0], [12.0], [14.0]])  # mean 12, var 4
+    ac = np.array([[20.0], [30.0], [40.0], [50.0]])  # mean 35, var 166.67
+    low, high = gap_interval(oi, ac)
+    v_oi, v_ac = 4.0 / 3, (500.0 / 3) / 4
+    df = (v_oi + v_ac) ** 2 / (v_oi**2 / 2 + v_ac**2 / 3)  # 3.06: the quantile of 3
+    half = 3.182 * np.sqrt(v_oi + v_ac)
+    assert int(df) == 3
+    assert low[0] == pytest.approx(23.0 - half) and high[0] == pytest.approx(23.0 + half)
+
+
+def test_results_of_several_runs_have_bands_and_the_gap_interval(tmp_path: Path) -> None:
+    oi = np.array([[100.0, 50.0], [120.0, 60.0], [110.0, 70.0]])
+    ac = np.array([[300.0, 90.0], [340.0, 80.0], [320.0, 100.0]])
+    summary = write_results(tmp_path, {"oi": oi, "ac": ac}, {"workers": 16})
+    gap = summary["largest_gap"]
+    assert gap["steps"] == pytest.approx(210.0) and gap["episode"] == 1
+    low, high = gap_interval(oi, ac)
+    assert gap["ci"] == pytest.approx([low[0], high[0]]) and gap["ci"][0] > 150
+    assert summary["curves"]["oi"] == pytest.approx([110.0, 60.0])
+    assert summary["bands"]["oi"]["low"][0] == pytest.approx(110.0 - 4.303 * 10.0 / np.sqrt(3))
+    assert summary["run_curves"]["ac"] == ac.tolist()
+    header, first, _ = (tmp_path / "curves.csv").read_text().splitlines()
+    assert header.split(",")[-2:] == ["gap_low", "gap_high"] and first.startswith("1,110.000,")
+
+
+def test_each_agent_may_have_its_own_rate() -> None:
+    config = Fig6Config(learning_rate=1e-4, ac_learning_rate=5e-4, episodes=1, workers=1)
+    assert fig6_agent("oi", config).learning_rate == 1e-4
+    assert fig6_agent("ac", config).learning_rate == 5e-4
+    assert fig6_agent("oi", Fig6Config(oi_learning_rate=3e-4, episodes=1, workers=1)).learning_rate == 3e-4
+
+
+def test_started_again_it_reads_finished_runs_back(tmp_path: Path) -> None:
+    config = Fig6Config(episodes=2, workers=2, map_name="small", max_episode_steps=40, threads=1)
+    first = reproduce_fig6(config, tmp_path, show_progress=False)
+    again = reproduce_fig6(config, tmp_path, show_progress=False)
+    assert again["curves"] == first["curves"] and again["runs"] == first["runs"]
+    assert len(list((tmp_path / "runs").iterdir())) == 2
+    # another rate for AC is another run; OI's is read back
+    other = reproduce_fig6(Fig6Config(episodes=2, workers=2, map_name="small", max_episode_steps=40,
+                                      threads=1, ac_learning_rate=1e-3), tmp_path, show_progress=False)
+    assert other["runs"]["oi"] == first["runs"]["oi"] and other["runs"]["ac"] != first["runs"]["ac"]
+    assert other["learning_rate"] == {"oi": 2.5e-4, "ac": 1e-3}
+    assert len(list((tmp_path / "runs").iterdir())) == 3

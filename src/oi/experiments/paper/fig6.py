@@ -4,6 +4,13 @@ Both agents train on one map with the same workers and seed; the curve of an age
 episode index ``k``, the length of every worker's ``k``-th episode averaged over the workers (and
 over ``runs`` independent seeds). The paper reports the largest distance between the curves:
 143 steps at the 14th episode.
+
+With several runs per agent the figure gives, per episode, the mean over runs with a 95%
+Student-t interval over the runs' curves, and the largest gap with a Welch interval (the two
+agents' runs are independent); the episode of the largest gap is picked from the same curves, so
+its interval is optimistic about the gap's size. Each agent may train at its own learning rate
+(``oi_learning_rate``, ``ac_learning_rate``: the rates a sweep chose for each). A run that was
+interrupted continues where its last checkpoint left it when the experiment is started again.
 """
 
 from __future__ import annotations
@@ -11,6 +18,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -46,6 +54,8 @@ class Fig6Config:
         learning_rate: Adam step size of both agents per A2C update (None: the agents' default,
             2.5e-4, tuned for A2C). It means the same in both modes: in async mode each of the
             ``workers`` A3C workers steps with ``learning_rate / workers``.
+        oi_learning_rate: Option-Interruption's step size, in place of ``learning_rate``.
+        ac_learning_rate: AC's step size, in place of ``learning_rate``.
 
     In async mode (A3C, ``--paper``) each of the ``workers`` Hogwild workers applies its own
     update, ``workers`` times more updates per frame than A2C; every runner then steps with
@@ -64,6 +74,8 @@ class Fig6Config:
     threads: int = 0
     device: str = "cpu"
     learning_rate: float | None = None
+    oi_learning_rate: float | None = None
+    ac_learning_rate: float | None = None
 
     def __post_init__(self) -> None:
         """Validate every setting, and the size, before any training (the first run's configs
@@ -100,9 +112,11 @@ def fig6_run(config: Fig6Config, r: int) -> RunConfig:
 
 def fig6_agent(name: str, config: Fig6Config) -> Any:
     """The config of agent ``name`` in the experiment: the defaults (tuned for A2C) and the given
-    learning rate; the runner makes them per-worker in async mode
-    (:func:`oi.agents.deep.config.effective_optimizer`)."""
-    fields = {} if config.learning_rate is None else {"learning_rate": config.learning_rate}
+    learning rate (the agent's own if given, else the shared one); the runner makes them
+    per-worker in async mode (:func:`oi.agents.deep.config.effective_optimizer`)."""
+    own = {"oi": config.oi_learning_rate, "ac": config.ac_learning_rate}.get(name)
+    rate = own if own is not None else config.learning_rate
+    fields = {} if rate is None else {"learning_rate": rate}
     return agent_config(name, **fields)
 
 
@@ -130,35 +144,102 @@ def largest_gap(oi_curve: np.ndarray, ac_curve: np.ndarray) -> dict[str, float |
     return {"steps": float(gap[k]), "episode": k + 1}
 
 
+#: Two-sided 95% quantiles of Student's t for 1 to 30 degrees of freedom.
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+
+
+def t_quantile(df: float) -> float:
+    """Student's t two-sided 95% quantile at ``df`` degrees of freedom (a fractional ``df``, as
+    Welch's, is rounded down; past 30, the Cornish-Fisher expansion around 1.96)."""
+    if df < 1:
+        raise ValueError(f"degrees of freedom must be at least 1, got {df}")
+    if df < len(_T975) + 1:
+        return _T975[int(df) - 1]
+    z = 1.959964
+    return z + (z**3 + z) / (4 * df) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
+
+
+def mean_interval(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(mean, low, high)`` per episode of ``curves[runs, episodes]``: a 95% Student-t interval
+    over the runs (low = high = mean with one run)."""
+    mean = curves.mean(axis=0)
+    n = curves.shape[0]
+    if n < 2:
+        return mean, mean.copy(), mean.copy()
+    half = t_quantile(n - 1) * curves.std(axis=0, ddof=1) / math.sqrt(n)
+    return mean, mean - half, mean + half
+
+
+def gap_interval(oi_curves: np.ndarray, ac_curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` per episode of the 95% Welch interval of ``mean(AC) − mean(OI)`` from
+    ``curves[runs, episodes]`` of each agent (the point itself with one run of either)."""
+    gap = ac_curves.mean(axis=0) - oi_curves.mean(axis=0)
+    n_oi, n_ac = oi_curves.shape[0], ac_curves.shape[0]
+    if n_oi < 2 or n_ac < 2:
+        return gap.copy(), gap.copy()
+    v_oi = oi_curves.var(axis=0, ddof=1) / n_oi
+    v_ac = ac_curves.var(axis=0, ddof=1) / n_ac
+    se = np.sqrt(v_oi + v_ac)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        df = (v_oi + v_ac) ** 2 / (v_oi**2 / (n_oi - 1) + v_ac**2 / (n_ac - 1))
+    half = np.array([t_quantile(d) if np.isfinite(d) else 0.0 for d in np.maximum(df, 1.0)]) * se
+    return gap - half, gap + half
+
+
 def write_results(out: Path, curves: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, Any]:
-    """``curves.csv``, ``fig6.json`` and ``fig6.png`` in ``out``; returns the JSON content."""
+    """``curves.csv``, ``fig6.json`` and ``fig6.png`` in ``out``; returns the JSON content.
+
+    Args:
+        out: The output folder.
+        curves: Per agent (``"oi"``, ``"ac"``), ``float[episodes]`` (one run) or
+            ``float[runs, episodes]``: each run's curve.
+        meta: Recorded beside the curves.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    oi_curve, ac_curve = curves["oi"], curves["ac"]
+    stacks = {name: np.atleast_2d(np.asarray(c, dtype=float)) for name, c in curves.items()}
+    bands = {name: mean_interval(stack) for name, stack in stacks.items()}
+    oi_curve, ac_curve = bands["oi"][0], bands["ac"][0]
+    gap_low, gap_high = gap_interval(stacks["oi"], stacks["ac"])
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["episode", "oi", "ac", "gap"])
-    for k, (a, b) in enumerate(zip(oi_curve, ac_curve, strict=True)):
-        writer.writerow([k + 1, f"{a:.3f}", f"{b:.3f}", f"{b - a:.3f}"])
+    writer.writerow(["episode", "oi", "oi_low", "oi_high", "ac", "ac_low", "ac_high", "gap",
+                     "gap_low", "gap_high"])
+    for k in range(len(oi_curve)):
+        writer.writerow([k + 1, *(f"{x:.3f}" for x in (
+            bands["oi"][0][k], bands["oi"][1][k], bands["oi"][2][k],
+            bands["ac"][0][k], bands["ac"][1][k], bands["ac"][2][k],
+            ac_curve[k] - oi_curve[k], gap_low[k], gap_high[k]))])
     write_text(out / "curves.csv", buffer.getvalue())
+    gap = largest_gap(oi_curve, ac_curve)
+    k = int(gap["episode"]) - 1
     summary = {
-        "largest_gap": largest_gap(oi_curve, ac_curve),
+        "largest_gap": {**gap, "ci": [float(gap_low[k]), float(gap_high[k])]},
         "paper": PAPER_LARGEST_GAP,
         "curves": {"oi": oi_curve.tolist(), "ac": ac_curve.tolist()},
+        "bands": {name: {"low": band[1].tolist(), "high": band[2].tolist()}
+                  for name, band in bands.items()},
+        "run_curves": {name: stack.tolist() for name, stack in stacks.items()},
         **meta,
     }
     write_json(out / "fig6.json", summary)
     fig, ax = plt.subplots(figsize=(6, 4))
     x = np.arange(1, len(oi_curve) + 1)
-    ax.plot(x, oi_curve, label="Option-Interruption")
-    ax.plot(x, ac_curve, label="Actor-Critic")
-    gap = summary["largest_gap"]
+    for name, label in (("oi", "Option-Interruption"), ("ac", "Actor-Critic")):
+        mean, low, high = bands[name]
+        (line,) = ax.plot(x, mean, label=label)
+        if stacks[name].shape[0] > 1:
+            ax.fill_between(x, low, high, color=line.get_color(), alpha=0.2, lw=0)
     ax.axvline(gap["episode"], color="grey", lw=0.8, ls="--")
     ax.set_xlabel("episode")
-    ax.set_ylabel(f"average episode length (over {meta['workers']} workers)")
+    runs = max(stack.shape[0] for stack in stacks.values())
+    over = f"{meta['workers']} workers" + (f", mean and 95% CI over {runs} runs" if runs > 1 else "")
+    ax.set_ylabel(f"average episode length ({over})", fontsize=8)
     mode = {"sync": "A2C", "async": "A3C"}.get(str(meta.get("mode")), str(meta.get("mode")))
     ax.set_title(f"map {meta.get('map')}, {mode}: largest gap {gap['steps']:.0f} steps at episode "
                  f"{gap['episode']}", fontsize=10)
@@ -177,10 +258,49 @@ def _learner_threads(path: Path) -> int | None:
         return None
 
 
-def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool = True) -> dict[str, Any]:
-    """Train both agents and write the figure, its curves and its largest gap into ``out``."""
-    from oi.runners.train import train
+def _earlier_run(runs_dir: Path, agent: Any, run: RunConfig) -> Path | None:
+    """The run folder under ``runs_dir`` of this agent and run config with a checkpoint (the
+    newest if several), or None: what an interrupted experiment continues."""
+    from oi.agents.deep.config import agent_config_from_dict, run_config_from_dict
 
+    found = []
+    for config_file in sorted(runs_dir.glob("*/config.json")):
+        folder = config_file.parent
+        try:
+            saved = json.loads(config_file.read_text())
+            same = (agent_config_from_dict(saved["agent"]) == agent
+                    and run_config_from_dict(saved["run"]) == run)
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        if same and (folder / "checkpoint.pt").is_file():
+            found.append(folder)
+    return found[-1] if found else None
+
+
+def _train_or_continue(agent: Any, run: RunConfig, runs_dir: Path, episodes: int, *,
+                       show_progress: bool) -> Path:
+    """The folder of a finished run of ``agent`` under ``run``: an earlier one (continued from
+    its checkpoint if it stopped short of ``episodes`` per worker), else a new one."""
+    from oi.runners.train import resume, train
+
+    folder = _earlier_run(runs_dir, agent, run) if runs_dir.is_dir() else None
+    if folder is not None:
+        try:
+            episode_curve(read_episodes(folder / "episodes.csv"), run.workers, episodes)
+            return folder
+        except (OSError, ValueError):
+            resume(folder, show_progress=show_progress)
+            return folder
+    created, _ = train(agent, run, runs_dir, show_progress=show_progress)
+    return Path(created.path)
+
+
+def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool = True) -> dict[str, Any]:
+    """Train both agents and write the figure, its curves and its largest gap into ``out``.
+
+    Started again on the same ``out`` with the same config, finished runs are read back and an
+    interrupted one continues from its checkpoint.
+    """
     out = Path(out)
     curves: dict[str, list[np.ndarray]] = {"oi": [], "ac": []}
     runs: dict[str, list[str]] = {"oi": [], "ac": []}
@@ -189,12 +309,13 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
         for name in ("oi", "ac"):
             run = fig6_run(config, r)
             agent = fig6_agent(name, config)
-            folder, _ = train(agent, run, out / "runs", show_progress=show_progress)
-            rows = read_episodes(folder.episodes_csv)
+            folder = _train_or_continue(agent, run, out / "runs", config.episodes,
+                                        show_progress=show_progress)
+            rows = read_episodes(folder / "episodes.csv")
             curves[name].append(episode_curve(rows, config.workers, config.episodes))
-            runs[name].append(str(folder.path))
-            threads[name].append(_learner_threads(folder.path))
-    mean = {name: np.mean(np.stack(c), axis=0) for name, c in curves.items()}
+            runs[name].append(str(folder))
+            threads[name].append(_learner_threads(folder))
+    stacks = {name: np.stack(c) for name, c in curves.items()}
     meta = {
         "workers": config.workers,
         "episodes": config.episodes,
@@ -203,12 +324,12 @@ def reproduce_fig6(config: Fig6Config, out: str | Path, *, show_progress: bool =
         "seed": config.seed,
         "map": config.map_name,
         "max_episode_steps": config.max_episode_steps,
-        "learning_rate": fig6_agent("oi", config).learning_rate,
+        "learning_rate": {name: fig6_agent(name, config).learning_rate for name in ("oi", "ac")},
         # a sync run repeats only at the same thread count: the setting, and what each run used
         "threads": {"setting": config.threads, **threads},
     }
     if config.mode == "async":
-        effective = effective_optimizer(fig6_agent("oi", config), run)
-        meta["learning_rate_per_worker"] = effective.learning_rate
-        meta["adam_betas"] = [effective.adam_beta1, effective.adam_beta2]
-    return write_results(out, mean, meta)
+        per_agent = {name: effective_optimizer(fig6_agent(name, config), run) for name in ("oi", "ac")}
+        meta["learning_rate_per_worker"] = {name: e.learning_rate for name, e in per_agent.items()}
+        meta["adam_betas"] = [per_agent["oi"].adam_beta1, per_agent["oi"].adam_beta2]
+    return write_results(out, stacks, meta)

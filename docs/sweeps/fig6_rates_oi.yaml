@@ -1,0 +1,24 @@
+# Fig. 6's async learning rate for OI at a reduced size (issue 16 item 4): A3C, 16 workers,
+# 10 episodes per worker on the small map, one seed per point.
+#
+#   oi sweep file docs/sweeps/fig6_rates_oi.yaml
+#
+# learning_rate is per A2C update: each of the 16 A3C workers steps with learning_rate / 16
+# (oi.agents.deep.config.effective_optimizer), so the grid is 2.5e-4 / 16 (the paper-size run
+# of 2026-12-15: 1.6e-5 per worker) up to 2.5e-4 / 4 per worker. The score of a point is the
+# mean episode length over every worker's episodes (the area under Fig. 6's curve).
+experiment: exploration
+name: fig6-rates-oi
+agent: oi
+seeds: 1
+seed: 0
+cpus_per_trial: 16
+max_failures: 1
+settings:
+  map_name: small
+  mode: async
+  workers: 16
+  episodes_per_worker: 10
+  max_episode_steps: 1000
+grid:
+  learning_rate: [2.5e-4, 5.0e-4, 1.0e-3]
