@@ -105,3 +105,25 @@ def test_a_deep_sweep_trains_each_point_and_seed(tmp_path: Path) -> None:
         assert row["per_seed"] == [10.0, 10.0] and not math.isnan(row["mean_length"])
         seeds = [json.loads((Path(r) / "config.json").read_text())["seed"] for r in row["runs"]]
         assert seeds == [3, 4]
+
+
+def test_an_episode_limited_point_scores_each_workers_first_episodes(tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    """With episodes_per_worker N, the score is the area under Fig. 6's curve: each worker's
+    first N episodes, not those a fast worker runs on while the others finish theirs."""
+    import types
+
+    import oi.runners.train as train_module
+    from oi.experiments.sweep import exploration_point
+
+    csv = tmp_path / "episodes.csv"
+    csv.write_text("worker,episode,length\n0,1,100\n0,2,50\n0,3,10\n0,4,10\n1,1,300\n1,2,150\n")
+    folder = types.SimpleNamespace(episodes_csv=csv, path=tmp_path)
+    monkeypatch.setattr(train_module, "train", lambda *args, **kwargs: (folder, {}))
+    spec = sweep_from_dict({
+        "experiment": "exploration", "agent": "ac", "seeds": 1,
+        "settings": {"map_name": "small", "workers": 2, "episodes_per_worker": 2, "mode": "async"},
+        "grid": {"entropy_coef": [0.01]},
+    })
+    result = exploration_point(spec, {"entropy_coef": 0.01}, str(tmp_path))
+    assert result["per_seed"] == [150.0] and result["episodes"] == [4]

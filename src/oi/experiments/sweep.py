@@ -115,7 +115,9 @@ def exploration_point(spec: SweepSpec, point: dict[str, Any], out: str) -> dict[
     under ``out`` (in this process: a trial is one unit of work).
 
     Returns:
-        ``per_seed`` (each seed's mean episode length over all its workers' episodes),
+        ``per_seed`` (each seed's mean episode length over its workers' episodes: with
+        ``episodes_per_worker`` N, each worker's first N, the area under Fig. 6's curve; the
+        episodes a worker runs on while the others finish theirs are left out),
         ``episodes`` (per seed) and ``runs`` (the run folders).
     """
     from oi.runners.metrics import read_episodes
@@ -126,7 +128,8 @@ def exploration_point(spec: SweepSpec, point: dict[str, Any], out: str) -> dict[
         agent, run = deep_configs(spec, point, s)
         folder, _ = train(agent, run, out, show_progress=False, tensorboard=False, backend=LOCAL)
         rows = read_episodes(folder.episodes_csv)
-        lengths = [row["length"] for row in rows]
+        limit = run.episodes_per_worker
+        lengths = [row["length"] for row in rows if not limit or row["episode"] <= limit]
         per_seed.append(float(np.mean(lengths)) if lengths else math.nan)
         episodes.append(len(lengths))
         runs.append(str(folder.path))
