@@ -1,12 +1,14 @@
-# Fig. 6's async learning rate for OI at a reduced size (issue 16 item 4): A3C, 16 workers,
-# 10 episodes per worker on the small map, one seed per point.
+# Fig. 6's async learning rate for Option-Interruption at a reduced size (issue 16 item 4): A3C, 16
+# workers, 10 episodes per worker on the small map, one seed per point.
 #
 #   oi sweep file docs/sweeps/fig6_rates_oi.yaml
 #
 # learning_rate is per A2C update: each of the 16 A3C workers steps with learning_rate / 16
-# (oi.agents.deep.config.effective_optimizer), so the grid is 2.5e-4 / 16 (the paper-size run
-# of 2026-12-15: 1.6e-5 per worker) up to 2.5e-4 / 4 per worker. The score of a point is the
-# mean episode length over every worker's episodes (the area under Fig. 6's curve).
+# (oi.agents.deep.config.effective_optimizer), so the grid spans 2.5e-4 / 16 to 2.5e-4 / 4 per worker (the
+# paper-size run of 2026-12-15 used 2e-5 per worker). The score of a point is the mean length
+# of each worker's first 10 episodes (the area under Fig. 6's curve).
+# Run on 2026-12-18 (docs/results/fig6_rates.json): 252.2 at 2.5e-4, 267.8 at 5e-4, 254.6 at 1e-3
+# (flat within one seed's noise).
 experiment: exploration
 name: fig6-rates-oi
 agent: oi
