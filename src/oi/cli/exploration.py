@@ -33,6 +33,9 @@ POLICIES = (
     "gain-per-distance",
     "frontier-gain-clusters",
     "frontier-gain-nodes",
+    "frontier-tour",
+    "frontier-tour-clusters",
+    "frontier-tour-gain",
 )
 
 #: The map names the help texts list (``oi.envs.exploration.world.map_names_help``).
@@ -113,9 +116,10 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
         help="path length to 95% coverage of the classic explorers against the strongest",
         description="Run the classic explorers (nearest frontier, nearest + early switch, "
         "gain - 0.5 distance, gain / distance, gain / distance + early switch on cluster targets and "
-        "on frontier nodes) and the lookahead planner (on a subset) on the evaluation houses, the "
-        "large houses and a folder of maps, from the same starts; print, per set, each rule's path "
-        "against the strongest rule's (paired, per episode and in total, bootstrap 95% intervals), "
+        "on frontier nodes, the frontier tours) and the lookahead planner (on a subset) on the "
+        "evaluation houses, the large houses and a folder of maps, from the same starts; print, per "
+        "set, each rule's path against the strongest rule's (paired, per episode and in total, "
+        "bootstrap 95% intervals), "
         "success, collisions and wall time per episode, and the steps per second of each explorer, "
         "of the environment alone and under planner options.",
     )
@@ -134,6 +138,9 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                            help="large-house episodes the lookahead runs on (1; minutes each)")
     explorers.add_argument("--maps", default=None, metavar="DIR",
                            help="also run on this folder of map files (e.g. HouseExpo JSON), one start each")
+    explorers.add_argument("--policies", default=None, metavar="A,B,...",
+                           help="the classic rules to run, comma-separated (default: all, the frontier "
+                           "and tour rules)")
     explorers.add_argument("--seed", type=seed_int, default=0, help="bootstrap seed (0)")
     explorers.add_argument("--json", action="store_true", help="print JSON")
     explorers.add_argument("--out", default=None, help="also write the report to this JSON file")
@@ -433,16 +440,23 @@ def _bench_explorers(args: argparse.Namespace) -> int:
     from oi.envs.exploration.maps import EVAL_SET_SIZE
     from oi.errors import ConfigError
     from oi.experiments.budget import check_exploration_steps
-    from oi.experiments.studies.explorers import compare_explorers, format_report
+    from oi.experiments.studies.explorers import CLASSIC, compare_explorers, format_report
     from oi.utils.atomic import write_json
 
+    policies = tuple(CLASSIC) if args.policies is None else tuple(
+        name.strip() for name in args.policies.split(",") if name.strip())
+    unknown = [name for name in policies if name not in CLASSIC]
+    if unknown or not policies:
+        raise ConfigError(f"--policies {args.policies!r}: unknown rule(s) {unknown}; expected some of "
+                          f"{', '.join(CLASSIC)}")
     if args.houses > EVAL_SET_SIZE:
         raise ConfigError(f"--houses {args.houses:,}: the evaluation set has {EVAL_SET_SIZE:,} houses")
     if args.max_steps > MAX_EXPLORERS_STEPS:
         raise ConfigError(f"--max-steps {args.max_steps:,} is beyond the limit of "
                           f"{MAX_EXPLORERS_STEPS:,} steps per episode")
-    check_exploration_steps(args.houses * args.starts * 6 * args.max_steps,
-                            f"--houses {args.houses:,} x --starts {args.starts:,} x 6 explorers x "
+    check_exploration_steps(args.houses * args.starts * len(policies) * args.max_steps,
+                            f"--houses {args.houses:,} x --starts {args.starts:,} x {len(policies)} "
+                            "explorers x "
                             f"--max-steps {args.max_steps:,}", "lower --houses, --starts or --max-steps")
     if args.out is not None:
         check_output_file(args.out, "--out")
@@ -451,7 +465,7 @@ def _bench_explorers(args: argparse.Namespace) -> int:
         houses=args.houses, starts=args.starts, max_steps=args.max_steps,
         lookahead_episodes=args.lookahead_episodes, seed=args.seed, progress=progress,
         large_houses=args.large_houses, large_starts=args.large_starts,
-        large_lookahead_episodes=args.large_lookahead_episodes, maps=args.maps,
+        large_lookahead_episodes=args.large_lookahead_episodes, maps=args.maps, policies=policies,
     )
     if args.out is not None:
         write_json(args.out, report)

@@ -12,6 +12,7 @@ from oi.errors import ConfigError
 from oi.explorers.episode import Policy
 from oi.explorers.frontier import FrontierExplorer
 from oi.explorers.lookahead import LookaheadExplorer
+from oi.explorers.tour import TourExplorer
 from oi.explorers.utility import RULES, UtilityExplorer
 from oi.planning.targets import BEST_CLASSIC_RULE
 
@@ -33,6 +34,16 @@ VARIANTS: dict[str, str] = {
     "frontier-gain-nodes": "gain / distance + early switch (also below 16 px), every lattice pose within "
     "1 m of a frontier pixel a target",
 }
+#: The tour rules measured by ``oi bench explorers`` (:mod:`oi.explorers.tour`): name -> (what it
+#: is, its stop set, its tour weight).
+TOURS: dict[str, tuple[str, str, float | None]] = {
+    "frontier-tour": ("first stop of a nearest-neighbour + 2-opt tour over the frontier regions "
+                      "(Kulich et al. 2011, FUEL 2021), early switch", "components", None),
+    "frontier-tour-clusters": ("the same tour over every 1 m piece of frontier", "clusters", None),
+    "frontier-tour-gain": ("gain / (distance + 0.25 x the tour's detour of visiting the target first), "
+                           "early switch", "components", 0.25),
+}
+VARIANTS.update({name: what for name, (what, _, _) in TOURS.items()})
 #: The ``frontier-gain-*`` rule that ``frontier-gain`` (and ``frontier``) is: the strongest
 #: measured (``oi bench explorers``), :data:`oi.planning.targets.BEST_CLASSIC_RULE`.
 BEST_CLASSIC: str = next(
@@ -55,6 +66,9 @@ def make_explorer(name: str, env: gym.Env[Any, Any] | ExplorationEnv, *, seed: i
         return FrontierExplorer(env)
     if name in ("frontier", "frontier-gain"):
         return UtilityExplorer(env, BEST_CLASSIC_RULE)
+    if name in TOURS:
+        _, stops, weight = TOURS[name]
+        return TourExplorer(env, stops, weight=weight)
     if name in VARIANTS:
         return UtilityExplorer(env, RULES[name])
     if name == "lookahead":

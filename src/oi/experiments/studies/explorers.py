@@ -56,6 +56,9 @@ CLASSIC: dict[str, str] = {
     "gain-per-distance": "gain / distance",
     "frontier-gain-clusters": "gain / distance + switch, cluster targets",
     "frontier-gain-nodes": "gain / distance + switch, frontier nodes",
+    "frontier-tour": "tour (NN + 2-opt) over regions, first stop",
+    "frontier-tour-clusters": "tour over 1 m frontier pieces, first stop",
+    "frontier-tour-gain": "gain / (distance + 0.25 tour detour) + switch",
 }
 #: The slow reference, run on a subset of each set.
 LOOKAHEAD = "lookahead"
