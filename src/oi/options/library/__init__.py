@@ -31,6 +31,7 @@ LIBRARIES: dict[str, tuple[str, dict[str, Any]]] = {
     "planners": ("oi.options.library.planners:planner_options", {}),
     "planners-ranked": ("oi.options.library.planners:planner_options",
                         {"names": ("gain_rate", "gain_rate_2", "gain_rate_3", "gain_rate_4")}),
+    "methods": ("oi.options.library.methods:method_options", {}),
 }
 #: ``targets-K``, K in 1..64: the top-K targets by gain / distance as options (the cluster
 #: candidates, ranking ``clusters``); ``targets-nodes-K``: the same over the candidates and order
