@@ -21,6 +21,22 @@ if which == "teacher":
 elif which.startswith("method:"):
     j = METHODS.index(which.split(":", 1)[1])
     chooser = lambda explorer, view, moment: j  # noqa: E731
+elif which == "model":
+    params = np.load(sys.argv[5])
+    w, mu, sd, threshold = params["w"], params["mu"], params["sd"], float(params["threshold"])
+    k = len(METHODS)
+
+    def chooser(explorer, view, moment):
+        """The ridge scorer of methods_offline.py: the option predicted to save the most steps
+        over the reference, where that is more than the threshold."""
+        f = moment.features
+        x = np.sign(f) * np.log1p(np.abs(f))
+        xx = np.concatenate([x, x - x[:1], np.repeat(x[:1], k, 0), np.eye(k)], 1)
+        saving = np.c_[(xx - mu) / sd, np.ones(k)] @ w
+        saving[0] = 0.0
+        saving = np.where([t is not None for t in moment.targets], saving, np.inf)
+        j = int(np.argmin(saving))
+        return j if saving[j] < -threshold else 0
 else:
     raise SystemExit(f"unknown chooser {which!r}")
 rows = []

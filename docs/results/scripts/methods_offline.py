@@ -116,6 +116,8 @@ def report(label, fit):
     ph = predict(held)
     curve = {str(t): regret(choose_from(ph, held, t), held) for t in thresholds}
     choice = choose_from(ph, held, t_best)
+    if hasattr(predict, "params"):  # the deployable linear scorer, fitted on every training house
+        np.savez(out_path.replace(".json", f"_{label}.npz"), threshold=t_best, **predict.params)
     score = -np.where(avail[held], ph, np.inf)[:, 1:].min(1)
     per = {name: {"regret": regret(choice, held & (behaviour == b)),
                   "reference": regret(np.zeros(n, int), held & (behaviour == b))}
@@ -140,6 +142,7 @@ def ridge_fit(mask, alpha=10.0):
     def predict(m):
         xx = design(m).reshape(-1, W)
         return (np.c_[(xx - mu) / sd, np.ones(len(xx))] @ w).reshape(-1, k)
+    predict.params = {"w": w, "mu": mu, "sd": sd}
     return predict
 
 

@@ -27,6 +27,7 @@ POLICIES = (
     "frontier-gain",
     "frontier-nearest",
     "lookahead",
+    "teacher-methods",
     "random",
     "nearest-switch",
     "gain-minus-distance",

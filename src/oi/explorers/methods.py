@@ -277,3 +277,4 @@ def teacher_chooser(slack: float = 10.0, margin: float = 0.0) -> Chooser:
         best = int(np.argmin(costs))
         return best if costs[best] < costs[0] - margin else 0
     return choose
+

@@ -12,6 +12,7 @@ from oi.errors import ConfigError
 from oi.explorers.episode import Policy
 from oi.explorers.frontier import FrontierExplorer
 from oi.explorers.lookahead import LookaheadExplorer
+from oi.explorers.methods import MethodsExplorer, teacher_chooser
 from oi.explorers.tour import TourExplorer
 from oi.explorers.utility import RULES, UtilityExplorer
 from oi.planning.targets import BEST_CLASSIC_RULE
@@ -22,6 +23,9 @@ EXPLORERS: dict[str, str] = {
     "frontier-gain": "gain / distance with the early switch (Gonzalez-Banos and Latombe 2002)",
     "frontier": "the stronger classic explorer: frontier-gain",
     "lookahead": "simulates the 4 best targets to the end of the episode at each decision (slow)",
+    "teacher-methods": "at each decision, simulates the target of every classic method (frontier-gain-nodes, "
+    "its 2nd, the tours, nearest, largest, the cluster rule) then frontier-gain-nodes to the end; takes the "
+    "cheapest (slow: it reads the true map)",
     "random": "a random collision-free move",
 }
 #: The other classic rules measured by ``oi bench explorers``.
@@ -71,6 +75,8 @@ def make_explorer(name: str, env: gym.Env[Any, Any] | ExplorationEnv, *, seed: i
         return TourExplorer(env, stops, weight=weight)
     if name in VARIANTS:
         return UtilityExplorer(env, RULES[name])
+    if name == "teacher-methods":
+        return MethodsExplorer(env, teacher_chooser())
     if name == "lookahead":
         return LookaheadExplorer(env)
     if name == "random":
