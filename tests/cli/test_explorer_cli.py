@@ -39,3 +39,29 @@ def test_bad_values_get_one_line_and_exit_2(argv: list[str], message: str, tmp_p
     err = capsys.readouterr().err
     assert message in err and err.strip().count("\n") <= 1, err
     assert not out.exists()  # refused before any work
+
+
+def test_stages_runs_the_imitation_stages_at_the_same_size_and_prints_their_table(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    import oi.experiments.studies.explorer as explorer_study
+    import oi.experiments.studies.imitation as imitation_study
+
+    calls: list[tuple[object, str]] = []
+    monkeypatch.setattr(explorer_study, "reproduce_explorer", lambda settings, out, show_progress: {})
+    monkeypatch.setattr(explorer_study, "format_table", lambda summary: "EXPLORER TABLE")
+
+    def fake_imitation(experiment: object, out: str, **kwargs: object) -> dict[str, object]:
+        calls.append((experiment, out))
+        return {"evaluation": {}}
+
+    monkeypatch.setattr(imitation_study, "reproduce_imitation", fake_imitation)
+    monkeypatch.setattr(imitation_study, "format_tables", lambda summary: f"STAGE TABLE {sorted(summary)}")
+    out = tmp_path / "run"
+    assert main(["reproduce", "explorer", "--size", "small", "--out", str(out), "--no-progress"]) == 0
+    assert calls == [] and "STAGE TABLE" not in capsys.readouterr().out
+    assert main(["reproduce", "explorer", "--size", "small", "--out", str(out), "--no-progress",
+                 "--stages"]) == 0
+    printed = capsys.readouterr().out
+    assert "EXPLORER TABLE" in printed and "STAGE TABLE ['evaluation']" in printed
+    assert len(calls) == 1 and calls[0][1] == str(out / "stages")
+    assert calls[0][0] == imitation_study.SIZES["small"]

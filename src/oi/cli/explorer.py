@@ -40,6 +40,10 @@ def _parser(groups: dict[str, argparse._SubParsersAction]) -> None:
                    help=f"comma-separated subset of: {'; '.join(names)} (all but the optional ones)")
     p.add_argument("--seed", type=seed_int, default=0, help="master seed of training (0)")
     p.add_argument("--out", default="results/explorer", help="output folder (results/explorer)")
+    p.add_argument("--stages", action="store_true",
+                   help="also run `oi reproduce imitation` at the same --size into OUT/stages and print "
+                   "its stage table (pure Eq. 6/7, imitation, imitation + Eq. 6/7, OI vs No-Interruption, "
+                   "against frontier-gain-nodes and the teacher); about as long again")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     add_backend_arguments(p)
     p.set_defaults(func=_reproduce)
@@ -66,6 +70,17 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     print(format_table(summary))
     print(f"wrote explorer.json, explorer.md and coverage.png to {args.out}", file=sys.stderr)
+    if args.stages:
+        from oi.experiments.studies.imitation import SIZES as STAGE_SIZES
+        from oi.experiments.studies.imitation import format_tables, reproduce_imitation
+
+        stages_out = os.path.join(args.out, "stages")
+        experiment = dataclasses.replace(STAGE_SIZES[args.size], maps_dir=settings.maps_dir)
+        stages = reproduce_imitation(experiment, stages_out, show_progress=not args.no_progress,
+                                     log=lambda line: print(line, file=sys.stderr, flush=True))
+        print("stages (oi reproduce imitation):\n")
+        print(format_tables(stages))
+        print(f"wrote imitation_stages.json and imitation_stages.md to {stages_out}", file=sys.stderr)
     return 0
 
 
