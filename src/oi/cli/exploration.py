@@ -64,8 +64,10 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
         description="Run an exploration policy on a map (built-in name, generated house or map "
         "file) and report steps, path length (m), collisions and final coverage per episode. "
         "frontier is the stronger classic explorer (frontier-gain: gain / distance with an early "
-        "switch); frontier-nearest is nearest-frontier exploration; lookahead simulates the four "
-        "best targets at each decision (slow, a reference).",
+        "switch); frontier-nearest is nearest-frontier exploration; frontier-tour heads for the "
+        "first stop of a tour over the frontier regions; lookahead simulates the four best targets "
+        "at each decision, teacher-methods the target of every classic method (both slow references "
+        "that read the true map).",
     )
     _add_episode_arguments(explore)
     explore.add_argument("--episodes", type=positive_int, default=1, help="episodes (1)")
