@@ -1,7 +1,8 @@
 """Deploy a chooser over the methods (oi.explorers.methods) on evaluation houses, paired with the
 reference frontier-gain-nodes: path, success, collisions, seconds per episode, picks.
 Usage: methods_deploy.py OUT.json CHOOSER HOUSES STARTS [MODEL.npz]
-CHOOSER: teacher | method:NAME | model (a linear scorer saved by methods_offline.py)"""
+CHOOSER: teacher | method:NAME | model (a linear scorer saved by methods_offline.py) |
+model-optimistic (the same, fitted with the optimistic lookahead's costs as features)"""
 import json
 import sys
 import time
@@ -12,7 +13,7 @@ from oi.envs.exploration.env import ExplorationEnv
 from oi.envs.exploration.maps import evaluation_seeds
 from oi.experiments.studies.explorers import paired_reduction
 from oi.explorers.episode import run_episode
-from oi.explorers.methods import METHODS, MethodsExplorer, teacher_chooser
+from oi.explorers.methods import METHODS, MethodsExplorer, optimistic_costs, teacher_chooser
 from oi.explorers.registry import make_explorer
 
 out_path, which, houses, starts = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
@@ -21,7 +22,7 @@ if which == "teacher":
 elif which.startswith("method:"):
     j = METHODS.index(which.split(":", 1)[1])
     chooser = lambda explorer, view, moment: j  # noqa: E731
-elif which == "model":
+elif which in ("model", "model-optimistic"):
     params = np.load(sys.argv[5])
     w, mu, sd, threshold = params["w"], params["mu"], params["sd"], float(params["threshold"])
     k = len(METHODS)
@@ -30,6 +31,9 @@ elif which == "model":
         """The ridge scorer of methods_offline.py: the option predicted to save the most steps
         over the reference, where that is more than the threshold."""
         f = moment.features
+        if which == "model-optimistic":  # the optimistic lookahead's costs as two more features
+            hyp = np.nan_to_num(optimistic_costs(explorer.env, explorer.planner, view, moment) * 0.5, nan=1500.0)
+            f = np.concatenate([f, hyp[:, None], (hyp - hyp.min())[:, None]], 1)
         x = np.sign(f) * np.log1p(np.abs(f))
         xx = np.concatenate([x, x - x[:1], np.repeat(x[:1], k, 0), np.eye(k)], 1)
         saving = np.c_[(xx - mu) / sd, np.ones(k)] @ w

@@ -1,7 +1,9 @@
 """Label the methods' targets (oi.explorers.methods) by the teacher at every decision of episodes on
 training houses, under three behaviours: the reference (frontier-gain-nodes), the teacher itself,
 and the reference with a random method at a quarter of the decisions (states off both paths).
-Usage: methods_label.py OUT.npz FIRST_SEED HOUSES [STARTS]"""
+With OPTIMISTIC (1), also the optimistic lookahead's costs (oi.explorers.methods.optimistic_costs)
+and only the reference and teacher behaviours.
+Usage: methods_label.py OUT.npz FIRST_SEED HOUSES [STARTS [OPTIMISTIC]]"""
 import sys
 import time
 
@@ -9,10 +11,12 @@ import numpy as np
 
 from oi.envs.exploration.env import ExplorationEnv
 from oi.explorers.episode import run_episode
-from oi.explorers.methods import METHODS, MethodsExplorer, method_costs
+from oi.explorers.methods import METHODS, MethodsExplorer, method_costs, optimistic_costs
 
 out, first, houses = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 starts = int(sys.argv[4]) if len(sys.argv) > 4 else 1
+optimistic = len(sys.argv) > 5 and sys.argv[5] == "1"
+hyp: list[np.ndarray] = []
 rng = np.random.default_rng(first)
 
 
@@ -20,6 +24,8 @@ def chooser(behaviour):
     def choose(explorer, view, moment):
         costs = method_costs(explorer.env, explorer.planner, view, moment, explorer.memo, 10.0)
         explorer.last_costs = costs
+        if optimistic:
+            hyp.append(optimistic_costs(explorer.env, explorer.planner, view, moment))
         if behaviour == "teacher":
             best = int(np.argmin(costs))
             return best if costs[best] < costs[0] else 0
@@ -35,6 +41,8 @@ for seed in range(first, first + houses):
     env = ExplorationEnv(map_name=f"house-{seed}", max_steps=10000)
     for start in range(starts):
         for b, behaviour in enumerate(("reference", "teacher", "mixed")):
+            if optimistic and behaviour == "mixed":
+                continue
             began = time.perf_counter()
             explorer = MethodsExplorer(env, chooser(behaviour))
             result = run_episode(env, explorer, seed=start)
@@ -48,4 +56,5 @@ for seed in range(first, first + houses):
                   len(explorer.log), f"{time.perf_counter() - began:.1f}s", flush=True)
             e += 1
     np.savez(out, features=np.array(feats), costs=np.array(costs), episode=np.array(episode),
-             behaviour=np.array(behaviour_of), paths=np.array(paths, dtype=np.float64))
+             behaviour=np.array(behaviour_of), paths=np.array(paths, dtype=np.float64),
+             optimistic=np.array(hyp).reshape(-1, len(METHODS)))

@@ -16,7 +16,11 @@ parts = [np.load(f) for f in files]
 offset = 0
 F, C, E, B, P = [], [], [], [], []
 for p in parts:
-    F.append(p["features"])
+    feats = p["features"]
+    if "optimistic" in p.files and len(p["optimistic"]) == len(feats):  # the optimistic lookahead's costs
+        hyp = np.nan_to_num(p["optimistic"] * 0.5, nan=1500.0)  # metres; no target: far
+        feats = np.concatenate([feats, hyp[..., None], (hyp - hyp.min(1, keepdims=True))[..., None]], -1)
+    F.append(feats)
     C.append(p["costs"])
     E.append(p["episode"] + offset)
     B.append(p["behaviour"])
@@ -68,8 +72,9 @@ W = 3 * d + k  # design width
 
 saving = np.clip(np.nan_to_num(costs - costs[:, :1], nan=CAP, posinf=CAP), -CAP, CAP)
 departs = best < costs[:, 0] - MARGIN
+names = list(METHOD_FEATURES) + (["optimistic_m", "optimistic_detour_m"] if d > len(METHOD_FEATURES) else [])
 out = {"files": files, "decisions": int(ok.sum()), "train": int(train.sum()), "held": int(held.sum()),
-       "held_houses": held_houses.tolist(), "methods": list(METHODS), "features": list(METHOD_FEATURES),
+       "held_houses": held_houses.tolist(), "methods": list(METHODS), "features": names,
        "by_behaviour": {}}
 for b, name in enumerate(("reference", "teacher", "mixed")):
     m = held & (behaviour == b)
@@ -200,6 +205,14 @@ def network_fit(mask, hidden=64, epochs=300, seed=0, tau=2.0):
     return predict
 
 
+if d > len(METHOD_FEATURES):
+    hyp_cost = f[:, :, -2]
+    for t in (0.0, 1.0, 2.5, 5.0):
+        pick = np.argmin(np.where(avail, hyp_cost, np.inf), 1)
+        pick = np.where(hyp_cost[np.arange(n), pick] < hyp_cost[:, 0] - t, pick, 0)
+        out[f"optimistic_argmin_margin_{t}m"] = {"held_regret": regret(pick, held),
+                                                 "held_departures": float((pick[held] != 0).mean())}
+        print("optimistic argmin, margin", t, "m:", out[f"optimistic_argmin_margin_{t}m"], flush=True)
 report("ridge_saving", ridge_fit)
 report("logistic_beats", logistic_fit)
 report("network_listwise", network_fit)

@@ -278,3 +278,47 @@ def teacher_chooser(slack: float = 10.0, margin: float = 0.0) -> Chooser:
         return best if costs[best] < costs[0] - margin else 0
     return choose
 
+
+
+def optimistic_costs(env: ExplorationEnv, planner: FrontierPlanner, view: RobotView, moment: MethodMoment,
+                     margin: int = 16, bound: int = 3000) -> np.ndarray:
+    """``float64[len(METHODS)]``: an optimistic lookahead that does not read the true map: the
+    steps to 95% coverage after heading for each method's target and then exploring by the
+    reference, simulated (compiled rollout) on a hypothetical world where unknown space inside
+    the known map's bounding box grown by ``margin`` pixels is free and outside it walls, 95% of
+    that world's free area being the threshold. ``nan`` where a method has no target; ``bound``
+    where the simulation did not reach the threshold within ``bound`` steps.
+
+    Measured (docs/explorers.md): its cost differences correlate at 0.23 with the true ones, and
+    choosing by it alone is 4.6% longer than the reference."""
+    from oi.explorers.rollout import TERMINATED
+    from oi.planning.kernels import pose_unsafe
+
+    start = RolloutStart(env, planner, METHOD_RULE, view)
+    frame = start.frame
+    known, free, unknown, p = frame.known, view.free_value, view.unknown_value, frame.pad
+    inner = np.zeros(known.shape, dtype=bool)
+    inner[p:-p, p:-p] = True
+    rows, cols = np.nonzero((known != unknown) & inner)
+    box = np.zeros(known.shape, dtype=bool)
+    box[max(int(rows.min()) - margin, p): min(int(rows.max()) + margin + 1, known.shape[0] - p),
+        max(int(cols.min()) - margin, p): min(int(cols.max()) + margin + 1, known.shape[1] - p)] = True
+    world = known.copy()
+    world[(known == unknown) & box] = free
+    start.occupied = np.ascontiguousarray(world != free)
+    start.pose_free = np.ascontiguousarray(~pose_unsafe(world, free, frame.trail, frame.half_widths))
+    start.scalars[3] = int((known == free).sum())  # the free area seen so far (_SEEN)
+    start.reachable = int((world == free).sum())
+    out = np.full(len(METHODS), np.nan)
+    done: dict[tuple[int, int], float] = {}
+    for k, target in enumerate(moment.targets):
+        if target is None:
+            continue
+        if target[:2] not in done:
+            route = plan_route(view, target[:2], target[2])
+            if route is None:  # pragma: no cover - every target is reachable by construction
+                continue
+            result = start.begin(route).run(float(bound))
+            done[target[:2]] = float(result.steps) if result.status == TERMINATED else float(bound)
+        out[k] = done[target[:2]]
+    return out
