@@ -76,3 +76,21 @@ def test_option_features_have_the_running_and_move_columns() -> None:
     moves = np.arange(len(feats)) >= len(METHODS)
     assert (feats[moves & available, -1] == 1).all() and (moves & available).any()
     assert (feats[~moves, -1] == 0).all() and available[0]
+
+
+def test_the_optimistic_lookahead_costs_every_target_without_touching_the_environment() -> None:
+    from oi.explorers.methods import optimistic_costs
+
+    env = ExplorationEnv(map_name="house-1000001", max_steps=10000)
+    env.reset(seed=0)
+    explorer = MethodsExplorer(env)
+    view = explorer.planner.prepare(env.option_state().view())
+    moment = method_moment(view, explorer.planner)
+    known = env.known_map.copy()
+    costs = optimistic_costs(env, explorer.planner, view, moment)
+    assert np.array_equal(env.known_map, known) and env.elapsed_steps == 0
+    present = np.array([t is not None for t in moment.targets])
+    assert np.isnan(costs[~present]).all() and (costs[present] > 0).all() and (costs[present] <= 3000).all()
+    # the same target, the same cost
+    same = [k for k, t in enumerate(moment.targets) if t is not None and t[:2] == moment.targets[0][:2]]
+    assert len(set(costs[same].tolist())) == 1
