@@ -51,7 +51,7 @@ import numpy as np
 
 from oi.envs.exploration.env import ExplorationEnv
 from oi.explorers.rollout import RolloutStart, rest_of_episode
-from oi.explorers.tour import node_components, open_tour, stop_distances
+from oi.explorers.tour import frontier_stops, open_tour, stop_distances
 from oi.explorers.utility import UtilityExplorer
 from oi.planning.targets import (
     FRONTIER_NODES_RULE,
@@ -93,29 +93,6 @@ class MethodMoment:
 
     targets: tuple[tuple[int, int, int] | None, ...]
     features: np.ndarray
-
-
-def frontier_stops(view: RobotView, targets: Targets, floor: int = 16) -> Targets:
-    """The frontier regions' stops of :class:`oi.explorers.tour.TourExplorer` (``components``):
-    the best by gain / distance of each connected component of the node targets (those below the
-    ``floor`` gain left out where others remain)."""
-    worth = targets.gain_pixels >= floor
-    if worth.any():
-        targets = targets.subset(worth)
-    if len(targets) == 0:
-        return targets
-    step = view.step
-    r0, c0 = view.cell[0] % step, view.cell[1] % step
-    h, w = view.known.shape
-    label = node_components(targets.cells[:, 0], targets.cells[:, 1], r0, c0, step,
-                            (h - r0 + step - 1) // step, (w - c0 + step - 1) // step)
-    rate = targets.gain / np.maximum(targets.distance, 1e-9)
-    order = np.lexsort((np.arange(len(targets)), -targets.gain_pixels, targets.moves, -rate, label))
-    first = np.ones(order.size, dtype=bool)
-    first[1:] = label[order[1:]] != label[order[:-1]]
-    keep = np.zeros(len(targets), dtype=bool)
-    keep[order[first]] = True
-    return targets.subset(keep)
 
 
 def method_moment(view: RobotView, planner: FrontierPlanner) -> MethodMoment:

@@ -195,6 +195,35 @@ def node_components(rows, cols, r0, c0, step, nh, nw):  # type: ignore[no-untype
     return label
 
 
+def component_stops(view: RobotView, targets: Targets) -> Targets:
+    """Per connected component of the node targets on the lattice, its best by gain / distance
+    (ties: the shorter route, the larger gain, the first): the stops of ``components``."""
+    if len(targets) == 0:
+        return targets
+    step = view.step
+    r0, c0 = view.cell[0] % step, view.cell[1] % step
+    h, w = view.known.shape
+    label = node_components(targets.cells[:, 0], targets.cells[:, 1], r0, c0, step,
+                            (h - r0 + step - 1) // step, (w - c0 + step - 1) // step)
+    rate = targets.gain / np.maximum(targets.distance, 1e-9)
+    order = np.lexsort((np.arange(len(targets)), -targets.gain_pixels, targets.moves, -rate, label))
+    first = np.ones(order.size, dtype=bool)
+    first[1:] = label[order[1:]] != label[order[:-1]]
+    keep = np.zeros(len(targets), dtype=bool)
+    keep[order[first]] = True
+    return targets.subset(keep)
+
+
+def frontier_stops(view: RobotView, targets: Targets, floor: int = 16) -> Targets:
+    """The frontier regions' stops of :class:`TourExplorer` (``components``): the best by gain /
+    distance of each connected component of the node targets, those below the ``floor`` gain
+    left out where others remain."""
+    worth = targets.gain_pixels >= floor
+    if worth.any():
+        targets = targets.subset(worth)
+    return component_stops(view, targets)
+
+
 class TourExplorer(UtilityExplorer):
     """Frontier exploration whose next target is the first stop of a short tour over every
     frontier region (see the module docstring).
@@ -242,19 +271,7 @@ class TourExplorer(UtilityExplorer):
         if worth.any():
             targets = targets.subset(worth)
         if self.stops == "components":
-            step = view.step
-            r0, c0 = view.cell[0] % step, view.cell[1] % step
-            h, w = view.known.shape
-            label = node_components(targets.cells[:, 0], targets.cells[:, 1], r0, c0, step,
-                                    (h - r0 + step - 1) // step, (w - c0 + step - 1) // step)
-            rate = targets.gain / np.maximum(targets.distance, 1e-9)
-            # per component its best by gain / distance (ties: shorter route, larger gain, first)
-            order = np.lexsort((np.arange(len(targets)), -targets.gain_pixels, targets.moves, -rate, label))
-            first = np.ones(order.size, dtype=bool)
-            first[1:] = label[order[1:]] != label[order[:-1]]
-            keep = np.zeros(len(targets), dtype=bool)
-            keep[order[first]] = True
-            targets = targets.subset(keep)
+            targets = component_stops(view, targets)
         cells = np.ascontiguousarray(targets.cells, dtype=np.int64)
         d = stop_distances(view.unsafe, view.step, view.cell[0], view.cell[1],
                            np.ascontiguousarray(view.action_mask, dtype=np.bool_), cells[:, 0].copy(),
