@@ -5,6 +5,7 @@ features describe what follows, and the teacher's costs are those of the simulat
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from tests.option_helpers import explorer_cells, first_option_cells
@@ -51,12 +52,17 @@ def test_methods_explorer_defaults_to_the_reference_and_features_describe_what_f
     assert (features[:, :, at["agree"]] <= 1).all() and (ref[:, at["agree"]] >= 1 / len(METHODS)).all()
 
 
-def test_method_costs_are_the_simulated_episode_lengths() -> None:
+def first_moment() -> tuple[ExplorationEnv, MethodsExplorer, Any, Any]:
+    """The methods' first decision on house-1000001 (seed 0): env, explorer, view, moment."""
     env = ExplorationEnv(map_name="house-1000001", max_steps=10000)
     env.reset(seed=0)
     explorer = MethodsExplorer(env)
     view = explorer.planner.prepare(env.option_state().view())
-    moment = method_moment(view, explorer.planner)
+    return env, explorer, view, method_moment(view, explorer.planner)
+
+
+def test_method_costs_are_the_simulated_episode_lengths() -> None:
+    env, explorer, view, moment = first_moment()
     costs = method_costs(env, explorer.planner, view, moment, slack=math.inf)
     # the reference's cost is its own episode's length (it starts here and then goes on by itself)
     reference = run_episode(env, make_explorer("frontier-gain-nodes", env), seed=0)
@@ -81,11 +87,7 @@ def test_option_features_have_the_running_and_move_columns() -> None:
 def test_the_optimistic_lookahead_costs_every_target_without_touching_the_environment() -> None:
     from oi.explorers.methods import optimistic_costs
 
-    env = ExplorationEnv(map_name="house-1000001", max_steps=10000)
-    env.reset(seed=0)
-    explorer = MethodsExplorer(env)
-    view = explorer.planner.prepare(env.option_state().view())
-    moment = method_moment(view, explorer.planner)
+    env, explorer, view, moment = first_moment()
     known = env.known_map.copy()
     costs = optimistic_costs(env, explorer.planner, view, moment)
     assert np.array_equal(env.known_map, known) and env.elapsed_steps == 0
