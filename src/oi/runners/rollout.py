@@ -146,13 +146,13 @@ class SegmentCollector:
         rollout = Rollout(self.config.gamma, options=self.config.uses_options)
         finished: list[Any] = []
         for _ in range(self.config.rollout_steps):
-            with torch.no_grad():
+            with torch.inference_mode():
                 out = model(torch.from_numpy(self.observation).to(self.device), self._tensor(self.features))
             choice = self.actor.act(out, self.available, self.option_finished)
             step = self.envs.step(choice)
             final_value = None
             if step.truncated.any():
-                with torch.no_grad():
+                with torch.inference_mode():
                     final = torch.from_numpy(step.final_observation).to(self.device)
                     final_value = model.state_value(final).cpu().numpy()  # type: ignore[operator]
             rollout.add(self.observation, choice, step.reward, step.terminal, step.truncated,
@@ -163,7 +163,7 @@ class SegmentCollector:
             self.observation, self.available = step.observation, step.available
             self.features = step.features
             self.option_finished = step.option_finished
-        with torch.no_grad():
+        with torch.inference_mode():
             bootstrap = model.state_value(  # type: ignore[operator]
                 torch.from_numpy(self.observation).to(self.device)).cpu().numpy()
         return rollout.finish(bootstrap, self.device), finished

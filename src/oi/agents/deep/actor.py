@@ -116,11 +116,21 @@ class Actor:
         self.episodes_done = np.array(episodes_done if episodes_done is not None else [0] * n_envs,
                                       dtype=np.int64)
         self.memories: list[ChoiceMemory] = []
+        # The interruption schedule's weight per environment, recomputed when an episode ends
+        # (it changes only then), not at every step.
+        self._weight = self._schedule_weights()
+
+    def _schedule_weights(self) -> np.ndarray:
+        if not isinstance(self.config, DeepOptionInterruptionConfig):
+            return np.ones(len(self.episodes_done))
+        return np.array([self.config.interrupt_weight(int(e)) for e in self.episodes_done])
 
     def episode_reset(self, env_index: int) -> None:
         """Forget the running option of ``env_index`` (its episode ended)."""
         self.option[env_index] = NO_OPTION
         self.episodes_done[env_index] += 1
+        if isinstance(self.config, DeepOptionInterruptionConfig):
+            self._weight[env_index] = self.config.interrupt_weight(int(self.episodes_done[env_index]))
         if self.memories:
             self.memories[env_index].reset()
 
@@ -144,25 +154,26 @@ class Actor:
             environment and whether it starts now (for :meth:`oi.options.OptionBatch.step`).
         """
         B = out.logits.shape[0]
-        logits = out.logits.detach().float().cpu()
-        value = out.value.detach().float().cpu().numpy()
+        logits = _cpu_float(out.logits)
+        value = _cpu_float(out.value).numpy()
         if not self.is_options:
             actions = self._choose(logits)
             return Choice(actions, np.ones(B, dtype=bool), value)
         assert isinstance(self.config, DeepOptionInterruptionConfig)
         assert out.termination_prob is not None and available is not None and finished is not None
-        allowed = np.asarray(available, dtype=bool)
+        given = np.asarray(available, dtype=bool)
+        allowed = given
         keys: list[bytes] = []
         if self._loop_free() and observation is not None:
             if not self.memories:
                 self.memories = [ChoiceMemory(allowed.shape[1]) for _ in range(B)]
             keys = [state_key(observation[i]) for i in range(B)]
             allowed = np.stack([untried(allowed[i], self.memories[i].tried(keys[i])) for i in range(B)])
-        mask = torch.from_numpy(np.ascontiguousarray(allowed))
-        masked = masked_logits(logits, mask)
-        beta = out.termination_prob.detach().float().cpu()
+        masked = masked_logits(logits, torch.from_numpy(np.ascontiguousarray(allowed)))
+        beta = _cpu_float(out.termination_prob).numpy()
         running = self.option >= 0
-        beta_running = beta[torch.arange(B), torch.from_numpy(np.maximum(self.option, 0))].numpy()
+        rows = np.arange(B)
+        beta_running = beta[rows, np.maximum(self.option, 0)]
         draw = torch.rand(B, generator=self.generator).numpy()
         sampled = self._choose(masked)
         ended = ~running | np.asarray(finished, dtype=bool)
@@ -171,12 +182,11 @@ class Actor:
         elif self.greedy:
             interrupt = self._greedy_interrupt(beta_running, draw, sampled)
         else:
-            weight = np.array([self.config.interrupt_weight(int(e)) for e in self.episodes_done])
-            interrupt = draw < weight * beta_running
+            interrupt = draw < self._weight * beta_running
         interrupt &= ~ended
         choose = ended | interrupt
         masked_rows = choose & allowed.any(axis=1)
-        if not allowed[np.arange(B), sampled][masked_rows].all():  # only logits beyond the mask
+        if not allowed[rows, sampled][masked_rows].all():  # only logits beyond the mask
             raise DivergenceError(
                 f"training diverged: the meta-policy's logits reached {float(logits.abs().max()):.3g},"
                 " beyond the mask of unavailable options; lower learning_rate (now "
@@ -185,7 +195,7 @@ class Actor:
         self.option = np.where(choose, sampled, self.option)
         for i in np.flatnonzero(choose) if keys else ():
             self.memories[i].record(keys[i], int(self.option[i]))
-        return Choice(self.option.copy(), choose, value, np.asarray(available, dtype=bool).copy())
+        return Choice(self.option.copy(), choose, value, given.copy())
 
     def _greedy_interrupt(self, beta: np.ndarray, draw: np.ndarray, best: np.ndarray) -> np.ndarray:
         assert isinstance(self.config, DeepOptionInterruptionConfig)
@@ -205,3 +215,12 @@ class Actor:
         if self.greedy:
             return logits.argmax(dim=-1).numpy().astype(np.int64)
         return drawn.astype(np.int64)
+
+
+def _cpu_float(x: torch.Tensor) -> torch.Tensor:
+    """``x`` without gradient as a float32 CPU tensor (itself, detached, where it is one)."""
+    x = x.detach()
+    if x.dtype != torch.float32 or x.device.type != "cpu":
+        x = x.float().cpu()
+    return x
+

@@ -129,17 +129,47 @@ def make_optimizer(params: list[nn.Parameter], config: DeepActorCriticConfig,
 
 def clip_gradients(model: nn.Module | Iterable[nn.Parameter], max_grad_norm: float) -> float:
     """Clip the global gradient norm of ``model`` (or of these parameters; 0: no clipping);
-    returns the norm before clipping."""
+    returns the norm before clipping.
+
+    The same numbers as ``torch.nn.utils.clip_grad_norm_``, which multiplies every gradient by
+    ``min(1, max_grad_norm / (norm + 1e-6))``; where that factor is 1 the pass over the
+    gradients is skipped (multiplying by 1 changes no bit).
+
+    Raises:
+        DivergenceError: the norm is not finite.
+    """
     every = model.parameters() if isinstance(model, nn.Module) else model
     params = [p for p in every if p.grad is not None]
     if max_grad_norm <= 0:
         norm = float(torch.norm(torch.stack([p.grad.norm() for p in params])))  # type: ignore[union-attr]
-    else:
+        _check_norm(norm)
+        return norm
+    if not hasattr(nn.utils, "clip_grads_with_norm_"):  # pragma: no cover - torch before 2.6
         norm = float(nn.utils.clip_grad_norm_(params, max_grad_norm))
+        _check_norm(norm)
+        return norm
+    total, factor = _norm_and_factor(params, max_grad_norm)
+    if factor < 1.0:
+        nn.utils.clip_grads_with_norm_(params, max_grad_norm, total)
+    return float(total)
+
+
+def _norm_and_factor(params: list[nn.Parameter], max_grad_norm: float) -> tuple[torch.Tensor, float]:
+    """The global norm of the gradients (a tensor, as torch's clipping takes it) and the factor
+    ``min(1, max_grad_norm / (norm + 1e-6))`` that clipping multiplies them by."""
+    grads = [p.grad for p in params if p.grad is not None]
+    if hasattr(nn.utils, "get_total_norm"):
+        total = nn.utils.get_total_norm(grads)
+    else:  # pragma: no cover - torch before 2.6
+        total = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads)))
+    _check_norm(float(total))
+    return total, float(torch.clamp(max_grad_norm / (total + 1e-6), max=1.0))
+
+
+def _check_norm(norm: float) -> None:
     if not math.isfinite(norm):
         raise DivergenceError(f"training diverged: the gradient became non-finite ({norm}); lower "
                               "the learning rate or keep max_grad_norm on")
-    return norm
 
 
 class Learner:
@@ -165,8 +195,7 @@ class Learner:
     def pull(self) -> None:
         """Copy ``params`` into ``model`` (an A3C worker, before each segment)."""
         with torch.no_grad():
-            for own, shared in zip(self.own, self.params, strict=True):
-                own.copy_(shared)
+            torch._foreach_copy_(self.own, self.params)
 
     def gradients(self, batch: Batch, *, clip: bool = True) -> dict[str, float]:
         """The segment's loss (:func:`segment_loss`) differentiated into ``model``'s gradients,
@@ -193,11 +222,42 @@ class Learner:
     def update(self, batch: Batch) -> dict[str, float]:
         """One whole update from ``batch``: :meth:`gradients` (clipped), then the optimiser's
         step on ``params``; returns the loss parts and ``losses/grad_norm``."""
-        parts = self.gradients(batch)
         if self.params is self.own:
+            parts = self.gradients(batch)
             if self.optimizer is None:
                 raise ValueError("this learner has no optimiser to step with")
             self.optimizer.step()
+            return parts
+        # An A3C worker: the clipping rides along the shared (fused) Adam step, which divides
+        # each gradient by its ``grad_scale`` as it reads it, instead of a pass of its own over
+        # the gradients first (the same update up to rounding; async runs race anyway).
+        parts = self.gradients(batch, clip=False)
+        grads = [p.grad for p in self.own]
+        factor = 1.0
+        if self.config.max_grad_norm > 0:
+            total, factor = _norm_and_factor(self.own, self.config.max_grad_norm)
+            parts["losses/grad_norm"] = float(total)
         else:
-            self.apply([p.grad for p in self.own], clip=False)
+            parts["losses/grad_norm"] = clip_gradients(self.own, 0.0)
+        self._step_scaled(grads, factor)
         return parts
+
+    def _step_scaled(self, grads: Sequence[torch.Tensor | None], factor: float) -> None:
+        """Step ``params`` with ``grads`` times ``factor`` (the clipping factor, at most 1)."""
+        if self.optimizer is None:
+            raise ValueError("this learner has no optimiser to step with")
+        for p, g in zip(self.params, grads, strict=True):
+            p.grad = g
+        fused = bool(self.optimizer.defaults.get("fused"))
+        if factor >= 1.0:
+            self.optimizer.step()
+        elif fused:
+            # fused Adam reads ``grad_scale`` and divides the gradients by it
+            self.optimizer.grad_scale = torch.tensor(1.0 / factor)  # type: ignore[attr-defined]
+            try:
+                self.optimizer.step()
+            finally:
+                del self.optimizer.grad_scale  # type: ignore[attr-defined]
+        else:  # pragma: no cover - a device without fused Adam
+            torch._foreach_mul_([g for g in grads if g is not None], factor)
+            self.optimizer.step()
