@@ -195,7 +195,7 @@ class Learner:
     def pull(self) -> None:
         """Copy ``params`` into ``model`` (an A3C worker, before each segment)."""
         with torch.no_grad():
-            torch._foreach_copy_(self.own, self.params)
+            torch._foreach_copy_(list[torch.Tensor](self.own), list[torch.Tensor](self.params))
 
     def gradients(self, batch: Batch, *, clip: bool = True) -> dict[str, float]:
         """The segment's loss (:func:`segment_loss`) differentiated into ``model``'s gradients,
