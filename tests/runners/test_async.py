@@ -3,6 +3,7 @@ lost and restarted."""
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -42,6 +43,7 @@ def test_two_workers_train_the_shared_network(tmp_path) -> None:  # type: ignore
     folder, counters = train(agent_config("oi"), run, tmp_path, show_progress=False)
     assert counters["frames"] >= 600
     assert counters["updates"] >= 600 // agent_config("oi").rollout_steps
+    assert 0 < counters["running_fps"] < math.inf  # the rate once both workers were running
     rows = episode_lengths(folder.path)
     assert {w for w, _, _ in rows} == {0, 1}  # both workers finished episodes
     state = load_checkpoint(folder.checkpoint, expected_agent="oi")
@@ -200,3 +202,12 @@ def test_a3c_workers_train_scored_heads_over_the_top_targets(tmp_path) -> None: 
     assert set(state["model"]) == set(fresh)
     assert not torch.equal(state["model"]["meta_policy_scorer.option.weight"],
                            fresh["meta_policy_scorer.option.weight"])
+
+
+def test_the_running_rate_counts_from_the_first_mark_to_the_last() -> None:
+    from oi.runners.async_ import _running_fps
+
+    assert _running_fps([(10.0, 100), (12.0, 500)]) == 200.0
+    assert math.isnan(_running_fps([(10.0, 100)]))  # stopped before every worker had updated
+    assert math.isnan(_running_fps([]))
+    assert math.isnan(_running_fps([(10.0, 100), (10.0, 100)]))

@@ -26,6 +26,7 @@ worker for good.) Runs are not bitwise reproducible (the workers race, by design
 
 from __future__ import annotations
 
+import math
 import os
 import time
 import traceback
@@ -286,7 +287,9 @@ def train_async(
 
     Returns:
         Final counters: ``frames``, ``updates``, ``episodes`` (per worker), ``fps``,
-        ``restarts`` (per worker).
+        ``restarts`` (per worker), ``running_fps`` (frames per second once every worker had
+        applied its first update, to the stop: ``fps`` without the workers' start; NaN where
+        the run stopped before).
 
     Raises:
         RuntimeError: a worker failed (its traceback is in the message).
@@ -311,8 +314,12 @@ def train_async(
     supervisor, reports = _fork_supervisor(ctx, agent, run, model, optimizer, counters, base, max_restarts)
     loop.open(lambda: {"model": model.state_dict(), "optimizer": optimizer.state_dict()})
 
+    running: list[tuple[float, int]] = []  # (time, frames) once every worker has updated
+
     def count() -> None:
         loop.advance(base[0] + counters.total_frames(), base[1] + counters.total_updates())
+        if not running and all(counters.updates[i] for i in range(run.workers)):
+            running.append((time.perf_counter(), loop.frames))
 
     def stopped(reason: str) -> RunStoppedError:
         count()
@@ -336,6 +343,9 @@ def train_async(
         loop.tick()
 
     def finish() -> None:
+        if running:  # the rate's end: the stop rule held (the workers then finish their segment)
+            count()
+            running.append((time.perf_counter(), loop.frames))
         counters.stop.value = 1
         deadline = time.monotonic() + JOIN_TIMEOUT_S  # keep reading while the workers finish
         try:
@@ -355,7 +365,17 @@ def train_async(
         reports.close()
 
     result = loop.run_until_done(step, finish=finish, cleanup=cleanup)
-    return {**result, "restarts": loop.restarts.per_worker(run.workers)}
+    return {**result, "restarts": loop.restarts.per_worker(run.workers),
+            "running_fps": _running_fps(running)}
+
+
+def _running_fps(marks: list[tuple[float, int]]) -> float:
+    """Frames per second from the moment every worker had applied an update to the stop
+    (NaN where the run stopped first): the rate without the workers' start."""
+    if len(marks) < 2 or marks[-1][0] <= marks[0][0]:
+        return math.nan
+    (t0, f0), (t1, f1) = marks[0], marks[-1]
+    return (f1 - f0) / (t1 - t0)
 
 
 def _fork_supervisor(ctx: Any, agent: DeepActorCriticConfig, run: RunConfig, model: nn.Module,

@@ -134,3 +134,18 @@ def test_same_generator_seed_same_choices() -> None:
 
     assert run(4) == run(4)
     assert run(4) != run(5)
+
+
+def test_a_resumed_actor_interrupts_as_its_environments_episode_counts_say() -> None:
+    config = DeepOptionInterruptionConfig(interruption_after=3, interruption_ramp=1)
+    B = 6
+    actor = Actor(config, B, torch.Generator().manual_seed(0), episodes_done=[0, 5] * 3)
+    free = np.ones((B, 4), dtype=bool)
+    actor.act(heads(B, [0.0] * 4, beta=0.0), free, no_end(B))
+    record = actor.act(heads(B, [0.0] * 4, beta=1.0), free, no_end(B))
+    assert record.option_start.tolist() == [False, True] * 3  # before the schedule, and after it
+    for i in (0, 2, 4):
+        for _ in range(3):
+            actor.episode_reset(i)  # now 3 episodes done: on
+    actor.act(heads(B, [0.0] * 4, beta=0.0), free, no_end(B))
+    assert bool(actor.act(heads(B, [0.0] * 4, beta=1.0), free, no_end(B)).option_start.all())

@@ -151,3 +151,74 @@ def test_the_optimizer_steps_per_a3c_worker_with_the_users_rate_divided() -> Non
         record = optimizer_record(config, run)
         assert record["learning_rate"] == pytest.approx(lr) and record["rule"].startswith(name)
     assert effective_optimizer(config, RunConfig(mode="async", workers=1)) == config
+
+
+def _params_with_grads(scale: float) -> list[torch.nn.Parameter]:
+    generator = torch.Generator().manual_seed(3)
+    params = [torch.nn.Parameter(torch.randn(5, 7, generator=generator)),
+              torch.nn.Parameter(torch.randn(11, generator=generator))]
+    for p in params:
+        p.grad = scale * torch.randn(p.shape, generator=generator)
+    return params
+
+
+@pytest.mark.parametrize("scale", [1e-3, 10.0])
+def test_clipping_gives_torchs_numbers_bit_for_bit(scale: float) -> None:
+    from oi.agents.deep.learner import clip_gradients
+
+    ours, theirs = _params_with_grads(scale), _params_with_grads(scale)
+    before = [p.grad.clone() for p in ours]  # type: ignore[union-attr]
+    norm = clip_gradients(ours, 0.5)
+    expected = float(torch.nn.utils.clip_grad_norm_(theirs, 0.5))
+    assert norm == expected
+    assert all(torch.equal(a.grad, b.grad) for a, b in zip(ours, theirs, strict=True))  # type: ignore[arg-type]
+    if scale < 1:  # under the limit: the gradients are left as they were
+        assert all(torch.equal(p.grad, g) for p, g in zip(ours, before, strict=True))  # type: ignore[arg-type]
+
+
+def test_a_non_finite_gradient_stops_the_update() -> None:
+    from oi.agents.deep.learner import clip_gradients
+    from oi.errors import DivergenceError
+
+    params = _params_with_grads(1.0)
+    params[0].grad[0, 0] = float("nan")  # type: ignore[index]
+    for limit in (0.5, 0.0):
+        with pytest.raises(DivergenceError, match="non-finite"):
+            clip_gradients(params, limit)
+
+
+@pytest.mark.parametrize("max_grad_norm", [1e-3, 1e3, 0.0])
+def test_an_a3c_workers_update_is_a_clipped_adam_step_on_the_shared_weights(max_grad_norm: float) -> None:
+    """The worker's clipping rides along the shared fused Adam (its ``grad_scale``): the same step,
+    up to rounding, as torch's clipping and then Adam; the local weights stay as they were."""
+    from oi.agents.deep.config import RunConfig
+    from oi.agents.deep.learner import Learner, make_optimizer
+
+    config = agent_config("oi", max_grad_norm=max_grad_norm)
+    run = RunConfig(mode="async", workers=4)
+    values = np.zeros((3, 2))
+    batch, _ = batch_and_observations(values, np.zeros(2))
+    torch.manual_seed(0)
+    local, shared, reference = OptionInterruptionNet(), OptionInterruptionNet(), OptionInterruptionNet()
+    shared.load_state_dict(local.state_dict())
+    reference.load_state_dict(local.state_dict())
+    optimizer = make_optimizer(list(shared.parameters()), config, run)
+    learner = Learner(config, local, optimizer, params=list(shared.parameters()))
+    parts = learner.update(batch)
+    assert not hasattr(optimizer, "grad_scale")  # a one-step setting, not left behind
+    assert all(torch.equal(a, b) for a, b in zip(local.parameters(), reference.parameters(), strict=True))
+
+    ref_optimizer = make_optimizer(list(reference.parameters()), config, run)
+    loss, _ = segment_loss(config, reference, batch)
+    loss.backward()
+    if max_grad_norm > 0:
+        norm = float(torch.nn.utils.clip_grad_norm_(list(reference.parameters()), max_grad_norm))
+    else:
+        norm = float(torch.norm(torch.stack([p.grad.norm() for p in reference.parameters()])))  # type: ignore[union-attr]
+    ref_optimizer.step()
+    assert parts["losses/grad_norm"] == pytest.approx(norm, rel=1e-6)
+    pairs = zip(shared.parameters(), local.parameters(), strict=True)
+    moved = [float((a - b).detach().abs().max()) for a, b in pairs]
+    assert max(moved) > 0  # the shared weights took the step
+    for a, b in zip(shared.parameters(), reference.parameters(), strict=True):
+        assert torch.allclose(a, b, rtol=1e-5, atol=1e-7)

@@ -4,6 +4,7 @@ model of ``docs/ray.md`` rests on)."""
 
 from __future__ import annotations
 
+import math
 import statistics
 import tempfile
 import time
@@ -31,9 +32,11 @@ def bench_train(
     """Train briefly in each mode (and on the GPU where one exists); frames per second of each.
 
     Each figure counts every environment step from the first reset to the stop, network,
-    environment, logging and updates included (startup of the processes excluded). Then the
-    learner's ceiling (:func:`learner_ceiling`, at the sync run's thread count) and each mode's
-    ratio to it (``sync_vs_ceiling``, ``async_vs_ceiling``), measured in the same run. On the
+    environment, logging and updates included (startup of the processes excluded; A3C's
+    ``async_fps`` counts from the fork of its workers, ``async_running_fps`` from the moment
+    every worker has applied an update). Then the learner's ceiling (:func:`learner_ceiling`, at
+    the sync run's thread count) and each mode's ratio to it (:func:`ceiling_ratios`), measured
+    in the same run, with the cores each measurement kept busy (``*_cores``). On the
     ``ray`` backend (the current one, see :func:`oi.runners.ray_cluster.use_backend`) this is
     :func:`bench_train_ray` instead.
     """
@@ -66,20 +69,73 @@ def bench_train(
     for run in runs:
         check_segment(config, run)
     for (mode, device, _), run in zip(settings, runs, strict=True):
-        with tempfile.TemporaryDirectory(prefix="oi-bench-") as tmp:
+        with tempfile.TemporaryDirectory(prefix="oi-bench-") as tmp, CpuMeter() as meter:
             _, counters = train(config, run, tmp, show_progress=False)
-        key = f"{mode}_fps" if device == "cpu" else f"{mode}_{device}_fps"
-        results[key] = round(float(counters["fps"]), 1)
+        key = mode if device == "cpu" else f"{mode}_{device}"
+        results[f"{key}_fps"] = round(float(counters["fps"]), 1)
+        if mode == "async":
+            results["async_running_fps"] = round(float(counters["running_fps"]), 1)
+        if device == "cpu":
+            results[f"{key}_cores"] = round(meter.cores, 2)
         if mode == "sync" and device == "cpu":
             results["sync_threads"] = torch.get_num_threads()
     threads_now = results.get("sync_threads", torch.get_num_threads())
-    ceiling = learner_ceiling(config, runs[0], threads=int(threads_now))
+    with CpuMeter() as meter:
+        ceiling = learner_ceiling(config, runs[0], threads=int(threads_now))
     results["ceiling_fps"] = round(ceiling, 1)
     results["ceiling_threads"] = int(threads_now)
-    for mode in ("sync", "async"):
-        if f"{mode}_fps" in results:
-            results[f"{mode}_vs_ceiling"] = round(results[f"{mode}_fps"] / ceiling, 3)
+    results["ceiling_cores"] = round(meter.cores, 2)
+    results.update(ceiling_ratios(results))
     return results
+
+
+def ceiling_ratios(results: dict[str, Any]) -> dict[str, float]:
+    """Each mode's frames per second over the ceiling's (``sync_vs_ceiling``,
+    ``async_vs_ceiling``), and the same per core used (``..._per_core``).
+
+    A3C's ratio is of ``async_running_fps`` (once every worker has started; the sync run's start
+    is outside its clock too) where there is one. The per-core ratios divide each figure by the
+    cores its processes kept busy on average (``*_cores``: CPU seconds over wall seconds):
+    frames per CPU second against the ceiling's, which holds when other work on the machine
+    takes cores from one measurement and not the other (the kernel shares the cores between
+    sessions, so 16 workers and the one-process ceiling get unequal shares under load).
+    """
+    ceiling = results["ceiling_fps"]
+    ratios = {}
+    for mode in ("sync", "async"):
+        fps = results.get(f"{mode}_running_fps", math.nan)
+        if not math.isfinite(fps):
+            fps = results.get(f"{mode}_fps", math.nan)
+        if not math.isfinite(fps) or ceiling <= 0:
+            continue
+        ratios[f"{mode}_vs_ceiling"] = round(fps / ceiling, 3)
+        cores, ceiling_cores = results.get(f"{mode}_cores", 0.0), results.get("ceiling_cores", 0.0)
+        if cores > 0 and ceiling_cores > 0:
+            ratios[f"{mode}_vs_ceiling_per_core"] = round(fps / cores / (ceiling / ceiling_cores), 3)
+    return ratios
+
+
+class CpuMeter:
+    """CPU seconds of this process and of its finished children (A3C's supervisor and workers)
+    over the wall seconds of a ``with`` block: ``cores``, the cores they kept busy on average."""
+
+    def __enter__(self) -> CpuMeter:
+        self._wall, self._cpu = time.perf_counter(), self._now()
+        self.cores = math.nan
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        wall = time.perf_counter() - self._wall
+        self.cores = (self._now() - self._cpu) / wall if wall > 0 else math.nan
+
+    @staticmethod
+    def _now() -> float:
+        try:
+            import resource
+        except ImportError:  # pragma: no cover - not on Unix: this process alone
+            return time.process_time()
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return time.process_time() + children.ru_utime + children.ru_stime
 
 
 def learner_ceiling(agent: Any, run: RunConfig, *, threads: int = 1, repeats: int = 15) -> float:
