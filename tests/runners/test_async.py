@@ -211,3 +211,17 @@ def test_the_running_rate_counts_from_the_first_mark_to_the_last() -> None:
     assert math.isnan(_running_fps([(10.0, 100)]))  # stopped before every worker had updated
     assert math.isnan(_running_fps([]))
     assert math.isnan(_running_fps([(10.0, 100), (10.0, 100)]))
+
+
+def test_workers_stepping_several_environments_each_train_and_count_every_one(tmp_path: Path) -> None:
+    import json
+
+    run = small_run(mode="async", workers=4, envs_per_worker=2, total_frames=480, max_episode_steps=40,
+                    checkpoint_every=10**6)
+    folder, counters = train(agent_config("oi"), run, tmp_path, show_progress=False)
+    assert counters["frames"] >= 480
+    assert len(counters["restarts"]) == 2  # two processes
+    assert len(counters["episodes"]) == 4 and min(counters["episodes"]) >= 1  # every environment's own
+    assert {w for w, _, _ in episode_lengths(folder.path)} == {0, 1, 2, 3}
+    record = json.loads((folder.path / "config.json").read_text())["optimizer"]
+    assert record["learning_rate"] == agent_config("oi").learning_rate / 2  # two updating processes

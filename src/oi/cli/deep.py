@@ -85,6 +85,11 @@ def _add_env_arguments(
     parser.add_argument(
         "--threads", type=non_negative_int, default=0, help="torch threads in sync mode (all)"
     )
+    parser.add_argument(
+        "--envs-per-worker", type=positive_int, default=1,
+        help="async mode: environments each A3C process steps together and learns from in one "
+             "update (workers / this many processes; 1: the paper's A3C)",
+    )
 
 
 def _train_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
@@ -259,6 +264,7 @@ def _train(args: argparse.Namespace) -> int:
             log_every=args.log_every,
             threads=args.threads,
             init=os.path.abspath(args.init) if args.init else "",
+            envs_per_worker=args.envs_per_worker,
         )
         check_segment(agent, run)
         print(f"preparing {args.agent} on {args.env_id} (map {args.map_name}, {args.workers} workers, "
@@ -537,6 +543,8 @@ def _bench_parser(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--async-frames", type=positive_int, default=6_000, help="(6000)")
     p.add_argument("--rollout-steps", type=positive_int, default=None, help="t_max (the agent's)")
     p.add_argument("--threads", type=non_negative_int, default=0, help="sync learner threads (auto)")
+    p.add_argument("--envs-per-worker", type=positive_int, default=1,
+                   help="A3C: environments each worker process steps together (1)")
     p.add_argument("--modes", nargs="+", choices=("sync", "async"), default=["sync", "async"], help="(both)")
     p.add_argument("--json", action="store_true", help="print JSON")
     add_backend_arguments(p)
@@ -556,6 +564,7 @@ def _bench(args: argparse.Namespace) -> int:
         rollout_steps=args.rollout_steps,
         threads=args.threads,
         modes=tuple(args.modes),
+        envs_per_worker=args.envs_per_worker,
     )
     if args.json:
         print(json.dumps(result, sort_keys=True))

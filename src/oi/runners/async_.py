@@ -5,6 +5,9 @@ local copy of the network. Per segment of ``rollout_steps`` steps it copies the 
 acts, computes Algorithm 1's losses on its segment, and applies its gradients to the shared
 parameters with a fused Adam whose moment estimates also live in shared memory, without locks
 (Hogwild). Each worker runs on one torch thread, so 16 of them do not oversubscribe the cores.
+With ``RunConfig.envs_per_worker`` k > 1, ``workers / k`` processes each step k of the
+environments together (one batched acting pass per step) and apply one update from their k
+segments: fewer, larger updates, a named setting (k = 1 is the paper's A3C).
 
 Processes::
 
@@ -123,21 +126,23 @@ def _worker(
     optimizer: torch.optim.Optimizer,
     counters: _Counters,
     report: Connection,
-    seed: int,
+    seeds: list[int],
     base: tuple[int, int],
     supervisor: int,
 ) -> None:
-    """One A3C worker: act on its environment, push gradients to the shared parameters."""
+    """One A3C worker: act on its environments (``run.envs_per_worker`` of them, reset with
+    ``seeds``), push gradients to the shared parameters."""
     init_worker(supervisor)  # dies with the supervisor, ignores Ctrl-C (the main process owns it)
     try:
         torch.set_num_threads(1)
-        torch.manual_seed(seed)
-        episodes_done = int(counters.episodes[index])
-        env = EnvBatch(run, [seed], options=agent.uses_options, features=agent.uses_features,
-                       worker_offset=index, episodes_done=[episodes_done])
+        torch.manual_seed(seeds[0])
+        first = index * run.envs_per_worker  # the index of its first environment
+        episodes_done = [int(counters.episodes[first + i]) for i in range(len(seeds))]
+        env = EnvBatch(run, seeds, options=agent.uses_options, features=agent.uses_features,
+                       worker_offset=first, episodes_done=episodes_done)
         local = build_network(agent, env.n_choices, env.observation_shape, env.n_features)
-        generator = torch.Generator().manual_seed(seed)
-        actor = Actor(agent, 1, generator, episodes_done=[episodes_done])
+        generator = torch.Generator().manual_seed(seeds[0])
+        actor = Actor(agent, len(seeds), generator, episodes_done=episodes_done)
         collector = SegmentCollector(agent, env, actor)
         learner = Learner(agent, local, optimizer, params=list(shared_model.parameters()))
         base_frames, base_updates = base
@@ -145,12 +150,12 @@ def _worker(
             learner.pull()
             batch, finished = collector.collect(local)
             parts = learner.update(batch)
-            counters.frames[index] += agent.rollout_steps
+            counters.frames[index] += agent.rollout_steps * len(seeds)
             counters.updates[index] += 1
             now = base_frames + counters.total_frames()
             update = base_updates + counters.total_updates()
             for episode in finished:
-                counters.episodes[index] = episode.episode
+                counters.episodes[episode.worker] = episode.episode
                 report.send(("episode", now, episode))
             if update % run.log_every == 0:
                 if agent.uses_options:
@@ -175,15 +180,15 @@ class _Supervisor:
         self.ctx = mp.get_context("fork")
         self.processes: dict[int, Any] = {}
         self.pipes: dict[int, Connection] = {}
-        self.restarts = [0] * run.workers
+        self.restarts = [0] * run.update_processes
         self.finished: set[int] = set()  # workers that reported an error or ran out of restarts
 
-    def start(self, index: int, seed: int) -> None:
+    def start(self, index: int, seeds: list[int]) -> None:
         receive, send = self.ctx.Pipe(duplex=False)
         process = self.ctx.Process(
             target=_worker,
             args=(index, self.agent, self.run, self.model, self.optimizer, self.counters, send,
-                  seed, self.base, os.getpid()),
+                  seeds, self.base, os.getpid()),
             daemon=True,
         )
         process.start()
@@ -222,13 +227,14 @@ class _Supervisor:
             self.out.send(("lost", index, how, self.restarts[index], frames))
             return
         self.restarts[index] += 1
-        seed = restart_seed(self.run.seed, index, self.restarts[index])
-        self.start(index, seed)
-        self.out.send(("restart", index, how, seed, self.restarts[index], frames))
+        seeds = restart_seeds(self.run.seed, index, self.restarts[index], self.run.envs_per_worker)
+        self.start(index, seeds)
+        self.out.send(("restart", index, how, seeds[0], self.restarts[index], frames))
 
     def serve(self, seeds: list[int], main: int) -> None:
-        for index, seed in enumerate(seeds):
-            self.start(index, seed)
+        k = self.run.envs_per_worker
+        for index in range(self.run.update_processes):
+            self.start(index, seeds[index * k:(index + 1) * k])
         while not self.counters.stop.value and os.getppid() == main:
             waiting = {self.pipes[i]: i for i in self.processes if i not in self.finished}
             ready = wait(list(waiting), timeout=POLL_S)
@@ -278,7 +284,8 @@ def train_async(
 
     Args:
         agent: The agent's config.
-        run: The run's config (``workers`` processes; ``device`` must be the CPU).
+        run: The run's config (``workers / envs_per_worker`` processes, ``workers``
+            environments; ``device`` must be the CPU).
         folder: The run folder.
         resume: A loaded checkpoint to continue from.
         show_progress: Draw the progress bar.
@@ -287,7 +294,7 @@ def train_async(
 
     Returns:
         Final counters: ``frames``, ``updates``, ``episodes`` (per worker), ``fps``,
-        ``restarts`` (per worker), ``running_fps`` (frames per second once every worker had
+        ``restarts`` (per worker process), ``running_fps`` (frames per second once every worker had
         applied its first update, to the stop: ``fps`` without the workers' start; NaN where
         the run stopped before).
 
@@ -318,7 +325,7 @@ def train_async(
 
     def count() -> None:
         loop.advance(base[0] + counters.total_frames(), base[1] + counters.total_updates())
-        if not running and all(counters.updates[i] for i in range(run.workers)):
+        if not running and all(counters.updates[i] for i in range(run.update_processes)):
             running.append((time.perf_counter(), loop.frames))
 
     def stopped(reason: str) -> RunStoppedError:
@@ -365,7 +372,7 @@ def train_async(
         reports.close()
 
     result = loop.run_until_done(step, finish=finish, cleanup=cleanup)
-    return {**result, "restarts": loop.restarts.per_worker(run.workers),
+    return {**result, "restarts": loop.restarts.per_worker(run.update_processes),
             "running_fps": _running_fps(running)}
 
 

@@ -40,6 +40,9 @@ def _dispatch(
     check_device(run)
     backend = current_backend() if backend is None else backend
     if backend.is_ray:
+        if run.envs_per_worker != 1:
+            raise ConfigError(f"envs_per_worker {run.envs_per_worker} runs on this machine's "
+                              "processes only; on Ray each actor steps one environment (leave it at 1)")
         from oi.runners.ray_cluster import ray_session
         from oi.runners.ray_train import train_ray
 

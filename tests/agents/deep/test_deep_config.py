@@ -31,6 +31,9 @@ def test_field_of_another_agent() -> None:
         ({"mode": "hogwild"}, "mode must be one of"),
         ({"total_frames": 0, "episodes_per_worker": 0}, "total_frames or episodes_per_worker"),
         ({"device": "tpu"}, "device must be"),
+        ({"mode": "async", "workers": 16, "envs_per_worker": 3}, "envs_per_worker 3 must divide workers 16"),
+        ({"mode": "sync", "envs_per_worker": 2}, "envs_per_worker 2 applies to async mode"),
+        ({"mode": "async", "envs_per_worker": 0}, "envs_per_worker must be"),
     ],
 )
 def test_bad_run_config(fields: dict[str, object], match: str) -> None:
@@ -91,3 +94,13 @@ def test_old_run_folders_config_is_read() -> None:
     old = {"agent": "oi", "option_mode": "straight", "termination_greedy_threshold": 0.5,
            "learning_rate": 1e-3}
     assert agent_config_from_dict(old).learning_rate == 1e-3
+
+
+def test_a3c_processes_that_step_several_environments_step_at_the_rate_of_their_number() -> None:
+    from oi.agents.deep.config import effective_optimizer
+
+    config = agent_config("oi", learning_rate=1e-3)
+    run = RunConfig(mode="async", workers=16, envs_per_worker=4)
+    assert run.update_processes == 4
+    assert effective_optimizer(config, run).learning_rate == pytest.approx(1e-3 / 4)
+    assert RunConfig(mode="async", workers=16).update_processes == 16  # the paper's A3C

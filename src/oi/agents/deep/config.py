@@ -228,6 +228,13 @@ class RunConfig:
         log_every: Write update scalars (losses) every this many updates.
         threads: Torch threads of the learner in sync mode (0: calibrate between 1 and all
             cores); async workers always use one thread each.
+        envs_per_worker: Async mode: environments each A3C worker process steps together (one
+            batched acting pass per step) and learns from in one update of their segments, so
+            ``workers / envs_per_worker`` processes apply updates (which sets the per-update
+            rate, :func:`effective_optimizer`) and ``workers`` environments run in all, each
+            counting its own episodes. 1 (the default): A3C as the paper runs it, one
+            environment per worker. It must divide ``workers``; sync mode already steps every
+            environment together (1 only).
         vectorised_options: Run options with their vectorised implementation where they have
             one (the move options); False forces the general per-environment path.
         init: Start the network from another run's weights: a run folder (its checkpoint) or a
@@ -254,6 +261,7 @@ class RunConfig:
     threads: int = 0
     vectorised_options: bool = True
     init: str = ""
+    envs_per_worker: int = 1
 
     def __post_init__(self) -> None:
         plain_fields(self)
@@ -276,6 +284,13 @@ class RunConfig:
         check_count("episodes_per_worker", self.episodes_per_worker, 0)
         check_count("seed", self.seed, 0, MAX_SEED)
         check_count("threads", self.threads, 0, MAX_THREADS)
+        check_count("envs_per_worker", self.envs_per_worker, 1, MAX_WORKERS)
+        if self.workers % self.envs_per_worker:
+            raise ConfigError(f"envs_per_worker {self.envs_per_worker} must divide workers "
+                              f"{self.workers} (each A3C process steps that many of the environments)")
+        if self.envs_per_worker != 1 and self.mode != "async":
+            raise ConfigError(f"envs_per_worker {self.envs_per_worker} applies to async mode; sync mode "
+                              "steps all workers' environments together already (leave it at 1)")
         check_positive("checkpoint_seconds", self.checkpoint_seconds)
         if self.total_frames == 0 and self.episodes_per_worker == 0:
             raise ConfigError("a run needs total_frames or episodes_per_worker > 0, got both 0")
@@ -294,6 +309,12 @@ class RunConfig:
         if not isinstance(self.init, str):
             raise ConfigError(f"init must be the path of a run folder or checkpoint (or empty), got "
                               f"{self.init!r}")
+
+    @property
+    def update_processes(self) -> int:
+        """The A3C worker processes, each applying its own updates: ``workers /
+        envs_per_worker``."""
+        return self.workers // self.envs_per_worker
 
     def _step_cap(self) -> int:
         if self.max_episode_steps:
@@ -365,15 +386,16 @@ def effective_optimizer(config: AgentConfig, run: RunConfig) -> AgentConfig:
     ``run.workers`` segments: the settings as given. Async mode (A3C, worker processes here or
     Ray actors) applies one update per worker's segment: :func:`per_worker_updates`.
     """
-    return per_worker_updates(config, run.workers) if run.mode == "async" else config
+    return per_worker_updates(config, run.update_processes) if run.mode == "async" else config
 
 
 def optimizer_record(config: DeepActorCriticConfig, run: RunConfig) -> dict[str, Any]:
     """What config.json records of the optimiser a run steps with (beside the agent's own
     settings): the effective values of :data:`OPTIMIZER_FIELDS` and the rule that made them."""
     effective = effective_optimizer(config, run)
-    rule = (f"A3C: each of the {run.workers} workers applies its own update, so learning_rate / "
-            f"{run.workers} and Adam's decays ** (1/{run.workers})" if run.mode == "async"
+    n = run.update_processes
+    rule = (f"A3C: each of the {n} workers applies its own update, so learning_rate / "
+            f"{n} and Adam's decays ** (1/{n})" if run.mode == "async"
             else "A2C: one update per batch of the workers' segments, the settings as given")
     return {**{name: getattr(effective, name) for name in OPTIMIZER_FIELDS}, "rule": rule}
 

@@ -28,15 +28,21 @@ def bench_train(
     rollout_steps: int | None = None,
     threads: int = 0,
     modes: tuple[str, ...] = ("sync", "async"),
+    envs_per_worker: int = 1,
 ) -> dict[str, Any]:
     """Train briefly in each mode (and on the GPU where one exists); frames per second of each.
+
+    ``envs_per_worker`` is A3C's (:class:`oi.agents.deep.config.RunConfig`): the async run's
+    ``workers`` environments stepped by ``workers / envs_per_worker`` processes.
 
     Each figure counts every environment step from the first reset to the stop, network,
     environment, logging and updates included (startup of the processes excluded; A3C's
     ``async_fps`` counts from the fork of its workers, ``async_running_fps`` from the moment
     every worker has applied an update). Then the learner's ceiling (:func:`learner_ceiling`, at
-    the sync run's thread count) and each mode's ratio to it (:func:`ceiling_ratios`), measured
-    in the same run, with the cores each measurement kept busy (``*_cores``). On the
+    the sync run's thread count; the median of its updates timed before the runs and after them,
+    so that a load that shifts meanwhile weighs on both sides) and each mode's ratio to it
+    (:func:`ceiling_ratios`), measured in the same run, with the cores each measurement kept busy
+    (``*_cores``). On the
     ``ray`` backend (the current one, see :func:`oi.runners.ray_cluster.use_backend`) this is
     :func:`bench_train_ray` instead.
     """
@@ -55,6 +61,7 @@ def bench_train(
         "agent": agent,
         "map": map_name,
         "rollout_steps": config.rollout_steps,
+        "envs_per_worker": envs_per_worker,
     }
     # Sync first: the 1-minute load average the automatic thread count reads would otherwise
     # still count the 16 async workers that just finished.
@@ -64,10 +71,14 @@ def bench_train(
     check_frames(sum(frames for _, _, frames in settings), "--sync-frames and --async-frames",
                  "lower them")
     runs = [RunConfig(map_name=map_name, workers=workers, mode=mode, total_frames=frames,
-                      device=device, checkpoint_every=10**9, checkpoint_seconds=1e9, threads=threads)
+                      device=device, checkpoint_every=10**9, checkpoint_seconds=1e9, threads=threads,
+                      envs_per_worker=envs_per_worker if mode == "async" else 1)
             for mode, device, frames in settings]  # every setting is checked before the first runs
     for run in runs:
         check_segment(config, run)
+    threads_now = threads or 1
+    with CpuMeter() as before:  # the ceiling at both ends of the runs: a load that shifts meanwhile
+        first = ceiling_times(config, runs[0], threads=threads_now)  # counts half on each side
     for (mode, device, _), run in zip(settings, runs, strict=True):
         with tempfile.TemporaryDirectory(prefix="oi-bench-") as tmp, CpuMeter() as meter:
             _, counters = train(config, run, tmp, show_progress=False)
@@ -79,12 +90,17 @@ def bench_train(
             results[f"{key}_cores"] = round(meter.cores, 2)
         if mode == "sync" and device == "cpu":
             results["sync_threads"] = torch.get_num_threads()
-    threads_now = results.get("sync_threads", torch.get_num_threads())
-    with CpuMeter() as meter:
-        ceiling = learner_ceiling(config, runs[0], threads=int(threads_now))
+    if int(results.get("sync_threads", threads_now)) != threads_now:  # calibrated: measure again
+        threads_now = int(results["sync_threads"])
+        with CpuMeter() as before:
+            first = ceiling_times(config, runs[0], threads=threads_now)
+    with CpuMeter() as after:
+        times = first + ceiling_times(config, runs[0], threads=threads_now)
+    batch = runs[0].workers * config.rollout_steps
+    ceiling = batch / statistics.median(times)
     results["ceiling_fps"] = round(ceiling, 1)
     results["ceiling_threads"] = int(threads_now)
-    results["ceiling_cores"] = round(meter.cores, 2)
+    results["ceiling_cores"] = round((before.cores + after.cores) / 2, 2)
     results.update(ceiling_ratios(results))
     return results
 
@@ -144,6 +160,13 @@ def learner_ceiling(agent: Any, run: RunConfig, *, threads: int = 1, repeats: in
     pixels of the run's observation shape) at ``threads`` torch threads, the median of ``repeats``
     after two warm-up steps. No environment, no rollout, no transfer: what a runner would reach
     if everything but the update were free (the yardstick of ``oi bench train``'s ratios)."""
+    times = ceiling_times(agent, run, threads=threads, repeats=repeats)
+    return run.workers * agent.rollout_steps / statistics.median(times)
+
+
+def ceiling_times(agent: Any, run: RunConfig, *, threads: int = 1, repeats: int = 15) -> list[float]:
+    """The seconds of each of ``repeats`` updates of :func:`learner_ceiling` (after two warm-up
+    steps)."""
     from oi.agents.deep.learner import make_optimizer
     from oi.agents.deep.network import build_network
     from oi.runners.envs import network_spec
@@ -172,7 +195,7 @@ def learner_ceiling(agent: Any, run: RunConfig, *, threads: int = 1, repeats: in
             optimizer.step()
             if k >= 2:
                 times.append(time.perf_counter() - began)
-        return batch / statistics.median(times)
+        return times
     finally:
         torch.set_num_threads(before)
 
