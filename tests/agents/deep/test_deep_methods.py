@@ -60,7 +60,10 @@ def test_a_config_json_written_by_earlier_code_still_loads(name: str, tmp_path: 
     agent = agent_config_from_dict(document["agent"])
     assert type(agent) is methods("deep")[name].config_class
     assert json.loads(json.dumps(agent.to_dict())) == document["agent"]
-    assert run_config_from_dict(document["run"]).to_dict() == document["run"]
+    loaded = run_config_from_dict(document["run"]).to_dict()
+    assert {k: loaded[k] for k in document["run"]} == document["run"]
+    added = {k: v for k, v in loaded.items() if k not in document["run"]}
+    assert added == {"envs_per_worker": 1}  # settings added since, at the value that means the same
     shutil.copy(SAVED / f"{name}_config.json", tmp_path / "config.json")
     _, opened, run = open_run_folder(tmp_path)
     assert opened == agent and run.map_name == "studio"

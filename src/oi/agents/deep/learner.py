@@ -161,7 +161,7 @@ def _norm_and_factor(params: list[nn.Parameter], max_grad_norm: float) -> tuple[
     if hasattr(nn.utils, "get_total_norm"):
         total = nn.utils.get_total_norm(grads)
     else:  # pragma: no cover - torch before 2.6
-        total = torch.linalg.vector_norm(torch.stack(torch._foreach_norm(grads)))
+        total = torch.linalg.vector_norm(torch.stack([torch.linalg.vector_norm(g) for g in grads]))
     _check_norm(float(total))
     return total, float(torch.clamp(max_grad_norm / (total + 1e-6), max=1.0))
 
@@ -195,7 +195,8 @@ class Learner:
     def pull(self) -> None:
         """Copy ``params`` into ``model`` (an A3C worker, before each segment)."""
         with torch.no_grad():
-            torch._foreach_copy_(list[torch.Tensor](self.own), list[torch.Tensor](self.params))
+            for own, shared in zip(self.own, self.params, strict=True):
+                own.copy_(shared)
 
     def gradients(self, batch: Batch, *, clip: bool = True) -> dict[str, float]:
         """The segment's loss (:func:`segment_loss`) differentiated into ``model``'s gradients,
@@ -259,5 +260,7 @@ class Learner:
             finally:
                 del self.optimizer.grad_scale  # type: ignore[attr-defined]
         else:  # pragma: no cover - a device without fused Adam
-            torch._foreach_mul_([g for g in grads if g is not None], factor)
+            for g in grads:
+                if g is not None:
+                    g.mul_(factor)
             self.optimizer.step()
