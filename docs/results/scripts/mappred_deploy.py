@@ -1,7 +1,8 @@
 """Deploy the lookahead on the predicted map as a rule: at every decision of MethodsExplorer take
 the method whose predicted_costs (oi.explorers.prediction) is least (the reference unless one is
-strictly less), on the first HOUSES evaluation houses x start 0, paired with frontier-gain-nodes.
-Usage: mappred_deploy.py NET.pt OUT.json HOUSES WALL_AT"""
+less by more than MARGIN steps, default 0), on the first HOUSES evaluation houses x start 0, paired
+with frontier-gain-nodes.
+Usage: mappred_deploy.py NET.pt OUT.json HOUSES WALL_AT [MARGIN]"""
 import json
 import os
 import sys
@@ -23,6 +24,7 @@ net = build_net()
 net.load_state_dict(torch.load(sys.argv[1]))
 net.eval()
 out_path, houses, wall_at = sys.argv[2], int(sys.argv[3]), float(sys.argv[4])
+margin = float(sys.argv[5]) if len(sys.argv) > 5 else 0.0
 
 
 def chooser(explorer, view, moment):
@@ -30,7 +32,7 @@ def chooser(explorer, view, moment):
     x = predicted_costs(explorer.env, explorer.planner, view, moment, occupancy, wall_at=wall_at)
     x = np.where(np.isfinite(x), x, np.inf)
     j = int(np.argmin(x))
-    return j if x[j] < x[0] else 0
+    return j if x[j] < x[0] - margin else 0
 
 
 rows = []
@@ -51,7 +53,7 @@ for h in evaluation_seeds(houses):
 b = np.array([r["reference"] for r in rows])
 o = np.array([r["path"] for r in rows])
 d = (b - o) / b
-summary = {"chooser": f"predicted-map lookahead argmin, wall_at {wall_at}", "episodes": len(rows),
+summary = {"chooser": f"predicted-map lookahead argmin, wall_at {wall_at}, margin {margin}", "episodes": len(rows),
            "shorter_than_reference": paired_reduction(b, o, np.random.default_rng(0)),
            "mean_per_episode_reduction": float(d.mean()), "standard_error": float(d.std(ddof=1) / np.sqrt(len(d))),
            "success": sum(r["success"] for r in rows), "collisions": sum(r["collisions"] for r in rows),
