@@ -190,7 +190,16 @@ class SharedPlanner:
         if done is not None and done[0] is state and done[1] == reached:
             return done[2]
         table = self.table(state)
-        rows = np.stack([member.describe(table, state) for member in self.members])
+        rows = np.empty((len(self.members), table.context.shape[0]))
+        count = len(table.targets)
+        for i, member in enumerate(self.members):
+            rank = getattr(member, "rank", None)
+            if rank is not None and not member.running(state):
+                # a ranked option's target is the rank-th of the table's own order (the shared
+                # rule's: what :meth:`PlannerOption.target_index` reads), without the lookups
+                rows[i] = table.rows[table.order[rank - 1]] if count >= rank else table.context
+            else:
+                rows[i] = member.describe(table, state)
         self._described = (state, reached, rows)
         return rows
 
@@ -356,6 +365,73 @@ class _DescribedMove:
         return self.shared.described(state)[self.slot]  # type: ignore[no-any-return]
 
 
+class PlannerOptionSet(OptionSet):
+    """The options of a planner set, with the set's availability and features computed at once.
+
+    The wrapper asks the set, not each option, at every step (:meth:`OptionSet.available_mask`,
+    :meth:`OptionSet.features`): here the moment's targets are looked up once for every planner
+    option, a ranked option (``target_k``) is available exactly where at least ``k`` targets
+    exist (the test its initiation makes, without the calls), and the features are the rows of
+    :meth:`SharedPlanner.described` (every registered option's description, computed once per
+    state) read as one array. Each option's own ``initiation`` and ``features`` are unchanged and
+    give the same values (``tests/options/library/test_planner_set.py`` compares them over whole
+    episodes).
+
+    Args:
+        options: The set's options, the registered members of ``shared`` in their order (the
+            factories of this module build them so); any other order is refused.
+        shared: Their shared planner.
+
+    Raises:
+        ConfigError: ``options`` are not ``shared``'s members in order.
+    """
+
+    def __init__(self, options: list[Option], shared: SharedPlanner) -> None:
+        super().__init__(options, feature_names=PLANNER_FEATURES)
+        if len(options) != len(shared.members):
+            raise ConfigError(f"a planner option set holds its shared planner's {len(shared.members)} "
+                              f"registered options in order, got {len(options)} options")
+        self.shared = shared
+        self._ranks: list[int | None] = []
+        self._planners: list[PlannerOption | None] = []
+        self._moves: list[int] = []
+        for option, member in zip(options, shared.members, strict=True):
+            planner = member if isinstance(member, PlannerOption) else None
+            owner = getattr(option.features, "__self__", None)
+            if owner is not member:
+                raise ConfigError(f"option {option.name!r} is not its shared planner's member "
+                                  "in that place")
+            if planner is None and not isinstance(member, _DescribedMove):
+                raise ConfigError(f"option {option.name!r} is neither a planner nor a move option")
+            self._planners.append(planner)
+            self._ranks.append(None if planner is None else planner.rank)
+            self._moves.append(-1 if planner is not None else member.move.action)
+
+    def available_mask(self, state: Any) -> np.ndarray:
+        """``bool[n_options]``: each option's :meth:`Option.available`, the targets looked up once."""
+        count = len(self.shared.targets(state))
+        out = np.empty(len(self), dtype=bool)
+        for w, planner in enumerate(self._planners):
+            if planner is None:  # a straight move: free ahead (its initiation, and not blocked)
+                out[w] = bool(state.action_mask[self._moves[w]])
+            elif self._ranks[w] is not None:
+                out[w] = count >= self._ranks[w]  # type: ignore[operator]
+            else:
+                out[w] = planner.target_index(state) is not None
+        return out
+
+    def features(self, state: Any, which: np.ndarray | None = None) -> np.ndarray:
+        """``float32[n_options, d]``: :meth:`OptionSet.features`, read off the shared rows."""
+        if which is not None and not np.any(which):
+            return np.zeros((len(self), self.n_features), dtype=np.float32)
+        out = self.shared.described(state).astype(np.float32)
+        if not np.isfinite(out).all():
+            return super().features(state, which)  # names the option and the bad value
+        if which is not None:
+            out[~np.asarray(which, dtype=bool)] = 0.0
+        return out
+
+
 def _in_room(shared: SharedPlanner, state: ExplorationState, targets: Targets) -> np.ndarray:
     view = shared.view(state)
     return shared.kind_mask(targets, "room",
@@ -433,7 +509,7 @@ def planner_options(
                else PlannerOption(n, shared, *specs[n]).option() for n in chosen]
     if moves:
         options.extend(described_moves(base, shared))
-    return OptionSet(options, feature_names=PLANNER_FEATURES)
+    return PlannerOptionSet(options, shared)
 
 
 def target_options(
@@ -478,7 +554,7 @@ def target_options(
     options = [PlannerOption(f"target_{i}", shared, rate, rank=i).option() for i in range(1, k + 1)]
     if moves:
         options.extend(described_moves(base, shared))
-    return OptionSet(options, feature_names=PLANNER_FEATURES)
+    return PlannerOptionSet(options, shared)
 
 
 def _planner_parts(env: gym.Env[Any, Any] | ExplorationEnv, switch_fraction: float | None,
