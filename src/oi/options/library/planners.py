@@ -405,7 +405,7 @@ class PlannerOptionSet(OptionSet):
                 raise ConfigError(f"option {option.name!r} is neither a planner nor a move option")
             self._planners.append(planner)
             self._ranks.append(None if planner is None else planner.rank)
-            self._moves.append(-1 if planner is not None else member.move.action)
+            self._moves.append(member.move.action if isinstance(member, _DescribedMove) else -1)
 
     def available_mask(self, state: Any) -> np.ndarray:
         """``bool[n_options]``: each option's :meth:`Option.available`, the targets looked up once."""
