@@ -8,15 +8,19 @@ from typing import Any
 import pytest
 
 from oi.cli.main import main
-from oi.experiments.bench.planners import bench_planners, format_bench_planners
+from oi.experiments.bench.planners import NODES_BASE, bench_planners, format_bench_planners
 
 
 def test_the_bench_compares_like_with_like() -> None:
     result = bench_planners(maps=("studio",), repeats=1, labels=2, k=3)
     options = result["options"]
-    # always the first option is the frontier explorer's path: the same steps
-    assert len({row["steps"] for row in options.values()}) == 1
-    assert options["frontier explorer alone"]["ratio"] == 1.0
+    # always the first option is its yardstick's path: the same steps as the explorer alone
+    for base in ("frontier explorer alone", NODES_BASE):
+        group = [row for row in options.values() if row["baseline"] == base]
+        assert len(group) >= 3 and len({row["steps"] for row in group}) == 1
+        assert options[base]["ratio"] == options[base]["steps_per_second_ratio"] == 1.0
+    assert options["targets-nodes-8, features"]["baseline"] == NODES_BASE
+    assert options["targets-8, features"]["baseline"] == "frontier explorer alone"
     assert result["lookahead"]["same_paths"] is True
     row = result["lookahead"]["maps"]["studio"]
     assert row["compiled"]["decisions"] == row["python"]["decisions"] > 0
@@ -24,7 +28,8 @@ def test_the_bench_compares_like_with_like() -> None:
     labels = result["teacher_labels"]
     assert labels["labels_per_map"] == 2 and labels["same_costs"] is True
     text = format_bench_planners(result)
-    assert "x the frontier explorer" in text and "per label" in text
+    assert "x the steps/s of frontier-gain alone" in text and "per label" in text
+    assert "x the steps/s of frontier-gain-nodes alone" in text
 
 
 def test_the_command_prints_and_refuses_in_one_line(capsys: Any) -> None:

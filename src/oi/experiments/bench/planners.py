@@ -10,8 +10,9 @@
   (:func:`oi.explorers.rollout.rest_of_episode`); time per label, and the same costs.
 * **Option machinery**: whole episodes of the frontier explorer alone and of the planner options
   always choosing ``gain_rate`` (``target_1``), which take the same path, through an
-  :class:`oi.options.OptionsWrapper` with and without features: wall time per episode and its
-  ratio to the frontier explorer's.
+  :class:`oi.options.OptionsWrapper` with and without features; and the same for ``targets-nodes-8``
+  (as the learned explorer deploys them) against ``frontier-gain-nodes`` alone: wall time per
+  episode, steps/s and the ratio of steps/s to the explorer's (issue 16 asks at least 0.5).
 
 Every figure is a median over ``repeats``, the variants interleaved within each repeat, so that
 the ratios hold while the machine's load changes.
@@ -22,6 +23,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -35,6 +37,8 @@ from oi.options.library.planners import planner_options, target_options
 from oi.planning.targets import BEST_CLASSIC_RULE, plan_route
 
 _RULE = BEST_CLASSIC_RULE
+#: The yardstick of the ``targets-nodes`` options (as the learned explorer deploys them).
+NODES_BASE = "frontier-gain-nodes explorer alone"
 
 
 class _PythonLookahead(LookaheadExplorer):
@@ -143,12 +147,16 @@ def bench_planners(*, maps: tuple[str, ...] = ("house-1000000", "house-1000001")
     out: dict[str, Any] = {"settings": {"maps": list(maps), "seed": seed, "repeats": repeats, "k": k,
                                         "slack": slack, "labels": labels, "max_steps": max_steps}}
     # option machinery
+    nodes = partial(target_options, k=8, ranking="nodes")
     variants: dict[str, Callable[[ExplorationEnv], int]] = {
         "frontier explorer alone": lambda env: len(_episode(env, UtilityExplorer(env, RULES["frontier-gain"]),
                                                              seed)),
         "planner options, no features": lambda env: _option_episode(env, planner_options, False, seed),
         "planner options, features": lambda env: _option_episode(env, planner_options, True, seed),
         "targets-8, features": lambda env: _option_episode(env, lambda e: target_options(e, k=8), True, seed),
+        NODES_BASE: lambda env: len(_episode(env, UtilityExplorer(env, RULES["frontier-gain-nodes"]), seed)),
+        "targets-nodes-8, no features": lambda env: _option_episode(env, nodes, False, seed),
+        "targets-nodes-8, features": lambda env: _option_episode(env, nodes, True, seed),
     }
     seconds: dict[str, list[float]] = {name: [] for name in variants}
     steps: dict[str, int] = {}
@@ -159,11 +167,16 @@ def bench_planners(*, maps: tuple[str, ...] = ("house-1000000", "house-1000001")
                 n += run(env)
             seconds[name].append(time.perf_counter() - began)
             steps[name] = n
-    base = float(np.median(seconds["frontier explorer alone"]))
-    out["options"] = {name: {"steps": steps[name], "seconds": round(float(np.median(s)), 4),
-                             "steps_per_second": round(steps[name] / float(np.median(s)), 1),
-                             "ratio": round(float(np.median(s)) / base, 2)}
-                      for name, s in seconds.items()}
+    out["options"] = {}
+    for name, s in seconds.items():
+        nodes_row = name.startswith(("targets-nodes", NODES_BASE))
+        base_name = NODES_BASE if nodes_row else "frontier explorer alone"
+        base = float(np.median(seconds[base_name]))
+        rate, base_rate = steps[name] / float(np.median(s)), steps[base_name] / base
+        out["options"][name] = {"steps": steps[name], "seconds": round(float(np.median(s)), 4),
+                                "steps_per_second": round(rate, 1), "baseline": base_name,
+                                "ratio": round(float(np.median(s)) / base, 2),
+                                "steps_per_second_ratio": round(rate / base_rate, 2)}
     # the lookahead's whole episodes
     if lookahead:
         rows: dict[str, dict[str, list[float]]] = {"compiled": {}, "python": {}}
@@ -217,8 +230,9 @@ def format_bench_planners(result: dict[str, Any]) -> str:
              "interleaved repeats"]
     lines.append("whole episodes (always the first option: the frontier explorer's path):")
     for name, row in result["options"].items():
-        lines.append(f"  {name:32s} {row['seconds']:8.3f} s  {row['steps_per_second']:8.0f} steps/s  "
-                     f"{row['ratio']:5.2f}x the frontier explorer")
+        yardstick = "frontier-gain-nodes" if row["baseline"] == NODES_BASE else "frontier-gain"
+        lines.append(f"  {name:36s} {row['seconds']:8.3f} s  {row['steps_per_second']:8.0f} steps/s  "
+                     f"{row['steps_per_second_ratio']:5.2f}x the steps/s of {yardstick} alone")
     if "lookahead" in result:
         look = result["lookahead"]
         lines.append(f"lookahead, whole episodes (same paths: {look['same_paths']}):")
