@@ -192,14 +192,21 @@ class SharedPlanner:
         table = self.table(state)
         rows = np.empty((len(self.members), table.context.shape[0]))
         count = len(table.targets)
+        moves: list[int] = []
         for i, member in enumerate(self.members):
             rank = getattr(member, "rank", None)
-            if rank is not None and not member.running(state):
+            if isinstance(member, _DescribedMove):
+                moves.append(i)
+            elif rank is not None and not member.running(state):
                 # a ranked option's target is the rank-th of the table's own order (the shared
                 # rule's: what :meth:`PlannerOption.target_index` reads), without the lookups
                 rows[i] = table.rows[table.order[rank - 1]] if count >= rank else table.context
             else:
                 rows[i] = member.describe(table, state)
+        if moves:  # the move options' rows at once (:meth:`TargetTable.move_rows`)
+            members = [self.members[i] for i in moves]
+            rows[moves] = table.move_rows(np.array([m.move.action for m in members]),
+                                          np.array([m.move.running(state) for m in members]))
         self._described = (state, reached, rows)
         return rows
 

@@ -126,14 +126,31 @@ class TargetTable:
         out[_AT["relative_cos"]] = cos * h_cos + sin * h_sin
         return out
 
+    def move_rows(self, actions: np.ndarray, running: np.ndarray) -> np.ndarray:
+        """:meth:`move_row` of each of ``actions`` (``int[m]``), ``running`` (``bool[m]``) each,
+        as one ``float64[m, d]`` (the same values)."""
+        out = np.tile(self.context, (len(actions), 1))
+        bearings = MOVE_BEARINGS[actions]
+        sin, cos = bearings[:, 0], bearings[:, 1]
+        h_sin, h_cos = MOVE_BEARINGS[self.heading]
+        out[:, MOVE] = 1.0
+        out[:, RUNNING] = running
+        out[:, BEARING_SIN], out[:, BEARING_COS] = sin, cos
+        out[:, RELATIVE_SIN] = sin * h_cos - cos * h_sin
+        out[:, RELATIVE_COS] = cos * h_cos + sin * h_sin
+        return out
+
     def route_row(self, route: Route, gain_now: Callable[[tuple[int, int]], int]) -> np.ndarray:
         """What a running planner option says about its own route: the rest of the route, its
         target's gain now (read from the candidates where its target is one of them, else
         ``gain_now(target)``, optimistic gain pixels), how far it has got."""
         targets, view = self.targets, self.view
         target = np.array([route.target], dtype=np.int64)
-        same = np.flatnonzero((targets.cells == target).all(axis=1)) if len(targets) else np.zeros(0, int)
-        own = int(same[0]) if same.size else None
+        own = None
+        if len(targets):
+            cells = targets.cells
+            same = np.flatnonzero((cells[:, 0] == route.target[0]) & (cells[:, 1] == route.target[1]))
+            own = int(same[0]) if same.size else None
         if own is not None:
             out = self.rows[own].copy()
             gain_px = int(targets.gain_pixels[own])
@@ -155,13 +172,15 @@ class TargetTable:
         left_m = (moves - route.taken) * view.move_m
         gain_m2 = gain_px * view.pixel_area_m2
         utility = gain_m2 / max(left_m, 1e-9)
-        others = self.utility if own is None else np.delete(self.utility, own)
         out[_AT["planner"]] = 1.0
         out[_AT["running"]] = 1.0
         out[_AT["route_m"]] = left_m
         out[_AT["gain_m2"]] = gain_m2
         out[_AT["gain_per_m"]] = gain_m2 / max(left_m, view.move_m)
-        out[_AT["rank"]] = float((others > utility).sum())
+        better = int((self.utility > utility).sum())  # the others better than its own route
+        if own is not None and self.utility[own] > utility:
+            better -= 1
+        out[_AT["rank"]] = float(better)
         out[_AT["utility_ratio"]] = utility / self.best_utility if self.best_utility > 0 else 1.0
         out[_AT["progress"]] = route.taken / moves if moves else 1.0
         out[_AT["progress_m"]] = route.taken * view.move_m
