@@ -268,24 +268,40 @@ def optimistic_costs(env: ExplorationEnv, planner: FrontierPlanner, view: RobotV
 
     Measured (docs/explorers.md): its cost differences correlate at 0.23 with the true ones, and
     choosing by it alone is 4.6% longer than the reference."""
+    start = RolloutStart(env, planner, METHOD_RULE, view)
+    frame = start.frame
+    known, unknown = frame.known, view.unknown_value
+    world = known.copy()
+    world[(known == unknown) & grown_box(known, unknown, frame.pad, margin)] = view.free_value
+    return imagined_costs(start, view, moment, world, int((world == view.free_value).sum()), bound)
+
+
+def grown_box(known: np.ndarray, unknown: int, pad: int, margin: int) -> np.ndarray:
+    """``bool`` mask of ``known``'s bounding box of known pixels (inside the ``pad``-pixel
+    border) grown by ``margin`` pixels, clipped to the map."""
+    inner = np.zeros(known.shape, dtype=bool)
+    inner[pad:-pad, pad:-pad] = True
+    rows, cols = np.nonzero((known != unknown) & inner)
+    box = np.zeros(known.shape, dtype=bool)
+    box[max(int(rows.min()) - margin, pad): min(int(rows.max()) + margin + 1, known.shape[0] - pad),
+        max(int(cols.min()) - margin, pad): min(int(cols.max()) + margin + 1, known.shape[1] - pad)] = True
+    return box
+
+
+def imagined_costs(start: RolloutStart, view: RobotView, moment: MethodMoment, world: np.ndarray,
+                   reachable: int, bound: int) -> np.ndarray:
+    """``float64[len(METHODS)]``: the lookahead of :func:`optimistic_costs` on an imagined
+    ``world`` (padded like the rollout's frame; ``reachable`` free pixels, 95% of them the
+    threshold): per method, the simulated steps after heading for its target and then exploring
+    by the reference; ``nan`` without a target, ``bound`` where the threshold was not reached."""
     from oi.explorers.rollout import TERMINATED
     from oi.planning.kernels import pose_unsafe
 
-    start = RolloutStart(env, planner, METHOD_RULE, view)
-    frame = start.frame
-    known, free, unknown, p = frame.known, view.free_value, view.unknown_value, frame.pad
-    inner = np.zeros(known.shape, dtype=bool)
-    inner[p:-p, p:-p] = True
-    rows, cols = np.nonzero((known != unknown) & inner)
-    box = np.zeros(known.shape, dtype=bool)
-    box[max(int(rows.min()) - margin, p): min(int(rows.max()) + margin + 1, known.shape[0] - p),
-        max(int(cols.min()) - margin, p): min(int(cols.max()) + margin + 1, known.shape[1] - p)] = True
-    world = known.copy()
-    world[(known == unknown) & box] = free
+    frame, free = start.frame, view.free_value
     start.occupied = np.ascontiguousarray(world != free)
     start.pose_free = np.ascontiguousarray(~pose_unsafe(world, free, frame.trail, frame.half_widths))
-    start.scalars[3] = int((known == free).sum())  # the free area seen so far (_SEEN)
-    start.reachable = int((world == free).sum())
+    start.scalars[3] = int((frame.known == free).sum())  # the free area seen so far (_SEEN)
+    start.reachable = reachable
     out = np.full(len(METHODS), np.nan)
     done: dict[tuple[int, int], float] = {}
     for k, target in enumerate(moment.targets):

@@ -240,10 +240,8 @@ def predicted_costs(env: ExplorationEnv, planner: Any, view: Any, moment: Any, o
     elsewhere; outside the box walls. The threshold is 95% of the predicted free region that
     holds the robot. ``nan`` where a method has no target; ``bound`` where the simulation did not
     reach the threshold within ``bound`` steps. Reads no hidden map."""
-    from oi.explorers.methods import METHOD_RULE, METHODS
-    from oi.explorers.rollout import TERMINATED, RolloutStart
-    from oi.planning.kernels import pose_unsafe
-    from oi.planning.targets import plan_route
+    from oi.explorers.methods import METHOD_RULE, grown_box, imagined_costs
+    from oi.explorers.rollout import RolloutStart
 
     start = RolloutStart(env, planner, METHOD_RULE, view)
     frame = start.frame
@@ -251,31 +249,10 @@ def predicted_costs(env: ExplorationEnv, planner: Any, view: Any, moment: Any, o
     if occupancy.shape != (known.shape[0] - 2 * p, known.shape[1] - 2 * p):
         raise ConfigError(f"occupancy of shape {occupancy.shape} does not fit the map "
                           f"{(known.shape[0] - 2 * p, known.shape[1] - 2 * p)}")
-    inner = np.zeros(known.shape, dtype=bool)
-    inner[p:-p, p:-p] = True
-    rows, cols = np.nonzero((known != unknown) & inner)
-    box = np.zeros(known.shape, dtype=bool)
-    box[max(int(rows.min()) - margin, p): min(int(rows.max()) + margin + 1, known.shape[0] - p),
-        max(int(cols.min()) - margin, p): min(int(cols.max()) + margin + 1, known.shape[1] - p)] = True
     wall = np.zeros(known.shape, dtype=bool)
     wall[p:-p, p:-p] = occupancy >= wall_at
     world = known.copy()
-    world[(known == unknown) & box & ~wall] = free
-    start.occupied = np.ascontiguousarray(world != free)
-    start.pose_free = np.ascontiguousarray(~pose_unsafe(world, free, frame.trail, frame.half_widths))
-    start.scalars[3] = int((known == free).sum())  # the free area seen so far
+    world[(known == unknown) & grown_box(known, unknown, p, margin) & ~wall] = free
     row, col = view.cell
-    start.reachable = int(_component(world == free, (row + p, col + p)).sum())
-    out = np.full(len(METHODS), np.nan)
-    done: dict[tuple[int, int], float] = {}
-    for k, target in enumerate(moment.targets):
-        if target is None:
-            continue
-        if target[:2] not in done:
-            route = plan_route(view, target[:2], target[2])
-            if route is None:  # pragma: no cover - every target is reachable by construction
-                continue
-            result = start.begin(route).run(float(bound))
-            done[target[:2]] = float(result.steps) if result.status == TERMINATED else float(bound)
-        out[k] = done[target[:2]]
-    return out
+    reachable = int(_component(world == free, (row + p, col + p)).sum())
+    return imagined_costs(start, view, moment, world, reachable, bound)
