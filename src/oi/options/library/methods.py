@@ -33,6 +33,7 @@ from oi.envs.exploration.state import ExplorationState
 from oi.errors import ConfigError
 from oi.explorers.methods import METHOD_FEATURES, METHOD_RULE, METHODS, MethodMoment, method_moment
 from oi.options.library.moves import move_options
+from oi.options.library.planners import route_move
 from oi.options.option import Option, OptionSet
 from oi.planning.targets import FrontierPlanner, Route
 from oi.planning.view import RobotView
@@ -82,14 +83,10 @@ class MethodOption:
 
     def policy(self, state: ExplorationState) -> int | None:
         """The route's next move (None off the route or without one)."""
-        route = self.route
-        if route is None:
-            return None
-        route.sync(state.cell)
-        if route.finished or state.cell != route.expected_cell:
-            return None
-        self.acted_at = (int(state.episode), int(state.steps))
-        return route.next_move
+        move = route_move(self.route, state.cell)
+        if move is not None:
+            self.acted_at = (int(state.episode), int(state.steps))
+        return move
 
     def running(self, state: ExplorationState) -> bool:
         """It acted from the state just before and its route has not ended."""

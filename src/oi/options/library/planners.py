@@ -117,6 +117,17 @@ MAX_TARGET_OPTIONS: int = 64
 DOOR_WIDTH_M: float = 1.2
 
 
+def route_move(route: Route | None, cell: tuple[int, int]) -> int | None:
+    """The next move of ``route`` from ``cell`` (the route synced to it first); None without a
+    route, at its end, or off it."""
+    if route is None:
+        return None
+    route.sync(cell)
+    if route.finished or cell != route.expected_cell:
+        return None
+    return route.next_move
+
+
 class SharedPlanner:
     """The target computation shared by the planner options of one environment.
 
@@ -268,14 +279,10 @@ class PlannerOption:
     def policy(self, state: ExplorationState) -> int | None:
         """The route's next move from the robot's pose; ``None`` off the route or without one
         (the wrapper then names the option and the state)."""
-        route = self.route
-        if route is None:
-            return None
-        route.sync(state.cell)
-        if route.finished or state.cell != route.expected_cell:
-            return None
-        self.acted_at = (int(state.episode), int(state.steps))
-        return route.next_move
+        move = route_move(self.route, state.cell)
+        if move is not None:
+            self.acted_at = (int(state.episode), int(state.steps))
+        return move
 
     def running(self, state: ExplorationState) -> bool:
         """Whether this option runs in ``state``: it acted from the state just before and its
