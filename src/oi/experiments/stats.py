@@ -1,4 +1,5 @@
-"""Statistics over independent runs: means and first-crossing episodes with bootstrap intervals."""
+"""Statistics over independent runs: means and first-crossing episodes with bootstrap intervals,
+per-episode bands (normal or Student-t), and the Welch interval of a difference of means."""
 
 from __future__ import annotations
 
@@ -48,13 +49,51 @@ def first_below_estimate(lengths: np.ndarray, threshold: float, indices: np.ndar
     return Estimate(float(value), float(np.floor(low)), float(np.ceil(high)))
 
 
-def mean_band(lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per-episode mean over runs and a normal-approximation 95% band (mean ± 1.96 s.e.)."""
+def mean_band(lengths: np.ndarray, *, student: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-episode ``(mean, low, high)`` over the runs of ``lengths[runs, episodes]``: a 95% band,
+    mean ± 1.96 s.e. (the normal approximation, for many runs), or with ``student`` mean ± the
+    Student-t quantile of ``runs - 1`` degrees of freedom x s.e. (for a few runs); low = high =
+    mean with one run."""
     mean = lengths.mean(axis=0)
-    if lengths.shape[0] < 2:
+    n = lengths.shape[0]
+    if n < 2:
         return mean, mean.copy(), mean.copy()
-    se = lengths.std(axis=0, ddof=1) / np.sqrt(lengths.shape[0])
-    return mean, mean - 1.96 * se, mean + 1.96 * se
+    se = lengths.std(axis=0, ddof=1) / np.sqrt(n)
+    z = t_quantile(n - 1) if student else 1.96
+    return mean, mean - z * se, mean + z * se
+
+
+#: Two-sided 95% quantiles of Student's t for 1 to 30 degrees of freedom.
+_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+
+
+def t_quantile(df: float) -> float:
+    """Student's t two-sided 95% quantile at ``df`` degrees of freedom (a fractional ``df``, as
+    Welch's, is rounded down; past 30, the Cornish-Fisher expansion around 1.96)."""
+    if df < 1:
+        raise ValueError(f"degrees of freedom must be at least 1, got {df}")
+    if df < len(_T975) + 1:
+        return _T975[int(df) - 1]
+    z = 1.959964
+    return z + (z**3 + z) / (4 * df) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
+
+
+def gap_interval(oi_curves: np.ndarray, ac_curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(low, high)`` per episode of the 95% Welch interval of ``mean(AC) − mean(OI)`` from
+    ``curves[runs, episodes]`` of each agent (the point itself with one run of either)."""
+    gap = ac_curves.mean(axis=0) - oi_curves.mean(axis=0)
+    n_oi, n_ac = oi_curves.shape[0], ac_curves.shape[0]
+    if n_oi < 2 or n_ac < 2:
+        return gap.copy(), gap.copy()
+    v_oi = oi_curves.var(axis=0, ddof=1) / n_oi
+    v_ac = ac_curves.var(axis=0, ddof=1) / n_ac
+    se = np.sqrt(v_oi + v_ac)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        df = (v_oi + v_ac) ** 2 / (v_oi**2 / (n_oi - 1) + v_ac**2 / (n_ac - 1))
+    half = np.array([t_quantile(d) if np.isfinite(d) else 0.0 for d in np.maximum(df, 1.0)]) * se
+    return gap - half, gap + half
 
 
 def moving_average(values: np.ndarray, window: int) -> np.ndarray:

@@ -18,7 +18,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ import numpy as np
 
 from oi.agents.deep.config import RunConfig, agent_config, check_segment, effective_optimizer
 from oi.experiments.budget import check_frames
+from oi.experiments.stats import gap_interval, mean_band
 from oi.runners.metrics import read_episodes
 from oi.utils.atomic import save_figure, write_json, write_text
 from oi.utils.numbers import MAX_SEED, check_integer, plain_fields
@@ -144,50 +144,6 @@ def largest_gap(oi_curve: np.ndarray, ac_curve: np.ndarray) -> dict[str, float |
     return {"steps": float(gap[k]), "episode": k + 1}
 
 
-#: Two-sided 95% quantiles of Student's t for 1 to 30 degrees of freedom.
-_T975 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
-         2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
-         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
-
-
-def t_quantile(df: float) -> float:
-    """Student's t two-sided 95% quantile at ``df`` degrees of freedom (a fractional ``df``, as
-    Welch's, is rounded down; past 30, the Cornish-Fisher expansion around 1.96)."""
-    if df < 1:
-        raise ValueError(f"degrees of freedom must be at least 1, got {df}")
-    if df < len(_T975) + 1:
-        return _T975[int(df) - 1]
-    z = 1.959964
-    return z + (z**3 + z) / (4 * df) + (5 * z**5 + 16 * z**3 + 3 * z) / (96 * df**2)
-
-
-def mean_interval(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(mean, low, high)`` per episode of ``curves[runs, episodes]``: a 95% Student-t interval
-    over the runs (low = high = mean with one run)."""
-    mean = curves.mean(axis=0)
-    n = curves.shape[0]
-    if n < 2:
-        return mean, mean.copy(), mean.copy()
-    half = t_quantile(n - 1) * curves.std(axis=0, ddof=1) / math.sqrt(n)
-    return mean, mean - half, mean + half
-
-
-def gap_interval(oi_curves: np.ndarray, ac_curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(low, high)`` per episode of the 95% Welch interval of ``mean(AC) − mean(OI)`` from
-    ``curves[runs, episodes]`` of each agent (the point itself with one run of either)."""
-    gap = ac_curves.mean(axis=0) - oi_curves.mean(axis=0)
-    n_oi, n_ac = oi_curves.shape[0], ac_curves.shape[0]
-    if n_oi < 2 or n_ac < 2:
-        return gap.copy(), gap.copy()
-    v_oi = oi_curves.var(axis=0, ddof=1) / n_oi
-    v_ac = ac_curves.var(axis=0, ddof=1) / n_ac
-    se = np.sqrt(v_oi + v_ac)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        df = (v_oi + v_ac) ** 2 / (v_oi**2 / (n_oi - 1) + v_ac**2 / (n_ac - 1))
-    half = np.array([t_quantile(d) if np.isfinite(d) else 0.0 for d in np.maximum(df, 1.0)]) * se
-    return gap - half, gap + half
-
-
 def write_results(out: Path, curves: dict[str, np.ndarray], meta: dict[str, Any]) -> dict[str, Any]:
     """``curves.csv``, ``fig6.json`` and ``fig6.png`` in ``out``; returns the JSON content.
 
@@ -203,7 +159,7 @@ def write_results(out: Path, curves: dict[str, np.ndarray], meta: dict[str, Any]
     import matplotlib.pyplot as plt
 
     stacks = {name: np.atleast_2d(np.asarray(c, dtype=float)) for name, c in curves.items()}
-    bands = {name: mean_interval(stack) for name, stack in stacks.items()}
+    bands = {name: mean_band(stack, student=True) for name, stack in stacks.items()}
     oi_curve, ac_curve = bands["oi"][0], bands["ac"][0]
     gap_low, gap_high = gap_interval(stacks["oi"], stacks["ac"])
     buffer = io.StringIO()
