@@ -75,6 +75,24 @@ def test_fig6_gap_reads_as_the_command_prints_it(tmp_path: Path) -> None:
     assert "| 1-5 | 1 | 3 |" in out and "| 6-10 | 1 | 3 |" in out and "| 11-12 | 1 | 3 |" in out
 
 
+def test_fig6_bands_gives_each_window_a_student_t_interval_over_runs(tmp_path: Path) -> None:
+    runs = {"oi": [[10.0] * 12, [20.0] * 12, [30.0] * 12],
+            "ac": [[100.0] * 5 + [50.0] * 7, [100.0] * 5 + [70.0] * 7, [100.0] * 5 + [60.0] * 7]}
+    doc = {"run_curves": runs, "largest_gap": {"steps": 80.0, "episode": 1, "ci": [60.5, 99.5]},
+           "paper": {"steps": 143, "episode": 14}}
+    (tmp_path / "fig6.json").write_text(json.dumps(doc))
+    out = render("<!-- results: fig6-bands fig6.json --><!-- end results -->", tmp_path)
+    # OI: mean 20, s.e. 10 / sqrt(3), t(2) = 4.303: 20 +- 24.8
+    assert "| Option-Interruption (3 runs) | AC (3 runs) |" in out
+    assert "| 1-5 | 20 [-5, 45] | 100 [100, 100] |" in out
+    assert "| 6-10 | 20 [-5, 45] | 60 [35, 85] |" in out
+    assert "episode 1, Welch 95% interval [60.5, 99.5] (the paper: 143 at episode 14)" in out
+    (tmp_path / "fig6.json").write_text(json.dumps({**doc, "run_curves": {"oi": runs["oi"][:1],
+                                                                          "ac": runs["ac"]}}))
+    with pytest.raises(ReportError, match="at least 2 runs per agent"):
+        render("<!-- results: fig6-bands fig6.json --><!-- end results -->", tmp_path)
+
+
 def test_reproduce_options_names_what_every_command_takes() -> None:
     out = reproduce_options({"b": ("does b", ["--runs", "--out"]), "a": ("does a", ["--out", "--size"])})
     assert out.splitlines()[2] == "| `oi reproduce b` | does b | `--runs` `--out` |"

@@ -23,7 +23,10 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from oi.errors import ConfigError
+from oi.experiments.stats import mean_band
 
 __all__ = ["GENERATORS", "REGION", "ReportError", "regions", "render", "reproduce_options"]
 
@@ -192,6 +195,35 @@ def fig6_windows(docs: Sequence[Any]) -> str:
         rows.append([label, f"{sum(oi[start:end]) / (end - start):.0f}",
                      f"{sum(ac[start:end]) / (end - start):.0f}"])
     return _table(["episodes", "OI mean length", "AC mean length"], rows)
+
+
+def fig6_bands(docs: Sequence[Any]) -> str:
+    """Fig. 6 over several runs (``fig6.json`` with ``run_curves``): per window of episodes, each
+    agent's mean over runs of the runs' window means with a 95% Student-t interval over runs
+    (:func:`oi.experiments.stats.mean_band`), then the largest gap with its Welch interval."""
+    doc = _one(docs, "fig6-bands")
+    runs = doc.get("run_curves")
+    if not runs or min(len(runs[name]) for name in ("oi", "ac")) < 2:
+        raise ReportError("fig6-bands needs fig6.json of at least 2 runs per agent (--runs 2 or more)")
+    stacks = {name: np.asarray(runs[name], dtype=float) for name in ("oi", "ac")}
+    header = ["episodes", *(f"{_AGENT_NAMES[n]} ({len(stacks[n])} runs)" for n in ("oi", "ac"))]
+    rows = []
+    for start, end in _fig6_windows(stacks["oi"].shape[1]):
+        label = f"{start + 1}" if end == start + 1 else f"{start + 1}-{end}"
+        cells = []
+        for name in ("oi", "ac"):
+            mean, low, high = mean_band(stacks[name][:, start:end].mean(axis=1, keepdims=True),
+                                        student=True)
+            cells.append(f"{mean[0]:.0f} [{low[0]:.0f}, {high[0]:.0f}]")
+        rows.append([label, *cells])
+    gap = doc["largest_gap"]
+    low, high = gap["ci"]
+    return (_table(header, rows) + f"\nLargest gap AC − OI: {gap['steps']:.1f} steps at episode "
+            f"{gap['episode']}, Welch 95% interval [{low:.1f}, {high:.1f}] (the paper: "
+            f"{doc['paper']['steps']} at episode {doc['paper']['episode']}).\n")
+
+
+_AGENT_NAMES = {"oi": "Option-Interruption", "ac": "AC"}
 
 
 def _eval_summary(summary: dict[str, Any]) -> str:
@@ -426,6 +458,7 @@ GENERATORS: dict[str, Generator] = {
     "schedule": schedule,
     "fig6-gap": fig6_gap,
     "fig6-windows": fig6_windows,
+    "fig6-bands": fig6_bands,
     "deep-eval": deep_eval,
     "deep-eval-frontier": deep_eval_frontier,
     "explorer": explorer,
