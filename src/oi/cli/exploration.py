@@ -29,6 +29,7 @@ POLICIES = (
     "lookahead",
     "teacher-methods",
     "random",
+    "frontier-predicted-gain",
     "nearest-switch",
     "gain-minus-distance",
     "gain-per-distance",

@@ -13,6 +13,10 @@ with the prediction in place of "unknown = free": an unknown pixel is a wall whe
 occupancy of its coarse cell is at least ``wall_at``. Measured results: docs/explorers.md
 ("Learned map prediction").
 
+:func:`load_net` loads a trained net (by default the one shipped with the package,
+:data:`SHIPPED_NET`, trained as docs/explorers.md says); the ``frontier-predicted-gain`` explorer
+(:mod:`oi.explorers.predicted_gain`) scores targets by the expected gain on its prediction.
+
 torch is imported lazily (an optional dependency, ``pip install oi[deep]``).
 """
 
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,6 +37,10 @@ from oi.errors import ConfigError
 FACTOR: int = 4
 #: Input channels: shares of a coarse cell's pixels known free, known obstacle, unknown.
 CHANNELS: int = 3
+#: The trained net shipped with the package (:func:`build_net` of width 16, trained on the
+#: training houses 1-60 by ``docs/results/scripts/mappred_train.py``; the same bytes as
+#: ``docs/results/mappred_net.pt``).
+SHIPPED_NET: Path = Path(__file__).resolve().parent / "data" / "mappred_net.pt"
 
 
 def pool_known(known: np.ndarray, factor: int = FACTOR) -> np.ndarray:
@@ -137,6 +146,32 @@ def build_net(width: int = 16) -> Any:
             return self.out(a)[:, 0]
 
     return UNet()
+
+
+def load_net(path: str | Path | None = None, width: int = 16) -> Any:
+    """The trained :func:`build_net` of ``width`` from the state dict at ``path`` (default:
+    :data:`SHIPPED_NET`), loaded with ``weights_only`` and in eval mode.
+
+    Raises:
+        ConfigError: no file at ``path``, torch missing, or a file that is not such a state dict.
+    """
+    file = SHIPPED_NET if path is None else Path(path)
+    if not file.is_file():
+        raise ConfigError(f"map predictor net {str(file)!r}: no such file (expected a state dict saved by "
+                          "torch.save(net.state_dict()), e.g. docs/results/mappred_net.pt)")
+    try:
+        import torch
+    except ImportError as err:
+        raise ConfigError("the map predictor needs torch: pip install 'oi[deep]'") from err
+    try:
+        state = torch.load(file, map_location="cpu", weights_only=True)
+        net = build_net(width)
+        net.load_state_dict(state)
+    except Exception as err:  # a broken or foreign file: say which and why, without a traceback
+        raise ConfigError(f"map predictor net {str(file)!r} is not a state dict of the width-{width} U-Net "
+                          f"of oi.explorers.prediction.build_net: {type(err).__name__}: {err}") from err
+    net.eval()
+    return net
 
 
 def _batch(arrays: Sequence[np.ndarray], fill: float) -> np.ndarray:

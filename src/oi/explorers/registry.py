@@ -27,6 +27,8 @@ EXPLORERS: dict[str, str] = {
     "its 2nd, the tours, nearest, largest, the cluster rule) then frontier-gain-nodes to the end; takes the "
     "cheapest (slow: it reads the true map)",
     "random": "a random collision-free move",
+    "frontier-predicted-gain": "frontier-gain-nodes with the gain expected on a learned map prediction "
+    "(Shrestha et al. 2019; the shipped net, needs torch)",
 }
 #: The other classic rules measured by ``oi bench explorers``.
 VARIANTS: dict[str, str] = {
@@ -79,6 +81,10 @@ def make_explorer(name: str, env: gym.Env[Any, Any] | ExplorationEnv, *, seed: i
         return MethodsExplorer(env, teacher_chooser())
     if name == "lookahead":
         return LookaheadExplorer(env)
+    if name == "frontier-predicted-gain":
+        from oi.explorers.predicted_gain import PredictedGainExplorer  # torch only when asked for
+
+        return PredictedGainExplorer(env)
     if name == "random":
         return RandomExplorer(seed)
     raise ConfigError(f"unknown explorer {name!r}; expected one of {[*EXPLORERS, *VARIANTS]}")
