@@ -86,6 +86,8 @@ class PredictedGainExplorer(UtilityExplorer):
             net at ``net_path``.
         net_path: The state dict to load when ``net`` is not given (default: the shipped net).
         planner: The target computation (a fresh :class:`FrontierPlanner` by default).
+        prune: Compute the predicted gain only of the targets that can be the best (the same
+            choices, faster; see :meth:`choose`); False: of every target.
 
     Raises:
         ConfigError: a net file that is missing or not such a net, or torch missing.
@@ -99,8 +101,10 @@ class PredictedGainExplorer(UtilityExplorer):
         net: Any = None,
         net_path: str | Path | None = None,
         planner: FrontierPlanner | None = None,
+        prune: bool = True,
     ) -> None:
         super().__init__(env, FRONTIER_NODES_RULE, planner)
+        self.prune = prune
         self.settings = settings if settings is not None else DEFAULT_SETTINGS
         self.net = net if net is not None else load_net(net_path)
         self._scratch = ExpectedGainScratch()
@@ -124,13 +128,21 @@ class PredictedGainExplorer(UtilityExplorer):
         """The route to the target of the best predicted gain / distance, or ``None``.
 
         Ties go to the shorter route, then the larger predicted gain, then the first target (the
-        order of :func:`oi.planning.targets.ranked_targets`)."""
+        order of :func:`oi.planning.targets.ranked_targets`). With :attr:`prune` the gains are
+        computed best bound first and only while a target can still win: the expected gain is at
+        most the optimistic gain (every pixel counts at most 1, and only where the optimistic scan
+        reaches), so optimistic gain / distance bounds a target's value."""
         targets = self.planner.targets(view, self.rule.candidates)
         if len(targets) == 0:
             return None
         free_prob = self.free_probability(view.known)
-        gains = self.predicted_gains(view, targets.cells, free_prob)
-        values = gains * view.pixel_area_m2 / np.maximum(targets.distance, 1e-9)
+        distance = np.maximum(targets.distance, 1e-9)
+        if self.prune:
+            gains = self._bounded_gains(view, targets.cells, targets.gain_pixels * view.pixel_area_m2 / distance,
+                                        distance, free_prob)
+        else:
+            gains = self.predicted_gains(view, targets.cells, free_prob)
+        values = gains * view.pixel_area_m2 / distance
         order = np.lexsort((np.arange(len(targets)), -gains, targets.moves, -values))
         for index in order.tolist():
             route = self.planner.plan_route(view, (int(targets.cells[index, 0]), int(targets.cells[index, 1])),
@@ -141,6 +153,23 @@ class PredictedGainExplorer(UtilityExplorer):
                 self._chosen_gain = float(gains[index])
                 return route
         return None
+
+    def _bounded_gains(self, view: RobotView, cells: np.ndarray, bounds: np.ndarray, distance: np.ndarray,
+                       free_prob: np.ndarray, batch: int = 16) -> np.ndarray:
+        """The predicted gains of the targets that can be the best one, ``-1`` for the others:
+        computed in the order of their ``bounds`` (values at least theirs), a batch at a time,
+        until the next bound is below the best value found (the others' values are below it)."""
+        gains = np.full(len(cells), -1.0)
+        area = view.pixel_area_m2
+        by_bound = np.argsort(-bounds, kind="stable")
+        best = -np.inf
+        for s in range(0, len(by_bound), batch):
+            if bounds[by_bound[s]] < best:
+                break
+            chunk = by_bound[s: s + batch]
+            gains[chunk] = self.predicted_gains(view, cells[chunk], free_prob)
+            best = max(best, float((gains[chunk] * area / distance[chunk]).max()))
+        return gains
 
     def route_ended(self, view: RobotView) -> bool:
         """Whether the route has reached its natural end (the early switch as ``settings.switch``
