@@ -87,7 +87,7 @@ def test_the_predicted_gain_is_below_the_optimistic_one() -> None:
     view = explorer.planner.prepare(env.option_state().view())
     targets = explorer.planner.targets(view, "frontier_nodes")
     free_prob = explorer.free_probability(view.known)
-    assert free_prob.shape == view.known.shape and 0.0 <= free_prob.min() and free_prob.max() <= 1.0
+    assert free_prob.shape == view.known.shape and free_prob.min() >= 0.0 and free_prob.max() <= 1.0
     gains = explorer.predicted_gains(view, targets.cells, free_prob)
     assert np.all(gains <= targets.gain_pixels + 1e-9) and gains.sum() < 0.9 * targets.gain_pixels.sum()
 
@@ -95,14 +95,14 @@ def test_the_predicted_gain_is_below_the_optimistic_one() -> None:
 def test_a_bad_net_file_gives_a_clear_error(tmp_path: Path) -> None:
     env = ExplorationEnv(map_name="studio")
     missing = tmp_path / "nope.pt"
-    with pytest.raises(ConfigError, match="nope.pt.*no such file"):
+    with pytest.raises(ConfigError, match=r"nope\.pt.*no such file"):
         PredictedGainExplorer(env, net_path=missing)
     junk = tmp_path / "junk.pt"
     torch.save({"weight": torch.zeros(3)}, junk)
-    with pytest.raises(ConfigError, match="junk.pt.*not a state dict"):
+    with pytest.raises(ConfigError, match=r"junk\.pt.*not a state dict"):
         load_net(junk)
     junk.write_bytes(b"not a torch file")
-    with pytest.raises(ConfigError, match="junk.pt"):
+    with pytest.raises(ConfigError, match=r"junk\.pt"):
         load_net(junk)
 
 
@@ -110,3 +110,17 @@ def test_a_bad_net_file_gives_a_clear_error(tmp_path: Path) -> None:
 def test_bad_settings_are_refused(bad: dict[str, Any]) -> None:
     with pytest.raises(ConfigError):
         PredictedGainSettings(**bad)
+
+
+def test_the_bench_runs_it_on_request_and_never_calls_it_the_strongest_classic() -> None:
+    from oi.experiments.studies.explorers import CLASSIC, _analyse, compare_explorers
+
+    assert "frontier-predicted-gain" not in CLASSIC  # not in the default set
+    names = ["frontier-gain-nodes", "frontier-predicted-gain"]
+    with pytest.raises(ConfigError, match="nothing to run"):  # the name is accepted
+        compare_explorers(houses=0, large_houses=0, policies=tuple(names))
+    rows = [{"policy": name, "episode": 0, "path_length": p, "steps": 2 * int(p), "collisions": 0,
+             "success": True, "seconds": 0.1} for name, p in zip(names, (100.0, 80.0), strict=True)]
+    out = _analyse(rows, names, np.random.default_rng(0))
+    assert out["strongest"] == "frontier-gain-nodes"
+    assert out["longer_than_strongest"]["frontier-predicted-gain"]["mean"] == pytest.approx(-0.2)

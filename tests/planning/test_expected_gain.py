@@ -69,12 +69,12 @@ def test_nothing_is_gained_behind_a_sure_wall_of_unknown_pixels() -> None:
     assert 0.0 < half < 0.5 * full
 
 
-def _one(known: np.ndarray, free_prob: np.ndarray, d_row: list[int], d_col: list[int], skip: list[int]) -> float:
+def _one(known: np.ndarray, p: np.ndarray, d_row: list[int], d_col: list[int], skip: list[int]) -> float:
     a = [np.array(v, dtype=np.int64) for v in (d_row, d_col, skip)]
     stamp = np.zeros(known.shape, dtype=np.int64)
     best = np.zeros(known.shape)
-    return float(expected_gain(known, FREE, UNKNOWN, free_prob, 0, 0, a[0], a[1], a[2], 0, len(d_row), stamp, 1,
-                               best, 0.0))
+    return float(expected_gain(known, FREE, UNKNOWN, p, 0, 0, a[0], a[1], a[2], 0, len(d_row), stamp, 1, best,
+                               0.0))
 
 
 def test_a_beam_multiplies_the_probabilities_and_a_pixel_counts_its_best_beam() -> None:

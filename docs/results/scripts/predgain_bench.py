@@ -68,7 +68,8 @@ for config in configs:
         "standard_error": float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None,
         "total_path_reduction": float(1.0 - o.sum() / b.sum()),
         "shorter_episodes": int((o < b).sum()), "longer_episodes": int((o > b).sum()),
-        "success": sum(r[config]["success"] for r in rows), "collisions": sum(r[config]["collisions"] for r in rows),
+        "success": sum(r[config]["success"] for r in rows),
+        "collisions": sum(r[config]["collisions"] for r in rows),
         "seconds_per_episode": float(np.median([r[config]["seconds"] for r in rows])),
         "decisions_per_episode": float(np.mean([r[config]["decisions"] for r in rows])),
     }
@@ -76,7 +77,8 @@ summary["reference"] = {"success": sum(r["reference_success"] for r in rows),
                         "collisions": sum(r["reference_collisions"] for r in rows),
                         "seconds_per_episode": float(np.median([r["reference_seconds"] for r in rows]))}
 report = {"command": " ".join(["predgain_bench.py", *sys.argv[1:]]), "set": which, "houses": seeds,
-          "starts": starts, "net": str(SHIPPED_NET.name), "bootstrap_seed": 0, "summary": summary, "rows": rows}
+          "starts": starts, "net": str(SHIPPED_NET.name), "bootstrap_seed": 0, "summary": summary,
+          "rows": rows}
 print(json.dumps(summary, indent=1))
 with open(out_path + ".tmp", "w") as fh:
     json.dump(report, fh, indent=1)

@@ -144,7 +144,8 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                            help="also run on this folder of map files (e.g. HouseExpo JSON), one start each")
     explorers.add_argument("--policies", default=None, metavar="A,B,...",
                            help="the classic rules to run, comma-separated (default: all, the frontier "
-                           "and tour rules)")
+                           "and tour rules; frontier-predicted-gain, the learned map predictor's gain, "
+                           "only when named)")
     explorers.add_argument("--seed", type=seed_int, default=0, help="bootstrap seed (0)")
     explorers.add_argument("--json", action="store_true", help="print JSON")
     explorers.add_argument("--out", default=None, help="also write the report to this JSON file")
@@ -444,15 +445,15 @@ def _bench_explorers(args: argparse.Namespace) -> int:
     from oi.envs.exploration.maps import EVAL_SET_SIZE
     from oi.errors import ConfigError
     from oi.experiments.budget import check_exploration_steps
-    from oi.experiments.studies.explorers import CLASSIC, compare_explorers, format_report
+    from oi.experiments.studies.explorers import CLASSIC, ON_REQUEST, compare_explorers, format_report
     from oi.utils.atomic import write_json
 
     policies = tuple(CLASSIC) if args.policies is None else tuple(
         name.strip() for name in args.policies.split(",") if name.strip())
-    unknown = [name for name in policies if name not in CLASSIC]
+    unknown = [name for name in policies if name not in CLASSIC and name not in ON_REQUEST]
     if unknown or not policies:
         raise ConfigError(f"--policies {args.policies!r}: unknown rule(s) {unknown}; expected some of "
-                          f"{', '.join(CLASSIC)}")
+                          f"{', '.join([*CLASSIC, *ON_REQUEST])}")
     if args.houses > EVAL_SET_SIZE:
         raise ConfigError(f"--houses {args.houses:,}: the evaluation set has {EVAL_SET_SIZE:,} houses")
     if args.max_steps > MAX_EXPLORERS_STEPS:

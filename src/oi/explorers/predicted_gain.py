@@ -138,15 +138,15 @@ class PredictedGainExplorer(UtilityExplorer):
         free_prob = self.free_probability(view.known)
         distance = np.maximum(targets.distance, 1e-9)
         if self.prune:
-            gains = self._bounded_gains(view, targets.cells, targets.gain_pixels * view.pixel_area_m2 / distance,
-                                        distance, free_prob)
+            bounds = targets.gain_pixels * view.pixel_area_m2 / distance
+            gains = self._bounded_gains(view, targets.cells, bounds, distance, free_prob)
         else:
             gains = self.predicted_gains(view, targets.cells, free_prob)
         values = gains * view.pixel_area_m2 / distance
         order = np.lexsort((np.arange(len(targets)), -gains, targets.moves, -values))
         for index in order.tolist():
-            route = self.planner.plan_route(view, (int(targets.cells[index, 0]), int(targets.cells[index, 1])),
-                                            int(targets.gain_pixels[index]))
+            cell = (int(targets.cells[index, 0]), int(targets.cells[index, 1]))
+            route = self.planner.plan_route(view, cell, int(targets.gain_pixels[index]))
             if route is not None:  # always: the target was reached by the same graph's search
                 self.decisions += 1
                 self._free_prob = free_prob

@@ -95,16 +95,16 @@ def expected_gain(  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def expected_gains_at(  # type: ignore[no-untyped-def]
-    known, free_value, unknown_value, free_prob, cells, d_row, d_col, skip, start, end, stamp, first_mark, best,
-    cutoff,
+    known, free_value, unknown_value, free_prob, cells, d_row, d_col, skip, start, end, stamp, first_mark,
+    best, cutoff,
 ):
     """``float64[k]``: :func:`expected_gain` from each of ``cells`` (``int64[k, 2]``), marks
     ``first_mark + q``."""
     out = np.empty(cells.shape[0], dtype=np.float64)
     for q in range(cells.shape[0]):
         out[q] = expected_gain(
-            known, free_value, unknown_value, free_prob, cells[q, 0], cells[q, 1], d_row, d_col, skip, start, end,
-            stamp, first_mark + q, best, cutoff,
+            known, free_value, unknown_value, free_prob, cells[q, 0], cells[q, 1], d_row, d_col, skip, start,
+            end, stamp, first_mark + q, best, cutoff,
         )
     return out
 
@@ -161,6 +161,6 @@ def expected_gains(
     d_row, d_col, skip = scan
     stamp, best, first = scratch.marks(known.shape, len(cells))
     return expected_gains_at(  # type: ignore[no-any-return]
-        known, free_value, unknown_value, np.ascontiguousarray(free_prob, dtype=np.float64), cells, d_row, d_col,
-        skip, 0, d_row.shape[0], stamp, first, best, float(cutoff),
+        known, free_value, unknown_value, np.ascontiguousarray(free_prob, dtype=np.float64), cells, d_row,
+        d_col, skip, 0, d_row.shape[0], stamp, first, best, float(cutoff),
     )

@@ -60,6 +60,11 @@ CLASSIC: dict[str, str] = {
     "frontier-tour-clusters": "tour over 1 m frontier pieces, first stop",
     "frontier-tour-gain": "gain / (distance + 0.25 tour detour) + switch",
 }
+#: Rules run only when named in ``policies`` (name -> row label): never the strongest classic,
+#: paired against it like the others.
+ON_REQUEST: dict[str, str] = {
+    "frontier-predicted-gain": "predicted gain / distance + switch (learned map)",
+}
 #: The slow reference, run on a subset of each set.
 LOOKAHEAD = "lookahead"
 
@@ -185,7 +190,8 @@ def compare_explorers(
         large_lookahead_episodes: Episodes of the large houses the lookahead runs on.
         maps: A folder of map files to run on as well (None: none).
         maps_starts: Starts per map of that folder.
-        policies: The classic rules to run (default: all of :data:`CLASSIC`).
+        policies: The classic rules to run (default: all of :data:`CLASSIC`; those of
+            :data:`ON_REQUEST` only when named).
 
     Returns:
         A JSON-ready report: ``sets`` (per set of maps: its ``episodes``, one row per policy and
@@ -197,9 +203,9 @@ def compare_explorers(
         ConfigError: an unknown policy, no set of maps, or a folder without maps.
     """
     names = list(CLASSIC) if policies is None else list(policies)
-    unknown = [n for n in names if n not in CLASSIC]
+    unknown = [n for n in names if n not in CLASSIC and n not in ON_REQUEST]
     if unknown or not names:
-        raise ConfigError(f"unknown classic rule(s) {unknown}; expected some of {list(CLASSIC)}")
+        raise ConfigError(f"unknown classic rule(s) {unknown}; expected some of {[*CLASSIC, *ON_REQUEST]}")
     if houses == 0 and large_houses == 0 and maps is None:
         raise ConfigError("nothing to run: give evaluation houses, large houses or a folder of maps")
     rng = np.random.default_rng(seed)
@@ -352,7 +358,8 @@ def _analyse(rows: list[dict[str, Any]], names: list[str], rng: np.random.Genera
                 summary[name]["backtrack_share"] = round(sum(r["backtrack_steps"] for r in mine) / steps, 4)
                 backtracks = float(np.mean([r["backtracks"] for r in mine]))
                 summary[name]["backtracks_per_episode"] = round(backtracks, 2)
-    full = [n for n in names if summary[n]["success"] == summary[n]["episodes"]] or names
+    classic = [n for n in names if n in CLASSIC] or names
+    full = [n for n in classic if summary[n]["success"] == summary[n]["episodes"]] or classic
     strongest = min(full, key=lambda n: (summary[n]["mean_path_m"], names.index(n)))
 
     def common(a: str, b: str) -> list[int]:
@@ -449,7 +456,7 @@ def format_report(report: dict[str, Any]) -> str:
                      f"{'s/episode':>9s} {'idle':>5s} {'back':>5s}  "
                      "longer than the strongest per episode [95% CI]; in total [95% CI]")
         for name, row in block["summary"].items():
-            label = CLASSIC.get(name, "lookahead (subset)")
+            label = CLASSIC.get(name, ON_REQUEST.get(name, "lookahead (subset)"))
             if name == best:
                 label += " = frontier-gain"
             diff = block["longer_than_strongest"].get(name)
