@@ -70,9 +70,12 @@ class PredictedGainSettings:
             raise ConfigError(f"cutoff must be in [0, 1), got {self.cutoff!r}")
 
 
-#: The setting of the ``frontier-predicted-gain`` policy (chosen on training houses,
-#: docs/explorers.md).
-DEFAULT_SETTINGS: PredictedGainSettings = PredictedGainSettings()
+#: The setting of the ``frontier-predicted-gain`` policy: the soft expected gain, the early switch
+#: on the predicted gain. Chosen on training houses 101-140 x 2 starts among soft / hard at 0.5 /
+#: hard at 0.7 and the two switches, by the mean per-episode reduction against
+#: ``frontier-gain-nodes`` (+1.6% [-1.7, +4.6], soft with the optimistic switch +1.4%; the hard
+#: ones longer; ``docs/results/predgain_train.json``, docs/explorers.md).
+DEFAULT_SETTINGS: PredictedGainSettings = PredictedGainSettings(switch="predicted")
 
 
 class PredictedGainExplorer(UtilityExplorer):
