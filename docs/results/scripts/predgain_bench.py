@@ -4,8 +4,10 @@ frontier-gain-nodes on the same houses and starts.
 Usage: predgain_bench.py OUT.json SET HOUSES STARTS CONFIG [CONFIG ...]
   SET: "train" (generated training houses 101.., never seen by the net, which was trained on
        1-60; for choosing the setting) or "eval" (the evaluation houses of oi bench explorers)
-  CONFIG: soft | hard:WALL_AT, optionally followed by "/predicted" (the early switch on the
-       predicted gain; default the optimistic one), e.g. soft hard:0.5 soft/predicted
+  CONFIG: soft | hard:WALL_AT | oracle, optionally followed by "/predicted" (the early switch on
+       the predicted gain; default the optimistic one), e.g. soft hard:0.5 soft/predicted.
+       "oracle" is a ceiling, not a rule: the gain on the true map (each unknown pixel free with
+       probability 1 or 0 as the hidden map says), what a perfect predictor would give.
 Every episode is run by both the reference and every config; the JSON (written atomically) has
 one row per episode and per config a paired summary (% shorter = mean of 1 - path / reference,
 paired bootstrap 95% interval, seed 0), the total-path reduction, success, collisions and the
@@ -35,8 +37,15 @@ if which not in ("train", "eval") or not configs:
 
 def settings_of(config: str) -> PredictedGainSettings:
     gain, _, switch = config.partition("/")
-    wall_at = None if gain == "soft" else float(gain.split(":")[1])
+    wall_at = None if gain in ("soft", "oracle") else float(gain.split(":")[1])
     return PredictedGainSettings(wall_at=wall_at, switch=switch or "optimistic")
+
+
+class OracleGain(PredictedGainExplorer):
+    """The ceiling: the expected gain with the hidden map as the prediction (reads the truth)."""
+
+    def free_probability(self, known):
+        return 1.0 - np.asarray(self.env.world.plan.occupied, dtype=np.float64)
 
 
 net = load_net()
@@ -51,7 +60,8 @@ for h in seeds:
                "reference_collisions": ref.collisions, "reference_seconds": time.perf_counter() - t}
         for config in configs:
             t = time.perf_counter()
-            explorer = PredictedGainExplorer(env, settings_of(config), net=net)
+            kind = OracleGain if config.startswith("oracle") else PredictedGainExplorer
+            explorer = kind(env, settings_of(config), net=net)
             res = run_episode(env, explorer, seed=start)
             row[config] = {"path": res.path_length, "success": res.success, "collisions": res.collisions,
                            "seconds": time.perf_counter() - t, "decisions": explorer.decisions}
