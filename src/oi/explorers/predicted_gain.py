@@ -174,6 +174,12 @@ class PredictedGainExplorer(UtilityExplorer):
             best = max(best, float((gains[chunk] * area / distance[chunk]).max()))
         return gains
 
+    def follow(self, route: Route) -> None:
+        """Follow ``route`` from now on, as if it had been chosen (its early switch is the
+        optimistic one: no prediction was made for it)."""
+        super().follow(route)
+        self._free_prob = None
+
     def route_ended(self, view: RobotView) -> bool:
         """Whether the route has reached its natural end (the early switch as ``settings.switch``
         says)."""

@@ -150,7 +150,8 @@ def build_net(width: int = 16) -> Any:
 
 def load_net(path: str | Path | None = None, width: int = 16) -> Any:
     """The trained :func:`build_net` of ``width`` from the state dict at ``path`` (default:
-    :data:`SHIPPED_NET`), loaded with ``weights_only`` and in eval mode.
+    :data:`SHIPPED_NET`), loaded with ``weights_only`` and in eval mode; torch is set to one
+    thread (as the shipped explorer's loader does).
 
     Raises:
         ConfigError: no file at ``path``, torch missing, or a file that is not such a state dict.
@@ -171,6 +172,7 @@ def load_net(path: str | Path | None = None, width: int = 16) -> Any:
         raise ConfigError(f"map predictor net {str(file)!r} is not a state dict of the width-{width} U-Net "
                           f"of oi.explorers.prediction.build_net: {type(err).__name__}: {err}") from err
     net.eval()
+    torch.set_num_threads(1)  # one map at a time: a second thread only spins on a busy machine
     return net
 
 
