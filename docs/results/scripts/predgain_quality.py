@@ -42,29 +42,36 @@ def spearman(a: np.ndarray, b: np.ndarray) -> float:
 
 
 records = {k: {"corr_gain": [], "corr_value": [], "same_best": [], "abs_error": []} for k in ESTIMATES}
+class Probe(UtilityExplorer):
+    """frontier-gain-nodes, recording every decision's estimates before choosing as it does."""
+
+    def __init__(self, env, soft, hard):
+        super().__init__(env, RULES["frontier-gain-nodes"])
+        self.soft, self.hard = soft, hard
+
+    def choose(self, view):
+        targets = self.planner.targets(view, self.rule.candidates)
+        if len(targets) >= 2:
+            soft, hard = self.soft, self.hard
+            truth_prob = 1.0 - np.asarray(self.env.world.plan.occupied, dtype=np.float64)
+            true = soft.predicted_gains(view, targets.cells, truth_prob)
+            est = {"optimistic": targets.gain_pixels.astype(np.float64),
+                   "soft": soft.predicted_gains(view, targets.cells, soft.free_probability(view.known)),
+                   "hard:0.5": hard.predicted_gains(view, targets.cells, hard.free_probability(view.known))}
+            d = np.maximum(targets.distance, 1e-9)
+            for k, g in est.items():
+                records[k]["corr_gain"].append(spearman(g, true))
+                records[k]["corr_value"].append(spearman(g / d, true / d))
+                records[k]["same_best"].append(bool(np.argmax(g / d) == np.argmax(true / d)))
+                records[k]["abs_error"].append(float(np.abs(g - true).mean()))
+        return super().choose(view)
+
+
 for h in range(first, last):
     env = ExplorationEnv(map_name=f"house-{h}", max_steps=10000)
     soft = PredictedGainExplorer(env, PredictedGainSettings(), net=net)
     hard = PredictedGainExplorer(env, PredictedGainSettings(wall_at=0.5), net=net)
-
-    class Probe(UtilityExplorer):
-        def choose(self, view):
-            targets = self.planner.targets(view, self.rule.candidates)
-            if len(targets) >= 2:
-                truth_prob = 1.0 - np.asarray(env.world.plan.occupied, dtype=np.float64)
-                true = soft.predicted_gains(view, targets.cells, truth_prob)
-                est = {"optimistic": targets.gain_pixels.astype(np.float64),
-                       "soft": soft.predicted_gains(view, targets.cells, soft.free_probability(view.known)),
-                       "hard:0.5": hard.predicted_gains(view, targets.cells, hard.free_probability(view.known))}
-                d = np.maximum(targets.distance, 1e-9)
-                for k, g in est.items():
-                    records[k]["corr_gain"].append(spearman(g, true))
-                    records[k]["corr_value"].append(spearman(g / d, true / d))
-                    records[k]["same_best"].append(bool(np.argmax(g / d) == np.argmax(true / d)))
-                    records[k]["abs_error"].append(float(np.abs(g - true).mean()))
-            return super().choose(view)
-
-    run_episode(env, Probe(env, RULES["frontier-gain-nodes"]), seed=0)
+    run_episode(env, Probe(env, soft, hard), seed=0)
     print(h, len(records["soft"]["same_best"]), flush=True)
 summary = {k: {m: float(np.nanmean(v)) for m, v in rec.items()} | {"decisions": len(rec["same_best"])}
            for k, rec in records.items()}
