@@ -171,7 +171,8 @@ def option_choose(s: int, u: float, available: np.ndarray, arrays: OIArrays, wor
     """Draw ``ω ~ π_Ω(·|s)`` (Boltzmann over the options ``available`` in ``s``) and start it."""
     boltzmann(arrays.theta[s], available, temperature, work.probs)
     omega = sample_categorical(work.probs, u)
-    work.start_mask[:] = available
+    for k in range(available.shape[0]):  # a slice copy allocates (numba guards overlap)
+        work.start_mask[k] = available[k]
     work.run[RUN_OMEGA] = omega
     work.run[RUN_START] = s
     work.run[RUN_TAU] = 0

@@ -40,25 +40,25 @@ from oi.options.option import OptionTables
 CompiledLoop = Callable[..., tuple[int, dict[str, np.ndarray]]]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_option_interruption(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, available: np.ndarray, action: np.ndarray, finished: np.ndarray,
     option_max_steps: np.ndarray, interrupt_weights: np.ndarray, arrays: K.OIArrays,
-    work: K.OIWork, p: K.OIParameters, stats: np.ndarray,
+    work: K.OIWork, p: K.OIParameters, stats: np.ndarray, world: np.ndarray,
 ) -> int:
     """Train Option-Interruption (or No-Interruption) for ``n_episodes``.
 
     ``available``, ``action``, ``finished``, ``option_max_steps`` are the option tables
     (:class:`oi.options.OptionTables`); ``interrupt_weights[e]`` is the interruption schedule's
     weight in episode ``e``;
-    ``stats[e]`` receives ``[length, options started, options interrupted]`` of episode ``e``.
+    ``stats[e]`` receives ``[length, options started, options interrupted]`` of episode ``e``;
+    ``world`` (``int64[3]``) is scratch for the world's state.
 
     Returns:
         -1, or the episode at whose end the learned values were found non-finite (training
         stops there: :func:`oi.agents.tabular.divergence.oi_finite`).
     """
-    world = np.zeros(3, dtype=np.int64)
     for episode in range(n_episodes):
         s = reset_world(world_rng, w, world)
         K.option_choose(s, agent_rng.random(), available[:, s], arrays, work, p.temperature)
@@ -89,22 +89,23 @@ def run_option_interruption(
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_option_critic(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, p: OK.OCParameters, Q_omega: np.ndarray, Q_U: np.ndarray,
-    theta_intra: np.ndarray, vartheta: np.ndarray, stats: np.ndarray,
+    theta_intra: np.ndarray, vartheta: np.ndarray, stats: np.ndarray, world: np.ndarray,
+    work: OK.OCWork,
 ) -> int:
     """Train Option-Critic for ``n_episodes``; ``stats`` and the returned value (-1, or the
     episode where the tables went non-finite) as in :func:`run_option_interruption`.
 
     The control flow of :class:`oi.agents.tabular.OptionCriticAgent` under
     :func:`oi.runners.sequential.train`: the agent's kernels take their draws from
-    ``agent_rng`` through their buffer, topped up before each call as the agent does.
+    ``agent_rng`` through their buffer, topped up before each call as the agent does;
+    ``world`` is scratch as in :func:`run_option_interruption`, ``work`` a fresh
+    :func:`oi.agents.tabular.oc_kernels.new_oc_work`.
     """
-    world = np.zeros(3, dtype=np.int64)
     arrays = OK.OCArrays(Q_omega, Q_U, theta_intra, vartheta)
-    work = OK.new_oc_work(Q_omega.shape[1], Q_U.shape[2])
     run, draws, aprobs, all_actions = work.run, work.draws, work.aprobs, work.all_actions
     temperature, drawn_ahead = p.intra_temperature, p.intra_next
     for episode in range(n_episodes):
@@ -141,16 +142,15 @@ def run_option_critic(
     return -1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def run_actor_critic(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, p: AK.ACParameters, theta: np.ndarray, V: np.ndarray, stats: np.ndarray,
+    world: np.ndarray, all_actions: np.ndarray, aprobs: np.ndarray,
 ) -> int:
-    """Train Actor-Critic for ``n_episodes``; ``stats`` and the returned value as in
-    :func:`run_option_interruption`."""
-    world = np.zeros(3, dtype=np.int64)
-    all_actions = np.ones(theta.shape[1], dtype=np.bool_)
-    aprobs = np.zeros(theta.shape[1])
+    """Train Actor-Critic for ``n_episodes``; ``stats``, ``world`` and the returned value as in
+    :func:`run_option_interruption`; ``all_actions`` (``bool[A]``, all true) and ``aprobs``
+    (``float64[A]``, scratch) are the policy's mask and probabilities."""
     for episode in range(n_episodes):
         s = reset_world(world_rng, w, world)
         t = 0
@@ -171,6 +171,12 @@ def run_actor_critic(
     return -1
 
 
+def _world_state() -> np.ndarray:
+    """The world's state ``[cell, block, block_left]`` for :func:`~.world.reset_world` and
+    :func:`~.world.step_world`."""
+    return np.zeros(3, dtype=np.int64)
+
+
 def oi_loop(config: Any, world: FourRoomsArrays, n_states: int, tables: OptionTables | None,
             n_episodes: int, max_steps: int, world_rng: np.random.Generator,
             agent_rng: np.random.Generator, stats: np.ndarray) -> tuple[int, dict[str, np.ndarray]]:
@@ -184,7 +190,7 @@ def oi_loop(config: Any, world: FourRoomsArrays, n_states: int, tables: OptionTa
     diverged = run_option_interruption(
         world_rng, agent_rng, world, n_episodes, max_steps, tables.available, tables.action,
         tables.finished, np.asarray(tables.max_steps), weights, learned,
-        K.new_work(k, max_steps + 1), oi_parameters(config), stats)
+        K.new_work(k, max_steps + 1), oi_parameters(config), stats, _world_state())
     return diverged, learned._asdict()
 
 
@@ -197,7 +203,8 @@ def oc_loop(config: Any, world: FourRoomsArrays, n_states: int, tables: OptionTa
               "theta_intra": np.zeros((n_states, k, 4)), "vartheta": np.zeros((n_states, k))}
     diverged = run_option_critic(world_rng, agent_rng, world, n_episodes, max_steps,
                                  oc_parameters(config), arrays["Q_omega"], arrays["Q_U"],
-                                 arrays["theta_intra"], arrays["vartheta"], stats)
+                                 arrays["theta_intra"], arrays["vartheta"], stats, _world_state(),
+                                 OK.new_oc_work(k, 4))
     return diverged, arrays
 
 
@@ -207,5 +214,6 @@ def ac_loop(config: Any, world: FourRoomsArrays, n_states: int, tables: OptionTa
     """:data:`CompiledLoop` of Actor-Critic (primitive actions: ``tables`` unread)."""
     arrays = {"theta": np.zeros((n_states, 4)), "V": np.zeros(n_states)}
     diverged = run_actor_critic(world_rng, agent_rng, world, n_episodes, max_steps,
-                                ac_parameters(config), arrays["theta"], arrays["V"], stats)
+                                ac_parameters(config), arrays["theta"], arrays["V"], stats,
+                                _world_state(), np.ones(4, dtype=np.bool_), np.zeros(4))
     return diverged, arrays

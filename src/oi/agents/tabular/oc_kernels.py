@@ -225,7 +225,8 @@ def oc_begin(s: int, arrays: OCArrays, work: OCWork, p: OCParameters) -> None:
     run, draws = work.run, work.draws
     oc_choose(s, take_uniform(run, draws), arrays.Q_omega, work.all_options, p.temperature, run,
               work.probs)
-    work.q_arrival[:] = arrays.Q_omega[s]
+    for k in range(work.q_arrival.shape[0]):  # a slice copy would allocate
+        work.q_arrival[k] = arrays.Q_omega[s, k]
     if p.intra_next:
         run[RUN_ACTION] = oc_act(s, take_uniform(run, draws), arrays.theta_intra,
                                  work.all_actions, p.intra_temperature, run, work.aprobs)
