@@ -91,6 +91,16 @@ def softmax_policy_gradient(preferences: np.ndarray, mask: np.ndarray, choice: i
     (unavailable entries are not part of the distribution and keep their value).
     """
     boltzmann(preferences, mask, temperature, probs)
+    policy_gradient_step(preferences, mask, choice, temperature, advantage, lr, probs)
+
+
+@njit(cache=True)
+def policy_gradient_step(preferences: np.ndarray, mask: np.ndarray, choice: int,
+                         temperature: float, advantage: float, lr: float,
+                         probs: np.ndarray) -> None:
+    """:func:`softmax_policy_gradient`'s step given ``probs``, the distribution
+    :func:`boltzmann` gives ``preferences`` now (a caller that drew ``choice`` from them and has
+    not changed the row since need not compute them again)."""
     for k in range(preferences.shape[0]):
         if mask[k]:
             indicator = 1.0 if k == choice else 0.0

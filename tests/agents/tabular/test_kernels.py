@@ -123,9 +123,28 @@ def test_masked_option_is_never_chosen():
 def test_actor_critic_step():
     theta, V = np.zeros((2, 4)), np.array([0.5, 0.2])
     p = AK.ACParameters(lr_policy=0.5, lr_critic=0.1, gamma=0.9, temperature=1.0)
-    AK.ac_observe(0, 2, 1.0, 1, False, theta, V, np.ones(4, dtype=bool), p, np.zeros(4))
+    AK.ac_observe(0, 2, 1.0, 1, False, theta, V, np.ones(4, dtype=bool), p, np.zeros(4), False)
     assert V[0] == pytest.approx(0.568)
     assert theta[0] == pytest.approx([-0.085, -0.085, 0.255, -0.085])
+
+
+def test_actor_critic_step_reuses_the_policy_of_its_act():
+    """``acted=True`` reads ``π(·|s)`` from ``aprobs`` (left by ``ac_act``) instead of computing
+    it: the same step, bit for bit, and a stale ``aprobs`` would show."""
+    p = AK.ACParameters(lr_policy=0.5, lr_critic=0.1, gamma=0.9, temperature=0.7)
+    mask = np.ones(4, dtype=bool)
+    theta = np.array([[0.3, -0.2, 0.9, 0.1], [0.0, 0.0, 0.0, 0.0]])
+    fresh, reused = theta.copy(), theta.copy()
+    V1, V2 = np.array([0.5, 0.2]), np.array([0.5, 0.2])
+    aprobs = np.zeros(4)
+    a = AK.ac_act(0, 0.4, reused, mask, p.temperature, aprobs)
+    AK.ac_observe(0, a, 0.0, 1, False, fresh, V1, mask, p, np.zeros(4), False)
+    AK.ac_observe(0, a, 0.0, 1, False, reused, V2, mask, p, aprobs, True)
+    assert np.array_equal(fresh, reused) and np.array_equal(V1, V2)
+    stale = theta.copy()
+    AK.ac_observe(0, a, 0.0, 1, False, stale, np.array([0.5, 0.2]), mask, p, np.full(4, 0.25),
+                  True)
+    assert not np.array_equal(stale, fresh)
 
 
 def test_option_critic_step():
@@ -137,7 +156,7 @@ def test_option_critic_step():
                                           lr_termination=0.25, gamma=0.9, temperature=1.0))
     work = OK.new_oc_work(2, 2)
     work.draws[0], work.run[OK.RUN_DRAW] = 0.99, 0  # the termination's draw: above β_0(1) < 1/2
-    end = OK.oc_observe(0, 1, 1.0, 1, False, False, arrays, work, hp)
+    end = OK.oc_observe(0, 1, 1.0, 1, False, False, arrays, work, hp, False)
     assert end == K.CONTINUE
     v_next = np.exp(1) / (np.exp(1) + 1)  # Boltzmann over Q_Ω(s') = (1, 0)
     target = 1.0 + 0.9 * (0.5 * 1.0 + 0.5 * v_next)

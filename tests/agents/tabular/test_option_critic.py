@@ -40,7 +40,7 @@ def _observe(agent, s, a, r, s_next, draws, terminated=False, truncated=False):
     arrays, work, hp = agent
     work.draws[:len(draws)] = draws
     work.run[OK.RUN_DRAW] = 0
-    return OK.oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, hp)
+    return OK.oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, hp, False)
 
 
 V_BOLTZMANN = math.e / (math.e + 1.0)  # Σ π_Ω Q_Ω over Q_Ω(s') = (1, 0) at temperature 1

@@ -7,7 +7,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from oi.learn.tabular import boltzmann, critic_step, sample_categorical, softmax_policy_gradient, td_error
+from oi.learn.tabular import (
+    boltzmann,
+    critic_step,
+    policy_gradient_step,
+    sample_categorical,
+    softmax_policy_gradient,
+    td_error,
+)
 
 
 class ACParameters(NamedTuple):
@@ -36,11 +43,20 @@ def ac_act(s: int, u: float, theta: np.ndarray, all_actions: np.ndarray, tempera
 
 @njit(cache=True, inline="always")
 def ac_observe(s: int, a: int, r: float, s_next: int, terminated: bool, theta: np.ndarray,
-               V: np.ndarray, all_actions: np.ndarray, p: ACParameters, aprobs: np.ndarray) -> None:
-    """Actor-Critic: ``δ = r + γV(s') − V(s)``; ``V(s) += α_v δ``; ``θ_s += α_θ δ ∇ ln π(a|s)``."""
+               V: np.ndarray, all_actions: np.ndarray, p: ACParameters, aprobs: np.ndarray,
+               acted: bool) -> None:
+    """Actor-Critic: ``δ = r + γV(s') − V(s)``; ``V(s) += α_v δ``; ``θ_s += α_θ δ ∇ ln π(a|s)``.
+
+    ``acted``: ``aprobs`` still hold ``π(·|s)`` as :func:`ac_act` left them in ``s`` (the critic's
+    step does not change ``θ``), so the gradient does not compute them again.
+    """
     delta = td_error(r, V[s], V[s_next], p.gamma, terminated)
     critic_step(V, s, delta, p.lr_critic)
-    softmax_policy_gradient(theta[s], all_actions, a, p.temperature, delta, p.lr_policy, aprobs)
+    if acted:
+        policy_gradient_step(theta[s], all_actions, a, p.temperature, delta, p.lr_policy, aprobs)
+    else:
+        softmax_policy_gradient(theta[s], all_actions, a, p.temperature, delta, p.lr_policy,
+                                aprobs)
 
 
 @njit(cache=True, inline="always")
@@ -52,6 +68,7 @@ def unpack_ac(v: np.ndarray) -> ACParameters:
 @njit(cache=True)
 def ac_observe_packed(s: int, a: int, r: float, s_next: int, terminated: bool,
                       theta: np.ndarray, V: np.ndarray, all_actions: np.ndarray,
-                      packed: np.ndarray, aprobs: np.ndarray) -> None:
+                      packed: np.ndarray, aprobs: np.ndarray, acted: bool) -> None:
     """:func:`ac_observe` called from Python, its parameters packed."""
-    ac_observe(s, a, r, s_next, terminated, theta, V, all_actions, unpack_ac(packed), aprobs)
+    ac_observe(s, a, r, s_next, terminated, theta, V, all_actions, unpack_ac(packed), aprobs,
+               acted)

@@ -36,6 +36,7 @@ class ActorCriticAgent(TabularAgent):
         self._packed = K.pack_parameters(self.parameters)
         self.all_actions = np.ones(n_actions, dtype=bool)
         self.aprobs = np.zeros(n_actions)
+        self._acted_in = -1  # the state whose policy self.aprobs hold (act), -1: none
 
     def begin_episode(self, observation: int) -> None:
         """Nothing to prepare."""
@@ -44,6 +45,7 @@ class ActorCriticAgent(TabularAgent):
         """A draw from the Boltzmann policy."""
         action = int(AK.ac_act(int(observation), self.rng.random(), self.theta, self.all_actions,
                                self.config.temperature, self.aprobs))
+        self._acted_in = int(observation)
         if action < 0:  # no action has a probability: NaN preferences
             raise D.divergence_error("ac", self.config, self.arrays(), f"in state {observation}")
         return action
@@ -51,9 +53,11 @@ class ActorCriticAgent(TabularAgent):
     def observe(self, observation: int, action: int, reward: float, next_observation: int,
                 terminated: bool, truncated: bool) -> int:
         """One-step actor-critic update."""
-        AK.ac_observe_packed(int(observation), int(action), float(reward), int(next_observation),
+        s = int(observation)
+        acted, self._acted_in = self._acted_in == s, -1
+        AK.ac_observe_packed(s, int(action), float(reward), int(next_observation),
                              bool(terminated), self.theta, self.V, self.all_actions, self._packed,
-                             self.aprobs)
+                             self.aprobs, acted)
         if not (terminated or truncated):
             return K.CONTINUE
         if not D.ac_finite(self.theta, self.V, int(observation)):

@@ -129,7 +129,8 @@ def run_option_critic(
             r = 1.0 if terminated else 0.0
             if OK.needs_draws(run):
                 OK.refill_draws(agent_rng, work)
-            end = OK.oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, p)
+            end = OK.oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, p,
+                                not drawn_ahead)
             if end == K.EPISODE_END:
                 break
             if end == K.INTERRUPTED:
@@ -161,7 +162,7 @@ def run_actor_critic(
             terminated = world[0] == w.goal
             truncated = (not terminated) and t >= max_steps
             AK.ac_observe(s, a, 1.0 if terminated else 0.0, s_next, terminated, theta, V,
-                         all_actions, p, aprobs)
+                          all_actions, p, aprobs, True)
             if terminated or truncated:
                 break
             s = s_next

@@ -28,11 +28,13 @@ from oi.learn.tabular import (
     critic_step,
     expected_value,
     max_value,
+    policy_gradient_step,
     sample_categorical,
     sigmoid,
     softmax_policy_gradient,
     td_error,
     termination_gradient,
+    termination_step,
     upon_arrival_value,
 )
 
@@ -111,8 +113,8 @@ class OCWork(NamedTuple):
         run: ``int64[3]``: the running option ω, the action drawn ahead for the state the agent
             is in (``intra_update_at="next"``), the next unused entry of ``draws``.
         draws: ``float64[DRAW_BUFFER]``: uniform numbers from the agent's generator, in order.
-        q_arrival: ``float64[k]``: ``Q_Ω(s, ·)`` as it was when the agent arrived in ``s``
-            (``td_reference="on_arrival"``).
+        q_arrival: ``float64[k]``: ``Q_Ω(s, ·)`` as it was when the agent arrived in ``s`` (kept
+            only where it is read, ``td_reference="on_arrival"``).
         probs: ``float64[k]``: scratch for the policy over options.
         aprobs: ``float64[A]``: scratch for the intra-option policy.
         all_options: ``bool[k]``: every option (Option-Critic's options are available everywhere).
@@ -199,11 +201,18 @@ def state_value(q_row: np.ndarray, all_options: np.ndarray, probs: np.ndarray,
 @njit(cache=True, inline="always")
 def _sample_termination(s_next: int, omega: int, u_term: float, draws: np.ndarray,
                         Q_omega: np.ndarray, vartheta: np.ndarray, all_options: np.ndarray,
-                        temperature: float, run: np.ndarray, probs: np.ndarray) -> bool:
+                        temperature: float, run: np.ndarray, probs: np.ndarray,
+                        probs_current: bool) -> bool:
     """Whether ``β_ω(s')`` fires for the uniform ``u_term``; if it does, draw ``ω'`` from
-    ``π_Ω(·|s')`` (which may be ``ω`` again)."""
+    ``π_Ω(·|s')`` (which may be ``ω`` again), from ``probs`` as they are where
+    ``probs_current`` (:func:`state_value` left ``π_Ω(·|s')`` there, and ``Q_Ω(s')`` has not
+    changed since)."""
     if u_term < sigmoid(vartheta[s_next, omega]):
-        oc_choose(s_next, take_uniform(run, draws), Q_omega, all_options, temperature, run, probs)
+        if probs_current:
+            run[RUN_OMEGA] = sample_categorical(probs, take_uniform(run, draws))
+        else:
+            oc_choose(s_next, take_uniform(run, draws), Q_omega, all_options, temperature, run,
+                      probs)
         return True
     return False
 
@@ -211,11 +220,18 @@ def _sample_termination(s_next: int, omega: int, u_term: float, draws: np.ndarra
 @njit(cache=True, inline="always")
 def _intra_option_step(s: int, omega: int, a: int, Q_omega: np.ndarray, Q_U: np.ndarray,
                        theta_intra: np.ndarray, all_actions: np.ndarray, aprobs: np.ndarray,
-                       p: OCParameters) -> None:
+                       p: OCParameters, acted: bool) -> None:
     """Intra-option policy gradient (Bacon et al. 2017, Theorem 1, baseline ``Q_Ω``):
-    ``θ_ω(s) += α_θ (Q_U(s, ω, a) − Q_Ω(s, ω)) ∇ ln π_ω(a|s)``."""
-    softmax_policy_gradient(theta_intra[s, omega], all_actions, a, p.intra_temperature,
-                            Q_U[s, omega, a] - Q_omega[s, omega], p.lr_intra, aprobs)
+    ``θ_ω(s) += α_θ (Q_U(s, ω, a) − Q_Ω(s, ω)) ∇ ln π_ω(a|s)``; ``acted``: ``aprobs`` hold
+    ``π_ω(·|s)`` as :func:`oc_act` left them when it drew ``a`` (nothing else writes
+    ``θ_intra``), so they are not computed again."""
+    advantage = Q_U[s, omega, a] - Q_omega[s, omega]
+    if acted:
+        policy_gradient_step(theta_intra[s, omega], all_actions, a, p.intra_temperature,
+                             advantage, p.lr_intra, aprobs)
+    else:
+        softmax_policy_gradient(theta_intra[s, omega], all_actions, a, p.intra_temperature,
+                                advantage, p.lr_intra, aprobs)
 
 
 @njit(cache=True, inline="always")
@@ -225,8 +241,9 @@ def oc_begin(s: int, arrays: OCArrays, work: OCWork, p: OCParameters) -> None:
     run, draws = work.run, work.draws
     oc_choose(s, take_uniform(run, draws), arrays.Q_omega, work.all_options, p.temperature, run,
               work.probs)
-    for k in range(work.q_arrival.shape[0]):  # a slice copy would allocate
-        work.q_arrival[k] = arrays.Q_omega[s, k]
+    if p.td_on_arrival:
+        for k in range(work.q_arrival.shape[0]):  # a slice copy would allocate
+            work.q_arrival[k] = arrays.Q_omega[s, k]
     if p.intra_next:
         run[RUN_ACTION] = oc_act(s, take_uniform(run, draws), arrays.theta_intra,
                                  work.all_actions, p.intra_temperature, run, work.aprobs)
@@ -250,7 +267,7 @@ def oc_action(s: int, theta_intra: np.ndarray, run: np.ndarray, draws: np.ndarra
 
 @njit(cache=True, inline="always")
 def oc_observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated: bool,
-               arrays: OCArrays, work: OCWork, p: OCParameters) -> int:
+               arrays: OCArrays, work: OCWork, p: OCParameters, acted: bool) -> int:
     """Option-Critic (Bacon et al. 2017, Algorithm 1) learning from one transition
     ``(s, ω, a, r, s')``, then deciding which option runs from ``s'``.
 
@@ -274,6 +291,10 @@ def oc_observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncate
     not; one for ``ω'`` where the termination fires; one for ``a'`` with ``intra_update_at="next"``
     wherever ``ω'`` is settled.
 
+    ``acted``: ``a`` was drawn in ``s`` by :func:`oc_act` (:func:`oc_action`) just before, and
+    ``work.aprobs`` still hold the policy it drew from (``intra_update_at="current"`` reads them
+    in step 2; False: computed again).
+
     Returns:
         :data:`EPISODE_END`, :data:`INTERRUPTED` (``ω'`` was drawn: ``run[RUN_OMEGA]`` holds it,
         possibly ``ω`` again) or :data:`CONTINUE`.
@@ -282,17 +303,17 @@ def oc_observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncate
     # compiles to its own straight code.
     if p.sample_first:
         if p.intra_next:
-            return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, True, True)
-        return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, True, False)
+            return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, True, True, acted)
+        return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, True, False, acted)
     if p.intra_next:
-        return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, False, True)
-    return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, False, False)
+        return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, False, True, acted)
+    return _observe(s, a, r, s_next, terminated, truncated, arrays, work, p, False, False, acted)
 
 
 @njit(cache=True, inline="always")
 def _observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated: bool,
              arrays: OCArrays, work: OCWork, p: OCParameters, sample_first: bool,
-             intra_next: bool) -> int:
+             intra_next: bool, acted: bool) -> int:
     """:func:`oc_observe` for one ``termination_order`` (``sample_first``) and one
     ``intra_update_at`` (``intra_next``)."""
     Q_omega, Q_U, theta_intra, vartheta = arrays
@@ -303,7 +324,7 @@ def _observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated:
     u_term = take_uniform(run, draws)  # drawn at every step, used or not
     if sample_first and not terminated:
         switched = _sample_termination(s_next, omega, u_term, draws, Q_omega, vartheta, all_options,
-                                       temperature, run, probs)
+                                       temperature, run, probs, False)
         if intra_next:
             run[RUN_ACTION] = oc_act(s_next, take_uniform(run, draws), theta_intra, all_actions,
                                      p.intra_temperature, run, aprobs)
@@ -312,8 +333,9 @@ def _observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated:
     v_next = state_value(Q_omega[s_next], all_options, probs, p)
     u_next = upon_arrival_value(Q_omega[s_next, omega], beta_next, v_next)
     reference = q_arrival[omega] if p.td_on_arrival else Q_omega[s, omega]
-    for k in range(q_arrival.shape[0]):  # a slice copy would allocate (numba guards overlap)
-        q_arrival[k] = Q_omega[s_next, k]
+    if p.td_on_arrival:
+        for k in range(q_arrival.shape[0]):  # a slice copy would allocate (numba guards overlap)
+            q_arrival[k] = Q_omega[s_next, k]
     critic_step(Q_omega[s], omega, td_error(r, reference, u_next, gamma, terminated), lr_critic)
     if p.targets_after:
         v_next = state_value(Q_omega[s_next], all_options, probs, p)
@@ -322,24 +344,34 @@ def _observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated:
                 lr_critic)
     # 2. Intra-option policy gradient at (s, ω, a).
     if not intra_next:
-        _intra_option_step(s, omega, a, Q_omega, Q_U, theta_intra, all_actions, aprobs, p)
+        _intra_option_step(s, omega, a, Q_omega, Q_U, theta_intra, all_actions, aprobs, p, acted)
     if terminated:
         return EPISODE_END
-    # 3. Termination gradient at s', of ω' (sampled first) or of ω.
-    learner = run[RUN_OMEGA] if sample_first else omega
-    termination_gradient(vartheta[s_next], learner,
-                         Q_omega[s_next, learner] - v_next + p.deliberation_cost, p.lr_termination)
-    # 4. Sample the termination with the updated ϑ (a truncated step only where 2 needs ω').
+    # 3. Termination gradient at s', of ω' (sampled first) or of ω (whose β_ω(s') is beta_next:
+    # nothing wrote ϑ since).
+    if sample_first:
+        learner = run[RUN_OMEGA]
+        termination_gradient(vartheta[s_next], learner,
+                             Q_omega[s_next, learner] - v_next + p.deliberation_cost,
+                             p.lr_termination)
+    else:
+        termination_step(vartheta[s_next], omega,
+                         Q_omega[s_next, omega] - v_next + p.deliberation_cost, p.lr_termination,
+                         beta_next)
+    # 4. Sample the termination with the updated ϑ (a truncated step only where 2 needs ω'); the
+    # critic wrote Q_Ω(s) only, so π_Ω(·|s') from state_value holds unless s' = s (or
+    # target_values="after_update" computed it after that write).
     if not sample_first and (intra_next or not truncated):
         switched = _sample_termination(s_next, omega, u_term, draws, Q_omega, vartheta, all_options,
-                                       temperature, run, probs)
+                                       temperature, run, probs,
+                                       not p.max_value and (s_next != s or p.targets_after))
         if intra_next:
             run[RUN_ACTION] = oc_act(s_next, take_uniform(run, draws), theta_intra, all_actions,
                                      p.intra_temperature, run, aprobs)
-    # 2, one step later: at (s', ω', a').
+    # 2, one step later: at (s', ω', a'), whose policy oc_act just left in aprobs.
     if intra_next:
         _intra_option_step(s_next, run[RUN_OMEGA], run[RUN_ACTION], Q_omega, Q_U, theta_intra,
-                           all_actions, aprobs, p)
+                           all_actions, aprobs, p, True)
     if truncated:
         return EPISODE_END
     return INTERRUPTED if switched else CONTINUE
@@ -353,6 +385,7 @@ def oc_begin_packed(s: int, arrays: OCArrays, work: OCWork, packed: np.ndarray) 
 
 @njit(cache=True)
 def oc_observe_packed(s: int, a: int, r: float, s_next: int, terminated: bool, truncated: bool,
-                      arrays: OCArrays, work: OCWork, packed: np.ndarray) -> int:
+                      arrays: OCArrays, work: OCWork, packed: np.ndarray, acted: bool) -> int:
     """:func:`oc_observe` called from Python, its parameters packed."""
-    return oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, unpack_oc(packed))
+    return oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, unpack_oc(packed),
+                      acted)

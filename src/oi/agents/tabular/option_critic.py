@@ -50,6 +50,7 @@ class OptionCriticAgent(TabularAgent):
         self.learned = OK.OCArrays(self.Q_omega, self.Q_U, self.theta_intra, self.vartheta)
         self.work = OK.new_oc_work(k, n_actions)
         self.run = self.work.run
+        self._acted_in = -1  # the state act() drew from π_ω in (work.aprobs hold it), -1: none
 
     def _top_up_draws(self) -> None:
         if OK.DRAW_BUFFER - self.run[OK.RUN_DRAW] < OK.MAX_DRAWS_PER_CALL:
@@ -66,9 +67,11 @@ class OptionCriticAgent(TabularAgent):
         ``intra_update_at="next"``)."""
         self._top_up_draws()
         w = self.work
+        drawn_ahead = self.config.intra_update_at == "next"
         action = int(OK.oc_action(int(observation), self.theta_intra, w.run, w.draws,
                                   w.all_actions, w.aprobs, self.config.intra_temperature,
-                                  self.config.intra_update_at == "next"))
+                                  drawn_ahead))
+        self._acted_in = -1 if drawn_ahead else int(observation)
         if action < 0:  # no action has a probability: NaN preferences
             raise D.divergence_error("oc", self.config, self.arrays(), f"in state {observation}")
         return action
@@ -77,9 +80,10 @@ class OptionCriticAgent(TabularAgent):
                 terminated: bool, truncated: bool) -> int:
         """Learn critic, intra-option policy and termination; re-choose if the option ended."""
         self._top_up_draws()
+        acted, self._acted_in = self._acted_in == int(observation), -1
         end = OK.oc_observe_packed(int(observation), int(action), float(reward),
                                    int(next_observation), bool(terminated), bool(truncated),
-                                   self.learned, self.work, self._packed)
+                                   self.learned, self.work, self._packed, acted)
         self._count(end)
         if end == K.INTERRUPTED:
             self.options_started += 1
