@@ -74,6 +74,7 @@ class OptionInterruptionAgent(TabularAgent):
         self._check_size(s * (3 * k + 1), f"{s} states x {k} options")
         self.learned = K.OIArrays(np.zeros((s, k)), np.zeros((s, k)), np.zeros(s), np.zeros((s, k)))
         self.work = K.new_work(k, max_duration)
+        self._plain = (tuple(self.learned), tuple(self.work))  # what the *_packed kernels take
         self.parameters = oi_parameters(self.config)
         self._packed = K.pack_parameters(self.parameters)
         self.option_start = True
@@ -176,8 +177,8 @@ class OptionInterruptionAgent(TabularAgent):
             bound > 0 and int(self.work.run[K.RUN_TAU]) + 1 >= bound)
 
     def _choose(self, s: int, available: np.ndarray) -> None:
-        omega = K.option_choose(s, self.rng.random(), available, self.learned, self.work,
-                                self.config.temperature)
+        omega = K.option_choose_packed(s, self.rng.random(), available, *self._plain,
+                                       self.config.temperature)
         if omega < 0:  # no option has a probability: NaN preferences
             raise D.divergence_error(self.method, self.config, self.arrays(),
                                      f"in state {s} of episode {self.episodes_done}")
@@ -204,8 +205,8 @@ class OptionInterruptionAgent(TabularAgent):
         s_next = int(next_observation)
         end = K.oi_observe_packed(
             int(observation), float(reward), s_next, bool(terminated), bool(truncated),
-            self._finished(s_next, finished), self.rng.random(), self._weight, self.learned,
-            self.work, self._packed,
+            self._finished(s_next, finished), self.rng.random(), self._weight, *self._plain,
+            self._packed,
         )
         self._count(end)
         self.option_start = False

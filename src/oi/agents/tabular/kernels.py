@@ -95,7 +95,10 @@ def pack_parameters(parameters: tuple[float | int | bool, ...]) -> np.ndarray:
     The Python agents hand their parameters to the kernels this way, and the ``*_packed`` kernels
     name them again (``unpack_*``) before any equation reads them: a NamedTuple argument costs
     numba's dispatcher 2-5 µs per call from Python (its type is worked out field by field), a
-    vector about a tenth of that. The compiled loops pass the NamedTuple itself.
+    vector about a tenth of that. The compiled loops pass the NamedTuple itself. For the same
+    reason the ``*_packed`` kernels take the agent's arrays (:class:`OIArrays`, :class:`OIWork`,
+    ...) as plain tuples (``tuple(arrays)``: 1.5 µs for the 16 arrays of Option-Interruption
+    against 3.4 µs as NamedTuples) and name them again inside.
     """
     return np.array([float(value) for value in parameters], dtype=np.float64)
 
@@ -338,7 +341,16 @@ def _nstep_updates(s_next: int, omega: int, n: int, terminated: bool, arrays: OI
 @njit(cache=True)
 def oi_observe_packed(s: int, r: float, s_next: int, terminated: bool, truncated: bool,
                       finished_next: bool, u_term: float, interrupt_weight: float,
-                      arrays: OIArrays, work: OIWork, packed: np.ndarray) -> int:
-    """:func:`oi_observe` called from Python, its parameters packed (:func:`pack_parameters`)."""
+                      arrays: tuple[np.ndarray, ...], work: tuple[np.ndarray, ...],
+                      packed: np.ndarray) -> int:
+    """:func:`oi_observe` called from Python, its parameters packed (:func:`pack_parameters`),
+    ``arrays`` and ``work`` as plain tuples (``tuple(OIArrays)``, ``tuple(OIWork)``)."""
     return oi_observe(s, r, s_next, terminated, truncated, finished_next, u_term,
-                      interrupt_weight, arrays, work, unpack_oi(packed))
+                      interrupt_weight, OIArrays(*arrays), OIWork(*work), unpack_oi(packed))
+
+
+@njit(cache=True)
+def option_choose_packed(s: int, u: float, available: np.ndarray, arrays: tuple[np.ndarray, ...],
+                         work: tuple[np.ndarray, ...], temperature: float) -> int:
+    """:func:`option_choose` called from Python, ``arrays`` and ``work`` as plain tuples."""
+    return option_choose(s, u, available, OIArrays(*arrays), OIWork(*work), temperature)

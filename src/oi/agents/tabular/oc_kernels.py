@@ -378,14 +378,19 @@ def _observe(s: int, a: int, r: float, s_next: int, terminated: bool, truncated:
 
 
 @njit(cache=True)
-def oc_begin_packed(s: int, arrays: OCArrays, work: OCWork, packed: np.ndarray) -> None:
-    """:func:`oc_begin` called from Python, its parameters packed."""
-    oc_begin(s, arrays, work, unpack_oc(packed))
+def oc_begin_packed(s: int, arrays: tuple[np.ndarray, ...], work: tuple[np.ndarray, ...],
+                    packed: np.ndarray) -> None:
+    """:func:`oc_begin` called from Python, its parameters packed, ``arrays`` and ``work`` as
+    plain tuples (``tuple(OCArrays)``, ``tuple(OCWork)``: a NamedTuple argument costs numba's
+    dispatcher twice as much, :func:`oi.agents.tabular.kernels.pack_parameters`)."""
+    oc_begin(s, OCArrays(*arrays), OCWork(*work), unpack_oc(packed))
 
 
 @njit(cache=True)
 def oc_observe_packed(s: int, a: int, r: float, s_next: int, terminated: bool, truncated: bool,
-                      arrays: OCArrays, work: OCWork, packed: np.ndarray, acted: bool) -> int:
-    """:func:`oc_observe` called from Python, its parameters packed."""
-    return oc_observe(s, a, r, s_next, terminated, truncated, arrays, work, unpack_oc(packed),
-                      acted)
+                      arrays: tuple[np.ndarray, ...], work: tuple[np.ndarray, ...],
+                      packed: np.ndarray, acted: bool) -> int:
+    """:func:`oc_observe` called from Python, its parameters packed, ``arrays`` and ``work`` as
+    plain tuples (:func:`oc_begin_packed`)."""
+    return oc_observe(s, a, r, s_next, terminated, truncated, OCArrays(*arrays), OCWork(*work),
+                      unpack_oc(packed), acted)

@@ -50,6 +50,7 @@ class OptionCriticAgent(TabularAgent):
         self.learned = OK.OCArrays(self.Q_omega, self.Q_U, self.theta_intra, self.vartheta)
         self.work = OK.new_oc_work(k, n_actions)
         self.run = self.work.run
+        self._plain = (tuple(self.learned), tuple(self.work))  # what the *_packed kernels take
         self._acted_in = -1  # the state act() drew from π_ω in (work.aprobs hold it), -1: none
 
     def _top_up_draws(self) -> None:
@@ -59,7 +60,7 @@ class OptionCriticAgent(TabularAgent):
     def begin_episode(self, observation: int) -> None:
         """Choose the first option from the Boltzmann policy over ``Q_Ω``."""
         self._top_up_draws()
-        OK.oc_begin_packed(int(observation), self.learned, self.work, self._packed)
+        OK.oc_begin_packed(int(observation), *self._plain, self._packed)
         self.options_started += 1
 
     def act(self, observation: int) -> int:
@@ -83,7 +84,7 @@ class OptionCriticAgent(TabularAgent):
         acted, self._acted_in = self._acted_in == int(observation), -1
         end = OK.oc_observe_packed(int(observation), int(action), float(reward),
                                    int(next_observation), bool(terminated), bool(truncated),
-                                   self.learned, self.work, self._packed, acted)
+                                   *self._plain, self._packed, acted)
         self._count(end)
         if end == K.INTERRUPTED:
             self.options_started += 1

@@ -127,16 +127,14 @@ class FourRoomsEnv(gym.Env[np.int64, np.int64]):
     def step(self, action: np.int64 | int) -> tuple[np.int64, SupportsFloat, bool, bool,
                                                     dict[str, Any]]:
         """Take a primitive action; see the module docstring for the slip models."""
-        if not self.action_space.contains(action):
+        # A Python int in range is what agents pass; anything else gets the space's own check.
+        if not (type(action) is int and 0 <= action < 4) and not self.action_space.contains(action):
             raise ConfigError(f"action must be in [0, 4), got {action!r}")
-        u_slip, u_pick = self.np_random.random(2)
-        self.cell = int(
-            dyn.transition(
-                self.cell, int(action), self.slip_model, self.slip_prob, self.blocked_cell,
-                self.layout.move, self.layout.neighbours, self.layout.n_neighbours,
-                float(u_slip), float(u_pick),
-            )
-        )
+        u_slip, u_pick = self.np_random.random(2).tolist()
+        layout = self.layout
+        self.cell = dyn.transition(self.cell, int(action), self.slip_model, self.slip_prob,
+                                   self.blocked_cell, layout.move, layout.neighbours,
+                                   layout.n_neighbours, u_slip, u_pick)
         self._advance_world()
         reached = self.cell == self.layout.goal
         return self._observation(), 1.0 if reached else 0.0, reached, False, self._info()
