@@ -167,18 +167,14 @@ def _reproduce_blocked(args: argparse.Namespace) -> int:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from oi.experiments.bench.fourrooms import bench_fourrooms, check_bench
+    from oi.experiments.bench.fourrooms import bench_fourrooms, check_bench, format_bench
 
     check_bench(args.episodes, args.repeats)
-    report = bench_fourrooms(args.episodes, args.repeats, args.slip)
+    report = bench_fourrooms(args.episodes, args.repeats, args.slip, profile=args.profile)
     if args.json:
         print(json.dumps(report, indent=2, sort_keys=True))
     else:
-        for method, row in report["methods"].items():
-            print(f"{method:>6}: fast {row['fast_steps_per_s']:>12,.0f} steps/s   "
-                  f"gymnasium {row['gym_steps_per_s']:>9,.0f} steps/s   "
-                  f"x{row['speedup']:.0f}")
-        print(f"compile/load time {report['compile_s']:.2f} s")
+        print(format_bench(report))
     return 0
 
 
@@ -270,8 +266,9 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     add_backend_arguments(p)
     p.set_defaults(func=_reproduce_blocked)
 
-    text = ("environment steps per second of each agent: compiled loops and the plain "
-            "Gymnasium path (medians over repeats)")
+    text = ("environment steps per second of each agent: compiled loops against a plain numba "
+            "Option-Critic kernel, and the plain Gymnasium path against the environment alone, "
+            "measured in the same run (medians over interleaved repeats)")
     p = groups["bench"].add_parser("fourrooms", help=text, description=text)
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.add_argument("--episodes", type=positive_int, default=1000,
@@ -279,7 +276,11 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
                         "(1000)")
     p.add_argument("--repeats", type=positive_int, default=5,
                    help="compiled repeats; the Gymnasium path runs half as many (5)")
-    p.add_argument("--slip", default="paper", help=f"slip model: {', '.join(SLIP_MODELS)} (paper)")
+    p.add_argument("--slip", default="paper", help=f"slip model: {', '.join(SLIP_MODELS)} (paper; "
+                   "the plain yardstick is written for it)")
+    p.add_argument("--profile", action="store_true",
+                   help="also time each piece of a step alone (draw, world step, Boltzmann, "
+                        "sigmoid, numba dispatch, Gymnasium step)")
     p.set_defaults(func=_bench)
 
     text = ("grid search of one method's settings on Four-Rooms, scored by the mean episode "

@@ -39,8 +39,16 @@ from oi.options.option import OptionTables
 #: arrays by the names of the agent's ``arrays()``.
 CompiledLoop = Callable[..., tuple[int, dict[str, np.ndarray]]]
 
+#: How the loops compile: cached, and without numba's reference counting (``_nrt=False``). Every
+#: row of a table handed to a kernel (``theta[s]``), every array read off a NamedTuple, is a view
+#: whose reference numba counts with an atomic increment and decrement around its use; in these
+#: loops the counting cost 20-50% of a step (``oi bench fourrooms``; docs/speed.md). A loop
+#: compiled this way cannot allocate, so its arrays (the world's state, the agent's working
+#: arrays) come from the Python function that calls it; the kernels it calls compile as usual.
+_compiled_loop = njit(cache=True, _nrt=False)  # type: ignore[call-overload]
 
-@njit(cache=True, _nrt=False)
+
+@_compiled_loop
 def run_option_interruption(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, available: np.ndarray, action: np.ndarray, finished: np.ndarray,
@@ -89,7 +97,7 @@ def run_option_interruption(
     return -1
 
 
-@njit(cache=True, _nrt=False)
+@_compiled_loop
 def run_option_critic(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, p: OK.OCParameters, Q_omega: np.ndarray, Q_U: np.ndarray,
@@ -143,7 +151,7 @@ def run_option_critic(
     return -1
 
 
-@njit(cache=True, _nrt=False)
+@_compiled_loop
 def run_actor_critic(
     world_rng: np.random.Generator, agent_rng: np.random.Generator, w: FourRoomsArrays, n_episodes: int,
     max_steps: int, p: AK.ACParameters, theta: np.ndarray, V: np.ndarray, stats: np.ndarray,

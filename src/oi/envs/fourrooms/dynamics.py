@@ -27,6 +27,9 @@ def random_empty_neighbour(
 
     Returns ``cell`` itself when it has no empty neighbour.
     """
+    if blocked_cell < 0:  # nothing blocked: every listed neighbour is empty (the same pick)
+        n = n_neighbours[cell]
+        return neighbours[cell, min(int(u * n), n - 1)] if n > 0 else cell
     count = 0
     for k in range(n_neighbours[cell]):
         if neighbours[cell, k] != blocked_cell:
