@@ -15,6 +15,10 @@ import numpy as np
 from numba import njit
 
 
+#: Below this, ``exp`` rounds to 0.0: ``exp(-746) < 2**-1075``, under half the smallest subnormal.
+EXP_ZERO = -746.0
+
+
 @njit(cache=True)
 def sigmoid(x: float) -> float:
     """Logistic function, numerically stable for large ``|x|``."""
@@ -30,15 +34,23 @@ def boltzmann(preferences: np.ndarray, mask: np.ndarray, temperature: float,
     """Boltzmann distribution ``π(k) ∝ exp(h_k / T)`` over the entries where ``mask`` is true.
 
     Masked-out entries get probability 0 (an option outside its initiation set is never chosen).
+    ``out`` holds ``h_k / T`` between the passes (each divided once; ``T = 1`` divides none: the
+    same numbers, since ``x / 1 = x`` exactly).
     """
+    unit = temperature == 1.0
     top = -np.inf
     for k in range(preferences.shape[0]):
-        if mask[k] and preferences[k] / temperature > top:
-            top = preferences[k] / temperature
+        if mask[k]:
+            x = preferences[k] if unit else preferences[k] / temperature
+            out[k] = x
+            if x > top:
+                top = x
     total = 0.0
     for k in range(preferences.shape[0]):
         if mask[k]:
-            out[k] = math.exp(preferences[k] / temperature - top)
+            # below EXP_ZERO, exp is 0 (libm's slow underflow path, at a low temperature often)
+            gap = out[k] - top
+            out[k] = 0.0 if gap < EXP_ZERO else math.exp(gap)
             total += out[k]
         else:
             out[k] = 0.0
@@ -101,10 +113,13 @@ def policy_gradient_step(preferences: np.ndarray, mask: np.ndarray, choice: int,
     """:func:`softmax_policy_gradient`'s step given ``probs``, the distribution
     :func:`boltzmann` gives ``preferences`` now (a caller that drew ``choice`` from them and has
     not changed the row since need not compute them again)."""
+    step = lr * advantage
+    unit = temperature == 1.0  # x / 1 = x exactly: the same numbers without the division
     for k in range(preferences.shape[0]):
         if mask[k]:
             indicator = 1.0 if k == choice else 0.0
-            preferences[k] += lr * advantage * (indicator - probs[k]) / temperature
+            change = step * (indicator - probs[k])
+            preferences[k] += change if unit else change / temperature
 
 
 @njit(cache=True)
