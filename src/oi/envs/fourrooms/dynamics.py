@@ -19,7 +19,7 @@ SLIP_MODELS = {"paper": SLIP_PAPER, "move_then_slip": SLIP_MOVE_THEN_SLIP,
                "move_then_slip_if_moved": SLIP_MOVE_THEN_SLIP_IF_MOVED}
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def random_empty_neighbour(
     cell: int, blocked_cell: int, neighbours: np.ndarray, n_neighbours: np.ndarray, u: float
 ) -> int:
@@ -46,7 +46,7 @@ def random_empty_neighbour(
     return cell  # pragma: no cover - unreachable
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def transition(
     cell: int,
     action: int,
