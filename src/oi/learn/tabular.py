@@ -14,7 +14,6 @@ import math
 import numpy as np
 from numba import njit
 
-
 #: Below this, ``exp`` rounds to 0.0: ``exp(-746) < 2**-1075``, under half the smallest subnormal.
 EXP_ZERO = -746.0
 

@@ -72,9 +72,8 @@ class OptionInterruptionAgent(TabularAgent):
         self.option_names = names
         s, k = self.n_states, len(names)
         self._check_size(s * (3 * k + 1), f"{s} states x {k} options")
-        self.learned = K.OIArrays(np.zeros((s, k)), np.zeros((s, k)), np.zeros(s), np.zeros((s, k)))
-        self.work = K.new_work(k, max_duration)
-        self._plain = (tuple(self.learned), tuple(self.work))  # what the *_packed kernels take
+        self._state = K.new_state(s, k, max_duration)  # what the *_packed kernels take
+        self.learned, self.work = K.state_views(*self._state)
         self.parameters = oi_parameters(self.config)
         self._packed = K.pack_parameters(self.parameters)
         self.option_start = True
@@ -146,7 +145,7 @@ class OptionInterruptionAgent(TabularAgent):
     @property
     def option(self) -> int:
         """Index of the running option."""
-        return int(self.work.run[K.RUN_OMEGA])
+        return self.work.run.item(K.RUN_OMEGA)  # type: ignore[no-any-return]
 
     # ------------------------------------------------------------------ learning
     def begin_episode(self, observation: int, available: np.ndarray | None = None) -> None:
@@ -171,13 +170,14 @@ class OptionInterruptionAgent(TabularAgent):
             return bool(finished)
         if self.tables is None:
             raise ConfigError("a live agent needs info['option_finished'] from the OptionsWrapper")
-        omega = self.option
-        bound = int(self.tables.max_steps[omega])  # type: ignore[index]
-        return bool(self.tables.finished[omega, s_next]) or (
-            bound > 0 and int(self.work.run[K.RUN_TAU]) + 1 >= bound)
+        run, tables = self.work.run, self.tables  # .item(): Python numbers, without NumPy scalars
+        omega = run.item(K.RUN_OMEGA)
+        bound = tables.max_steps.item(omega)  # type: ignore[union-attr]
+        return bool(tables.finished.item(omega, s_next)) or (
+            bound > 0 and run.item(K.RUN_TAU) + 1 >= bound)
 
     def _choose(self, s: int, available: np.ndarray) -> None:
-        omega = K.option_choose_packed(s, self.rng.random(), available, *self._plain,
+        omega = K.option_choose_packed(s, self.rng.random(), available, *self._state,
                                        self.config.temperature)
         if omega < 0:  # no option has a probability: NaN preferences
             raise D.divergence_error(self.method, self.config, self.arrays(),
@@ -190,7 +190,7 @@ class OptionInterruptionAgent(TabularAgent):
         if self.tables is None:
             raise ConfigError("a live agent does not act with primitive actions: step the "
                               "OptionsWrapper with (agent.option, agent.option_start)")
-        return int(self.tables.action[self.option, int(observation)])
+        return self.tables.action.item(self.work.run.item(K.RUN_OMEGA), int(observation))  # type: ignore[no-any-return]
 
     def observe(self, observation: int, action: int, reward: float, next_observation: int,
                 terminated: bool, truncated: bool, *, finished: bool | None = None,
@@ -205,7 +205,7 @@ class OptionInterruptionAgent(TabularAgent):
         s_next = int(next_observation)
         end = K.oi_observe_packed(
             int(observation), float(reward), s_next, bool(terminated), bool(truncated),
-            self._finished(s_next, finished), self.rng.random(), self._weight, *self._plain,
+            self._finished(s_next, finished), self.rng.random(), self._weight, *self._state,
             self._packed,
         )
         self._count(end)

@@ -96,9 +96,9 @@ def pack_parameters(parameters: tuple[float | int | bool, ...]) -> np.ndarray:
     name them again (``unpack_*``) before any equation reads them: a NamedTuple argument costs
     numba's dispatcher 2-5 µs per call from Python (its type is worked out field by field), a
     vector about a tenth of that. The compiled loops pass the NamedTuple itself. For the same
-    reason the ``*_packed`` kernels take the agent's arrays (:class:`OIArrays`, :class:`OIWork`,
-    ...) as plain tuples (``tuple(arrays)``: 1.5 µs for the 16 arrays of Option-Interruption
-    against 3.4 µs as NamedTuples) and name them again inside.
+    reason Option-Interruption's ``*_packed`` kernels take the agent's arrays as three buffers
+    (:func:`new_state`) and Option-Critic's as plain tuples (``tuple(arrays)``: 1.5 µs for 16
+    arrays against 3.4 µs as NamedTuples), named again inside.
     """
     return np.array([float(value) for value in parameters], dtype=np.float64)
 
@@ -166,6 +166,48 @@ def new_work(n_options: int, max_duration: int) -> OIWork:
                   np.zeros(max_duration), np.zeros(max_duration), np.zeros(max_duration),
                   np.zeros(max_duration), np.zeros(max_duration), np.zeros(max_duration),
                   np.zeros(5))
+
+
+def new_state(n_states: int, n_options: int,
+              max_duration: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A zeroed agent (:class:`OIArrays` and :class:`OIWork`) held in three buffers, ``float64``,
+    ``int64`` (its first three entries ``S, k, L``) and ``bool``; :func:`state_views` names the
+    arrays in them.
+
+    The Python agent keeps its arrays this way because numba's dispatcher unboxes every array
+    argument on every call from Python: the 16 arrays of an agent cost
+    :func:`oi_observe_packed` about 2.5 µs a call, three buffers a fraction of that.
+    """
+    S, k, L = n_states, n_options, max_duration
+    ints = np.zeros(3 + 3 + L, dtype=np.int64)
+    ints[:3] = S, k, L
+    return np.zeros(3 * S * k + S + 2 + k + 6 * L + 5), ints, np.zeros(k, dtype=np.bool_)
+
+
+@njit(cache=True, inline="always")
+def state_views(floats: np.ndarray, ints: np.ndarray, bools: np.ndarray) -> tuple[OIArrays, OIWork]:
+    """The arrays of :func:`new_state`'s buffers, as views (from Python too: they share the
+    buffers' memory)."""
+    S, k, L = ints[0], ints[1], ints[2]
+    o = 0
+    theta = floats[o:o + S * k].reshape((S, k))
+    o += S * k
+    vartheta = floats[o:o + S * k].reshape((S, k))
+    o += S * k
+    V = floats[o:o + S]
+    o += S
+    Q = floats[o:o + S * k].reshape((S, k))
+    o += S * k
+    acc = floats[o:o + 2]
+    o += 2
+    probs = floats[o:o + k]
+    o += k
+    bufs = floats[o:o + 6 * L].reshape((6, L))
+    o += 6 * L
+    scale = floats[o:o + 5]
+    work = OIWork(ints[3:6], acc, bools, probs, ints[6:6 + L], bufs[0], bufs[1], bufs[2], bufs[3],
+                  bufs[4], bufs[5], scale)
+    return OIArrays(theta, vartheta, V, Q), work
 
 
 @njit(cache=True, inline="always")
@@ -341,16 +383,18 @@ def _nstep_updates(s_next: int, omega: int, n: int, terminated: bool, arrays: OI
 @njit(cache=True)
 def oi_observe_packed(s: int, r: float, s_next: int, terminated: bool, truncated: bool,
                       finished_next: bool, u_term: float, interrupt_weight: float,
-                      arrays: tuple[np.ndarray, ...], work: tuple[np.ndarray, ...],
+                      floats: np.ndarray, ints: np.ndarray, bools: np.ndarray,
                       packed: np.ndarray) -> int:
-    """:func:`oi_observe` called from Python, its parameters packed (:func:`pack_parameters`),
-    ``arrays`` and ``work`` as plain tuples (``tuple(OIArrays)``, ``tuple(OIWork)``)."""
+    """:func:`oi_observe` called from Python: its parameters packed (:func:`pack_parameters`),
+    the agent as :func:`new_state`'s buffers."""
+    arrays, work = state_views(floats, ints, bools)
     return oi_observe(s, r, s_next, terminated, truncated, finished_next, u_term,
-                      interrupt_weight, OIArrays(*arrays), OIWork(*work), unpack_oi(packed))
+                      interrupt_weight, arrays, work, unpack_oi(packed))
 
 
 @njit(cache=True)
-def option_choose_packed(s: int, u: float, available: np.ndarray, arrays: tuple[np.ndarray, ...],
-                         work: tuple[np.ndarray, ...], temperature: float) -> int:
-    """:func:`option_choose` called from Python, ``arrays`` and ``work`` as plain tuples."""
-    return option_choose(s, u, available, OIArrays(*arrays), OIWork(*work), temperature)
+def option_choose_packed(s: int, u: float, available: np.ndarray, floats: np.ndarray,
+                         ints: np.ndarray, bools: np.ndarray, temperature: float) -> int:
+    """:func:`option_choose` called from Python, the agent as :func:`new_state`'s buffers."""
+    arrays, work = state_views(floats, ints, bools)
+    return option_choose(s, u, available, arrays, work, temperature)
