@@ -218,3 +218,20 @@ def test_packed_parameters_keep_every_field():
                                                                                 K.SCALE_REWARD, 0.3)
     assert OK.unpack_oc(K.pack_parameters(oc)) == oc
     assert AK.unpack_ac(K.pack_parameters(ac)) == ac
+
+
+def test_state_views_name_disjoint_parts_of_the_three_buffers():
+    """The Python agent's arrays are views of ``new_state``'s buffers (what its ``*_packed``
+    kernels take): each has its shape, and together they cover every entry once."""
+    floats, ints, bools = K.new_state(5, 3, 7)
+    arrays, work = K.state_views(floats, ints, bools)
+    assert [a.shape for a in arrays] == [(5, 3), (5, 3), (5,), (5, 3)]
+    assert [w.shape for w in work] == [(3,), (2,), (3,), (3,), (7,), *[(7,)] * 6, (5,)]
+    for buffer, dtype in ((floats, np.float64), (ints, np.int64), (bools, np.bool_)):
+        views = [v for v in (*arrays, *work) if v.dtype == dtype]
+        for i, v in enumerate(views):
+            assert np.shares_memory(v, buffer)
+            v[...] = i + 1 if dtype is not np.bool_ else True
+        owned = buffer[3:] if dtype is np.int64 else buffer
+        assert owned.all() and sum(v.size for v in views) == owned.size
+    assert ints[:3].tolist() == [5, 3, 7]
