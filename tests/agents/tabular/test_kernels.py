@@ -123,9 +123,28 @@ def test_masked_option_is_never_chosen():
 def test_actor_critic_step():
     theta, V = np.zeros((2, 4)), np.array([0.5, 0.2])
     p = AK.ACParameters(lr_policy=0.5, lr_critic=0.1, gamma=0.9, temperature=1.0)
-    AK.ac_observe(0, 2, 1.0, 1, False, theta, V, np.ones(4, dtype=bool), p, np.zeros(4))
+    AK.ac_observe(0, 2, 1.0, 1, False, theta, V, np.ones(4, dtype=bool), p, np.zeros(4), False)
     assert V[0] == pytest.approx(0.568)
     assert theta[0] == pytest.approx([-0.085, -0.085, 0.255, -0.085])
+
+
+def test_actor_critic_step_reuses_the_policy_of_its_act():
+    """``acted=True`` reads ``π(·|s)`` from ``aprobs`` (left by ``ac_act``) instead of computing
+    it: the same step, bit for bit, and a stale ``aprobs`` would show."""
+    p = AK.ACParameters(lr_policy=0.5, lr_critic=0.1, gamma=0.9, temperature=0.7)
+    mask = np.ones(4, dtype=bool)
+    theta = np.array([[0.3, -0.2, 0.9, 0.1], [0.0, 0.0, 0.0, 0.0]])
+    fresh, reused = theta.copy(), theta.copy()
+    V1, V2 = np.array([0.5, 0.2]), np.array([0.5, 0.2])
+    aprobs = np.zeros(4)
+    a = AK.ac_act(0, 0.4, reused, mask, p.temperature, aprobs)
+    AK.ac_observe(0, a, 0.0, 1, False, fresh, V1, mask, p, np.zeros(4), False)
+    AK.ac_observe(0, a, 0.0, 1, False, reused, V2, mask, p, aprobs, True)
+    assert np.array_equal(fresh, reused) and np.array_equal(V1, V2)
+    stale = theta.copy()
+    AK.ac_observe(0, a, 0.0, 1, False, stale, np.array([0.5, 0.2]), mask, p, np.full(4, 0.25),
+                  True)
+    assert not np.array_equal(stale, fresh)
 
 
 def test_option_critic_step():
@@ -137,7 +156,7 @@ def test_option_critic_step():
                                           lr_termination=0.25, gamma=0.9, temperature=1.0))
     work = OK.new_oc_work(2, 2)
     work.draws[0], work.run[OK.RUN_DRAW] = 0.99, 0  # the termination's draw: above β_0(1) < 1/2
-    end = OK.oc_observe(0, 1, 1.0, 1, False, False, arrays, work, hp)
+    end = OK.oc_observe(0, 1, 1.0, 1, False, False, arrays, work, hp, False)
     assert end == K.CONTINUE
     v_next = np.exp(1) / (np.exp(1) + 1)  # Boltzmann over Q_Ω(s') = (1, 0)
     target = 1.0 + 0.9 * (0.5 * 1.0 + 0.5 * v_next)
@@ -199,3 +218,20 @@ def test_packed_parameters_keep_every_field():
                                                                                 K.SCALE_REWARD, 0.3)
     assert OK.unpack_oc(K.pack_parameters(oc)) == oc
     assert AK.unpack_ac(K.pack_parameters(ac)) == ac
+
+
+def test_state_views_name_disjoint_parts_of_the_three_buffers():
+    """The Python agent's arrays are views of ``new_state``'s buffers (what its ``*_packed``
+    kernels take): each has its shape, and together they cover every entry once."""
+    floats, ints, bools = K.new_state(5, 3, 7)
+    arrays, work = K.state_views(floats, ints, bools)
+    assert [a.shape for a in arrays] == [(5, 3), (5, 3), (5,), (5, 3)]
+    assert [w.shape for w in work] == [(3,), (2,), (3,), (3,), (7,), *[(7,)] * 6, (5,)]
+    for buffer, dtype in ((floats, np.float64), (ints, np.int64), (bools, np.bool_)):
+        views = [v for v in (*arrays, *work) if v.dtype == dtype]
+        for i, v in enumerate(views):
+            assert np.shares_memory(v, buffer)
+            v[...] = i + 1 if dtype is not np.bool_ else True
+        owned = buffer[3:] if dtype is np.int64 else buffer
+        assert owned.all() and sum(v.size for v in views) == owned.size
+    assert ints[:3].tolist() == [5, 3, 7]

@@ -50,6 +50,8 @@ class OptionCriticAgent(TabularAgent):
         self.learned = OK.OCArrays(self.Q_omega, self.Q_U, self.theta_intra, self.vartheta)
         self.work = OK.new_oc_work(k, n_actions)
         self.run = self.work.run
+        self._plain = (tuple(self.learned), tuple(self.work))  # what the *_packed kernels take
+        self._acted_in = -1  # the state act() drew from π_ω in (work.aprobs hold it), -1: none
 
     def _top_up_draws(self) -> None:
         if OK.DRAW_BUFFER - self.run[OK.RUN_DRAW] < OK.MAX_DRAWS_PER_CALL:
@@ -58,7 +60,7 @@ class OptionCriticAgent(TabularAgent):
     def begin_episode(self, observation: int) -> None:
         """Choose the first option from the Boltzmann policy over ``Q_Ω``."""
         self._top_up_draws()
-        OK.oc_begin_packed(int(observation), self.learned, self.work, self._packed)
+        OK.oc_begin_packed(int(observation), *self._plain, self._packed)
         self.options_started += 1
 
     def act(self, observation: int) -> int:
@@ -66,9 +68,11 @@ class OptionCriticAgent(TabularAgent):
         ``intra_update_at="next"``)."""
         self._top_up_draws()
         w = self.work
+        drawn_ahead = self.config.intra_update_at == "next"
         action = int(OK.oc_action(int(observation), self.theta_intra, w.run, w.draws,
                                   w.all_actions, w.aprobs, self.config.intra_temperature,
-                                  self.config.intra_update_at == "next"))
+                                  drawn_ahead))
+        self._acted_in = -1 if drawn_ahead else int(observation)
         if action < 0:  # no action has a probability: NaN preferences
             raise D.divergence_error("oc", self.config, self.arrays(), f"in state {observation}")
         return action
@@ -77,9 +81,10 @@ class OptionCriticAgent(TabularAgent):
                 terminated: bool, truncated: bool) -> int:
         """Learn critic, intra-option policy and termination; re-choose if the option ended."""
         self._top_up_draws()
+        acted, self._acted_in = self._acted_in == int(observation), -1
         end = OK.oc_observe_packed(int(observation), int(action), float(reward),
                                    int(next_observation), bool(terminated), bool(truncated),
-                                   self.learned, self.work, self._packed)
+                                   *self._plain, self._packed, acted)
         self._count(end)
         if end == K.INTERRUPTED:
             self.options_started += 1
