@@ -35,15 +35,12 @@ import numpy as np
 
 from oi.planning.frame import (
     block_value,
-    cached_gain,
-    candidate_gains,
     cluster_candidates,
     flat_tree,
     keep_gains,
     node_candidates,
-    refresh,
-    sync_into,
 )
+from oi.planning.gain_cache import GainCache, refresh_tracked, sync_changes, tracked_gain, tracked_gains
 from oi.planning.kernels import (
     cluster_frontier,
     frontier_clusters,
@@ -816,6 +813,7 @@ class FrontierPlanner:
         self._reach = 0
         self._tree: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None
         self._tree_of: tuple[np.ndarray, int] | None = None
+        self._cache: GainCache | None = None
         self._seen = np.zeros(0, dtype=np.uint8)
         self._clusters: tuple[np.ndarray, np.ndarray] | None = None
         self._dist: np.ndarray | None = None
@@ -849,16 +847,21 @@ class FrontierPlanner:
         else:
             p = self._pad
             reach = self._reach
+            cache = self._cache
+            assert cache is not None  # built with the tree, at the episode's first moment
             if last is not None and view.moment[1] == last.moment[1] + 1:
                 (r, c), (r_last, c_last) = view.cell, last.cell
-                box = sync_into(view.known, self._known, view.trail, self._trail, p,
-                                min(r, r_last) - reach, max(r, r_last) + reach + 1,
-                                min(c, c_last) - reach, max(c, c_last) + reach + 1)
+                *box, count = sync_changes(view.known, self._known, view.trail, self._trail, p,
+                                           min(r, r_last) - reach, max(r, r_last) + reach + 1,
+                                           min(c, c_last) - reach, max(c, c_last) + reach + 1,
+                                           cache.changed, cache.old)
             else:
-                box = sync_into(view.known, self._known, view.trail, self._trail, p, 0, h, 0, w)
+                *box, count = sync_changes(view.known, self._known, view.trail, self._trail, p, 0, h, 0, w,
+                                           cache.changed, cache.old)
             if box[1] > box[0]:
-                refresh(self._known, view.free_value, view.unknown_value, self._trail, self._widths,
-                        self._unsafe, self._frontier, self._gain_map, reach, *box)
+                refresh_tracked(self._known, view.free_value, view.unknown_value, self._trail, self._widths,
+                                self._unsafe, self._frontier, self._gain_map, reach, *box, cache.changed,
+                                cache.old, count, cache.slots, cache.pool, cache.free, cache.top)
                 self._clusters = None
                 self._version += 1
         self._check_tree(view)
@@ -904,6 +907,8 @@ class FrontierPlanner:
             self._tree = flat_tree(d_row, d_col, skip, width)
             self._tree_of = (d_row, width)
             self._seen = np.zeros(self._tree[3] ** 2, dtype=np.uint8)
+            self._cache = GainCache(self._known.shape, self._tree[3])
+            self._gain_map[self._gain_map >= 0] = -1  # (gains of another scan are not kept)
             self._reach = max(int(np.abs(d_row).max()), int(np.abs(d_col).max())) + 1 if d_row.size else 1
 
     def frame(self, view: RobotView) -> PlannerFrame:
@@ -950,8 +955,11 @@ class FrontierPlanner:
                                        self._reached_map)
         assert self._tree is not None
         offset, local, skip, _ = self._tree
-        gains = candidate_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map,
-                                found[0], offset, local, skip, self._seen)
+        cache = self._cache
+        assert cache is not None
+        cache.reserve(found[0].shape[0])
+        gains = tracked_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map, cache.slots,
+                              cache.pool, cache.free, cache.top, found[0], offset, local, skip, self._seen)
         cells, frontier, sizes, moves, gain_px = keep_gains(found[0], found[1], found[2], found[3], gains,
                                                             self.min_gain_pixels)
         cells -= p
@@ -1022,8 +1030,12 @@ class FrontierPlanner:
         assert self._tree is not None
         offset, local, skip, _ = self._tree
         p = self._pad
-        return cached_gain(self._flat_known, view.free_value, view.unknown_value, self._gain_map,  # type: ignore[no-any-return]
-                           int(cell[0]) + p, int(cell[1]) + p, offset, local, skip, self._seen, limit)
+        cache = self._cache
+        assert cache is not None
+        cache.reserve(1)
+        return tracked_gain(self._flat_known, view.free_value, view.unknown_value, self._gain_map,  # type: ignore[no-any-return]
+                            cache.slots, cache.pool, cache.free, cache.top, int(cell[0]) + p, int(cell[1]) + p,
+                            offset, local, skip, self._seen, limit)
 
     def route_end(
         self, view: RobotView, route: Route, switch_fraction: float | None, switch_below_pixels: int = 0
