@@ -27,7 +27,8 @@ def _fresh_gains_hold(planner: FrontierPlanner, view: RobotView) -> None:
     width = frame.known.shape[1]
     rows, cols = np.nonzero(frame.gain_map >= 0)
     for r, c in zip(rows.tolist(), cols.tolist(), strict=True):
-        fresh = flat_gain(flat, view.free_value, view.unknown_value, r * width + c, offset, local, skip, seen, -1)
+        fresh = flat_gain(flat, view.free_value, view.unknown_value, r * width + c, offset, local, skip, seen,
+                          -1)
         assert frame.gain_map[r, c] == fresh, (r, c)
     assert not np.any(frame.gain_map <= -2)  # the planner keeps no bounds
 
@@ -51,7 +52,7 @@ def test_cached_targets_are_the_targets_from_scratch_over_whole_episodes(house: 
                                               err_msg=f"{name} at step {step}")
         if step % 10 == 0:
             _fresh_gains_hold(planner, view)
-        cache = planner._cache  # noqa: SLF001  (the test reads the cache it checks)
+        cache = planner.gain_cache
         assert cache is not None
         kept = max(kept, int((cache.slots >= 0).sum()))
         action = explorer(obs, info)
@@ -97,8 +98,8 @@ def test_a_counted_pixel_turned_free_lowers_the_gain_and_an_obstacle_forgets_it(
     cache.reserve(2)
 
     def gain(r: int, c: int) -> int:
-        return int(tracked_gain(known.reshape(-1), FREE, UNKNOWN, gain_map, cache.slots, cache.pool, cache.free,
-                                cache.top, r, c, offset, local, skip, seen, -1))
+        return int(tracked_gain(known.reshape(-1), FREE, UNKNOWN, gain_map, cache.slots, cache.pool,
+                                cache.free, cache.top, r, c, offset, local, skip, seen, -1))
 
     assert gain(5, 5) == 13  # itself and 3 pixels on each beam
     live = known.copy()

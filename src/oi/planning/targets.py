@@ -851,17 +851,17 @@ class FrontierPlanner:
             assert cache is not None  # built with the tree, at the episode's first moment
             if last is not None and view.moment[1] == last.moment[1] + 1:
                 (r, c), (r_last, c_last) = view.cell, last.cell
-                *box, count = sync_changes(view.known, self._known, view.trail, self._trail, p,
-                                           min(r, r_last) - reach, max(r, r_last) + reach + 1,
-                                           min(c, c_last) - reach, max(c, c_last) + reach + 1,
-                                           cache.changed, cache.old)
+                window = (min(r, r_last) - reach, max(r, r_last) + reach + 1,
+                          min(c, c_last) - reach, max(c, c_last) + reach + 1)
             else:
-                *box, count = sync_changes(view.known, self._known, view.trail, self._trail, p, 0, h, 0, w,
-                                           cache.changed, cache.old)
-            if box[1] > box[0]:
+                window = (0, h, 0, w)
+            lo, hi, left, right, count = sync_changes(view.known, self._known, view.trail, self._trail, p,
+                                                      *window, cache.changed, cache.old)
+            if hi > lo:
                 refresh_tracked(self._known, view.free_value, view.unknown_value, self._trail, self._widths,
-                                self._unsafe, self._frontier, self._gain_map, reach, *box, cache.changed,
-                                cache.old, count, cache.slots, cache.pool, cache.free, cache.top)
+                                self._unsafe, self._frontier, self._gain_map, reach, lo, hi, left, right,
+                                cache.changed, cache.old, count, cache.slots, cache.pool, cache.free,
+                                cache.top)
                 self._clusters = None
                 self._version += 1
         self._check_tree(view)
@@ -958,8 +958,9 @@ class FrontierPlanner:
         cache = self._cache
         assert cache is not None
         cache.reserve(found[0].shape[0])
-        gains = tracked_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map, cache.slots,
-                              cache.pool, cache.free, cache.top, found[0], offset, local, skip, self._seen)
+        gains = tracked_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map,
+                              cache.slots, cache.pool, cache.free, cache.top, found[0], offset, local, skip,
+                              self._seen)
         cells, frontier, sizes, moves, gain_px = keep_gains(found[0], found[1], found[2], found[3], gains,
                                                             self.min_gain_pixels)
         cells -= p
@@ -1004,6 +1005,12 @@ class FrontierPlanner:
         return self._room
 
     @property
+    def gain_cache(self) -> GainCache | None:
+        """The counted pixels of the cached gains (:mod:`oi.planning.gain_cache`; None before the
+        first moment)."""
+        return self._cache
+
+    @property
     def reached(self) -> frozenset[tuple[int, int]]:
         """The targets reached this episode (left out of the targets)."""
         return frozenset(self._reached)
@@ -1033,9 +1040,9 @@ class FrontierPlanner:
         cache = self._cache
         assert cache is not None
         cache.reserve(1)
-        return tracked_gain(self._flat_known, view.free_value, view.unknown_value, self._gain_map,  # type: ignore[no-any-return]
-                            cache.slots, cache.pool, cache.free, cache.top, int(cell[0]) + p, int(cell[1]) + p,
-                            offset, local, skip, self._seen, limit)
+        return tracked_gain(self._flat_known, view.free_value, view.unknown_value,  # type: ignore[no-any-return]
+                            self._gain_map, cache.slots, cache.pool, cache.free, cache.top, int(cell[0]) + p,
+                            int(cell[1]) + p, offset, local, skip, self._seen, limit)
 
     def route_end(
         self, view: RobotView, route: Route, switch_fraction: float | None, switch_below_pixels: int = 0
