@@ -62,7 +62,7 @@ def test_cached_targets_are_the_targets_from_scratch_over_whole_episodes(house: 
         if terminated or truncated:
             break
     assert step > 50
-    assert kept > 20  # the counted pixels of many poses were kept (and so updated, not rescanned)
+    assert kept > 20  # what the scans of many poses reached was kept (and so updated, not rescanned)
     # a restored snapshot takes the known map back: the planner's gains still hold
     snapshot = env.snapshot()
     for _ in range(3):
@@ -88,39 +88,43 @@ def _tiny() -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray, np.nd
             d_col.append(dc * k)
         skip.extend([start + 3] * 3)
     tree = flat_tree(np.array(d_row), np.array(d_col), np.array(skip), 12)
-    return known, np.zeros_like(known, dtype=bool), tree, GainCache(known.shape, tree[3])
+    return known, np.zeros_like(known, dtype=bool), tree, GainCache(known.shape, tree[1], tree[3])
 
 
-def test_a_counted_pixel_turned_free_lowers_the_gain_and_an_obstacle_forgets_it() -> None:
+def test_changes_update_a_cached_gain_without_a_scan_and_a_known_pixel_changed_forgets_it() -> None:
     known, trail, (offset, local, skip, side), cache = _tiny()
     gain_map = np.full(known.shape, -1, dtype=np.int64)
     seen = np.zeros(side * side, dtype=np.uint8)
     cache.reserve(2)
 
     def gain(r: int, c: int) -> int:
-        return int(tracked_gain(known.reshape(-1), FREE, UNKNOWN, gain_map, cache.slots, cache.pool,
-                                cache.free, cache.top, r, c, offset, local, skip, seen, -1))
+        return int(tracked_gain(known.reshape(-1), FREE, UNKNOWN, gain_map, cache.slots, cache.counts,
+                                cache.nodes, cache.free, cache.top, r, c, offset, local, skip, seen, -1))
 
     assert gain(5, 5) == 13  # itself and 3 pixels on each beam
     live = known.copy()
 
-    def change(r: int, c: int, value: int) -> None:
-        live[r, c] = value
+    def change(r: int, c: int, value: int, *more: tuple[int, int, int]) -> None:
+        for rr, cc, vv in ((r, c, value), *more):  # one step's changes
+            live[rr, cc] = vv
         *box, n = sync_changes(live, known, trail, trail.copy(), 0, 0, 12, 0, 12, cache.changed, cache.old)
         refresh_tracked(known, FREE, UNKNOWN, trail, np.zeros(1, dtype=np.int64), np.zeros_like(trail),
                         np.zeros_like(trail), gain_map, 4, *box, cache.changed, cache.old, n, cache.slots,
-                        cache.pool, cache.free, cache.top)
+                        cache.counts, cache.nodes, cache.free, cache.top, offset, local, skip, cache.by_pixel,
+                        cache.by_pixel_start, cache.old_at)
 
     change(5, 7, FREE)  # counted, now free: one less, kept without a scan
     assert gain_map[5, 5] == 12 and cache.slots[5, 5] >= 0
     change(5, 9, OBSTACLE)  # not reached (the beam's end lies at (5, 8)): nothing changes
     assert gain_map[5, 5] == 12
-    change(3, 5, OBSTACLE)  # counted, now an obstacle: forgotten (it hides (2, 5))
-    assert gain_map[5, 5] == -1 and cache.slots[5, 5] == -1
-    assert gain(5, 5) == 10 == flat_gain(known.reshape(-1), FREE, UNKNOWN, 5 * 12 + 5, offset, local, skip,
-                                         seen, -1)
-    change(2, 5, FREE)  # unknown but hidden behind (3, 5), not counted: nothing changes
+    change(3, 5, OBSTACLE)  # reached, now an obstacle: neither it nor (2, 5) behind it counts
+    assert gain_map[5, 5] == 10 == flat_gain(known.reshape(-1), FREE, UNKNOWN, 5 * 12 + 5, offset, local,
+                                             skip, seen, -1)
+    change(2, 5, FREE)  # unknown but hidden behind (3, 5), not reached: nothing changes
     assert gain_map[5, 5] == 10 and cache.slots[5, 5] >= 0
     change(5, 7, UNKNOWN)  # a known pixel back to unknown (a restored snapshot): forgotten
     assert gain_map[5, 5] == -1
     assert gain(5, 5) == 11
+    change(5, 3, FREE, (5, 4, OBSTACLE))  # one step: (5, 3) turned free and hidden, (5, 4) blocks
+    assert gain_map[5, 5] == 8 == flat_gain(known.reshape(-1), FREE, UNKNOWN, 5 * 12 + 5, offset, local, skip,
+                                            seen, -1)

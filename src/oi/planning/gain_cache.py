@@ -5,17 +5,20 @@
 changed box, so that the gains of the candidates near the robot (most of them, at every step)
 were scanned afresh at every step. A :class:`GainCache` also keeps, for each cached pose, the
 pixels its scan counted (the unknown pixels an optimistic scan from it sees, as a window around
-the pose: the ``seen`` marks :func:`oi.planning.frame.flat_gain` leaves), and updates a cached
-gain from the changes themselves:
+the pose: which nodes of the ray tree its scan reached, and how many reached nodes fall on each
+pixel of the window around the pose), and updates a cached gain from the changes themselves. In
+an episode a pixel changes only from unknown to known (free or obstacle), and free and unknown
+pixels both let a beam through, so:
 
-* a changed pixel that was unknown and that the pose's scan did not count was not reached by any
-  beam (an unknown pixel a beam reaches is counted), so whatever it became, no beam of the pose
-  changes: the gain stays;
-* a counted unknown pixel that became free: free and unknown pixels both let a beam through, so
-  the beams reach the same pixels and the gain is one less (the pixel is no longer counted);
-* anything else (a counted unknown pixel became an obstacle and may hide what lay behind it, a
-  known pixel changed, a pixel became unknown again after a restored snapshot): the cached gain
-  is forgotten and computed afresh when next asked for, as before.
+* a changed pixel no reached node falls on changes no beam of the pose (its nodes were not
+  reached, whatever it became): nothing happens;
+* a reached pixel that became an obstacle stops the beams through it: the nodes below each of
+  its reached nodes (its subtree) are no longer reached, and a pixel whose last reached node
+  goes was counted if it was unknown before the change: one less;
+* a reached pixel that was unknown and is still reached (it became free, or an obstacle that
+  still stops beams at itself) is no longer unknown: one less;
+* a pixel that was already known changed (a moment restored from a snapshot takes the map
+  back): the cached gain is forgotten and computed afresh when next asked for, as before.
 
 So every gain read from the cache is the one a fresh scan gives (``tests/planning/test_gain_cache.py``
 compares them along whole episodes, and the planner's targets with :func:`frontier_targets`
@@ -27,8 +30,9 @@ The kernels:
   changed pixels (flat frame indices) and their old values;
 * :func:`refresh_tracked`: :func:`oi.planning.frame.refresh` with the gain cache updated from
   those changes as above instead of cleared;
+* :func:`tracked_scan`: :func:`oi.planning.frame.flat_gain` recording what it reached;
 * :func:`tracked_gains`, :func:`tracked_gain`: :func:`oi.planning.frame.candidate_gains` and
-  :func:`oi.planning.frame.cached_gain` that keep the counted pixels of each gain they compute.
+  :func:`oi.planning.frame.cached_gain` that keep what each scan they make reached.
 """
 
 from __future__ import annotations
@@ -39,42 +43,53 @@ from numba import njit
 from oi.planning.frame import flat_gain
 from oi.planning.kernels import update_frontier, update_unsafe
 
-#: Most poses whose counted pixels are kept (a window of ``side * side`` bytes each); a gain
-#: computed beyond that is cached as before, and forgotten at the next change within reach.
-MAX_TRACKED: int = 4096
+#: Most poses whose reached nodes are kept (a byte per tree node and per window pixel each, about
+#: 15 kB with the default laser); a gain computed beyond that is cached as before, and forgotten
+#: at the next change within reach.
+MAX_TRACKED: int = 1024
 
 
 class GainCache:
-    """The counted pixels of the cached gains of one frame (see the module docstring).
+    """What the cached gains of one frame reached (see the module docstring).
 
     Attributes:
-        slots: ``int64[H, W]`` (frame): the pool row holding pose ``(r, c)``'s counted pixels,
-            ``-1`` where none is kept.
-        pool: ``uint8[n, side * side]``: the rows.
+        slots: ``int64[H, W]`` (frame): the pool row of pose ``(r, c)``, ``-1`` where none is kept.
+        counts: ``uint8[n, side * side]``: per row, the reached tree nodes on each window pixel
+            (the origin counts one).
+        nodes: ``uint8[n, nodes]``: per row, 1 where a tree node was reached.
         free: ``int64[n]``: a stack of the free rows, ``top[0]`` of them.
         top: ``int64[1]``.
+        by_pixel, by_pixel_start: the tree's nodes grouped by window pixel (those on pixel ``q``
+            are ``by_pixel[by_pixel_start[q]: by_pixel_start[q + 1]]``).
         changed, old: ``int64[H * W]``, ``uint8[H * W]``: scratch for :func:`sync_changes`.
+        old_at: ``int16[H * W]``: scratch of :func:`refresh_tracked` (``-1`` between calls).
     """
 
-    def __init__(self, shape: tuple[int, int], side: int) -> None:
+    def __init__(self, shape: tuple[int, int], local: np.ndarray, side: int) -> None:
         self.side = side
         self.slots = np.full(shape, -1, dtype=np.int64)
-        self.pool = np.zeros((0, side * side), dtype=np.uint8)
+        self.counts = np.zeros((0, side * side), dtype=np.uint8)
+        self.nodes = np.zeros((0, local.shape[0]), dtype=np.uint8)
         self.free = np.zeros(0, dtype=np.int64)
         self.top = np.zeros(1, dtype=np.int64)
+        self.by_pixel = np.argsort(local, kind="stable").astype(np.int64)
+        starts = np.searchsorted(local[self.by_pixel], np.arange(side * side + 1))
+        self.by_pixel_start = starts.astype(np.int64)
         self.changed = np.zeros(shape[0] * shape[1], dtype=np.int64)
         self.old = np.zeros(shape[0] * shape[1], dtype=np.uint8)
+        self.old_at = np.full(shape[0] * shape[1], -1, dtype=np.int16)
 
     def reserve(self, count: int) -> None:
         """At least ``count`` free rows (fewer where :data:`MAX_TRACKED` would be passed)."""
         have = int(self.top[0])
         if have >= count:
             return
-        n = self.pool.shape[0]
+        n = self.counts.shape[0]
         grow = min(max(count - have, n, 64), MAX_TRACKED - n)
         if grow <= 0:
             return
-        self.pool = np.concatenate([self.pool, np.zeros((grow, self.pool.shape[1]), dtype=np.uint8)])
+        self.counts = np.concatenate([self.counts, np.zeros((grow, self.counts.shape[1]), dtype=np.uint8)])
+        self.nodes = np.concatenate([self.nodes, np.zeros((grow, self.nodes.shape[1]), dtype=np.uint8)])
         free = np.empty(n + grow, dtype=np.int64)
         free[:have] = self.free[:have]
         free[have: have + grow] = np.arange(n + grow - 1, n - 1, -1, dtype=np.int64)
@@ -117,11 +132,43 @@ def sync_changes(known, known_copy, trail, trail_copy, pad, row_lo, row_hi, col_
 
 
 @njit(cache=True)
-def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe, frontier, gain_map, reach,  # type: ignore[no-untyped-def]
-                    row_lo, row_hi, col_lo, col_hi, changed, old, count, slots, pool, free, top):
+def tracked_scan(known, free_value, unknown_value, base, offset, local, skip, counts, nodes):  # type: ignore[no-untyped-def]
+    """:func:`oi.planning.frame.flat_gain` (exact, the same value), recording the reached nodes
+    in ``nodes`` and the reached nodes per window pixel in ``counts`` (both cleared here)."""
+    side2 = counts.shape[0]
+    for q in range(side2):
+        counts[q] = 0
+    end = offset.shape[0]
+    for q in range(end):
+        nodes[q] = 0
+    counts[side2 // 2] = 1  # the origin, always reached
+    gain = 1 if known[base] == unknown_value else 0
+    i = 0
+    while i < end:
+        nodes[i] = 1
+        q = local[i]
+        v = known[base + offset[i]]
+        if v == unknown_value:
+            if counts[q] == 0:
+                gain += 1
+            counts[q] += 1
+            i += 1
+        elif v == free_value:
+            counts[q] += 1
+            i += 1
+        else:
+            counts[q] += 1
+            i = skip[i]
+    return gain
+
+
+@njit(cache=True)
+def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe, frontier,  # type: ignore[no-untyped-def]
+                    gain_map, reach, row_lo, row_hi, col_lo, col_hi, changed, old, count, slots, counts,
+                    nodes, free, top, offset, local, skip, by_pixel, by_pixel_start, old_at):
     """:func:`oi.planning.frame.refresh` (without bounds), the cached gains within ``reach`` of
     the box updated from the ``count`` changes of :func:`sync_changes` (the module docstring's
-    rules) instead of forgotten; a gain without counted pixels is forgotten (``-1``)."""
+    rules) instead of forgotten; a gain without a pool row is forgotten (``-1``)."""
     if row_lo >= row_hi:
         return
     k = half_widths.shape[0] // 2
@@ -130,71 +177,94 @@ def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe
     update_frontier(frontier, known, free_value, unknown_value, row_lo - 1, row_hi + 1, col_lo - 1,
                     col_hi + 1)
     h, w = gain_map.shape
-    side2 = pool.shape[1]
+    flat = known.reshape(-1)
+    side2 = counts.shape[1]
     side = 1
     while side * side < side2:
         side += 1
     half = side // 2
+    crow = np.empty(count, dtype=np.int64)
+    ccol = np.empty(count, dtype=np.int64)
+    for q in range(count):
+        crow[q] = changed[q] // w
+        ccol[q] = changed[q] % w
+        old_at[changed[q]] = old[q]
     for r in range(max(row_lo - reach, 0), min(row_hi + reach, h)):
         for c in range(max(col_lo - reach, 0), min(col_hi + reach, w)):
             g = gain_map[r, c]
             if g < 0:
                 continue
             s = slots[r, c]
-            if s < 0:
-                gain_map[r, c] = -1
-                continue
-            keep = True
-            for q in range(count):
-                x = changed[q]
-                dr = x // w - r
-                dc = x % w - c
-                if dr < -half or dr > half or dc < -half or dc > half:
-                    continue
-                if old[q] != unknown_value:  # a known pixel changed: scan afresh
-                    keep = False
-                    break
-                li = (dr + half) * side + dc + half
-                if pool[s, li] == 0:  # not reached by the pose's beams: nothing changes
-                    continue
-                if known[x // w, x % w] == free_value:  # counted, now free: the same beams
-                    pool[s, li] = 0
-                    g -= 1
-                else:  # counted, now an obstacle (it may hide what lay behind it)
-                    keep = False
-                    break
+            keep = s >= 0
             if keep:
-                gain_map[r, c] = g
-            else:
+                for q in range(count):  # a known pixel changed within reach: scan afresh
+                    dr, dc = crow[q] - r, ccol[q] - c
+                    if -half <= dr <= half and -half <= dc <= half and old[q] != unknown_value:
+                        keep = False
+                        break
+            if not keep:
                 gain_map[r, c] = -1
-                slots[r, c] = -1
-                free[top[0]] = s
-                top[0] += 1
+                if s >= 0:
+                    slots[r, c] = -1
+                    free[top[0]] = s
+                    top[0] += 1
+                continue
+            base = r * w + c
+            for q in range(count):  # new obstacles stop the beams through them
+                dr, dc = crow[q] - r, ccol[q] - c
+                if not (-half <= dr <= half and -half <= dc <= half):
+                    continue
+                v = flat[changed[q]]
+                if v in (free_value, unknown_value):
+                    continue
+                li = (dr + half) * side + dc + half
+                if counts[s, li] == 0:
+                    continue
+                for t in range(by_pixel_start[li], by_pixel_start[li + 1]):
+                    i = by_pixel[t]
+                    if nodes[s, i] == 0:
+                        continue
+                    for j in range(i + 1, skip[i]):
+                        if nodes[s, j] == 0:
+                            continue
+                        nodes[s, j] = 0
+                        lj = local[j]
+                        counts[s, lj] -= 1
+                        if counts[s, lj] == 0:
+                            y = base + offset[j]
+                            was = old_at[y] if old_at[y] >= 0 else flat[y]
+                            if was == unknown_value:
+                                g -= 1
+            for q in range(count):  # reached pixels that were unknown are known now
+                dr, dc = crow[q] - r, ccol[q] - c
+                if -half <= dr <= half and -half <= dc <= half \
+                        and counts[s, (dr + half) * side + dc + half] > 0:
+                    g -= 1
+            gain_map[r, c] = g
+    for q in range(count):
+        old_at[changed[q]] = -1
 
 
 @njit(cache=True)
-def tracked_gain(known, free_value, unknown_value, gain_map, slots, pool, free, top, row, col, offset, local,  # type: ignore[no-untyped-def]
-                 skip, seen, limit):
-    """:func:`oi.planning.frame.cached_gain` (the same value, the same caching), a computed
-    gain's counted pixels kept in a free pool row when one is left (``seen`` is the scratch
-    otherwise)."""
+def tracked_gain(known, free_value, unknown_value, gain_map, slots, counts, nodes, free, top, row, col,  # type: ignore[no-untyped-def]
+                 offset, local, skip, seen, limit):
+    """:func:`oi.planning.frame.cached_gain`: the cached gain, else one computed and cached; with
+    a free pool row the scan is :func:`tracked_scan`'s (exact, whatever ``limit``; a gain above
+    ``limit`` is above it), without one :func:`oi.planning.frame.flat_gain`'s (stopping past
+    ``limit``, then not cached)."""
     g = gain_map[row, col]
     if g >= 0:
         return g
     if limit >= 0 and g <= -2 and -g - 2 <= limit:
         return -g - 2
     w = gain_map.shape[1]
-    if top[0] > 0:
+    if top[0] > 0 and slots[row, col] < 0:
         s = free[top[0] - 1]
-        g = flat_gain(known, free_value, unknown_value, row * w + col, offset, local, skip, pool[s], limit)
-        if limit < 0 or g <= limit:
-            gain_map[row, col] = g
-            old = slots[row, col]
-            if old >= 0:  # (not expected: a pose with a row has a cached gain) give it back
-                free[top[0] - 1] = old
-            else:
-                top[0] -= 1
-            slots[row, col] = s
+        top[0] -= 1
+        g = tracked_scan(known, free_value, unknown_value, row * w + col, offset, local, skip, counts[s],
+                         nodes[s])
+        gain_map[row, col] = g
+        slots[row, col] = s
         return g
     g = flat_gain(known, free_value, unknown_value, row * w + col, offset, local, skip, seen, limit)
     if limit < 0 or g <= limit:
@@ -203,11 +273,11 @@ def tracked_gain(known, free_value, unknown_value, gain_map, slots, pool, free, 
 
 
 @njit(cache=True)
-def tracked_gains(known, free_value, unknown_value, gain_map, slots, pool, free, top, cells, offset, local,  # type: ignore[no-untyped-def]
-                  skip, seen):
+def tracked_gains(known, free_value, unknown_value, gain_map, slots, counts, nodes, free, top, cells, offset,  # type: ignore[no-untyped-def]
+                  local, skip, seen):
     """``int64[k]``: :func:`tracked_gain` (exact) of each of ``cells`` (frame poses)."""
     out = np.empty(cells.shape[0], dtype=np.int64)
     for q in range(cells.shape[0]):
-        out[q] = tracked_gain(known, free_value, unknown_value, gain_map, slots, pool, free, top, cells[q, 0],
-                              cells[q, 1], offset, local, skip, seen, -1)
+        out[q] = tracked_gain(known, free_value, unknown_value, gain_map, slots, counts, nodes, free, top,
+                              cells[q, 0], cells[q, 1], offset, local, skip, seen, -1)
     return out

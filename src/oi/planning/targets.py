@@ -847,8 +847,8 @@ class FrontierPlanner:
         else:
             p = self._pad
             reach = self._reach
-            cache = self._cache
-            assert cache is not None  # built with the tree, at the episode's first moment
+            cache, tree = self._cache, self._tree
+            assert cache is not None and tree is not None  # built at the episode's first moment
             if last is not None and view.moment[1] == last.moment[1] + 1:
                 (r, c), (r_last, c_last) = view.cell, last.cell
                 window = (min(r, r_last) - reach, max(r, r_last) + reach + 1,
@@ -860,8 +860,9 @@ class FrontierPlanner:
             if hi > lo:
                 refresh_tracked(self._known, view.free_value, view.unknown_value, self._trail, self._widths,
                                 self._unsafe, self._frontier, self._gain_map, reach, lo, hi, left, right,
-                                cache.changed, cache.old, count, cache.slots, cache.pool, cache.free,
-                                cache.top)
+                                cache.changed, cache.old, count, cache.slots, cache.counts, cache.nodes,
+                                cache.free, cache.top, tree[0], tree[1], tree[2], cache.by_pixel,
+                                cache.by_pixel_start, cache.old_at)
                 self._clusters = None
                 self._version += 1
         self._check_tree(view)
@@ -907,7 +908,7 @@ class FrontierPlanner:
             self._tree = flat_tree(d_row, d_col, skip, width)
             self._tree_of = (d_row, width)
             self._seen = np.zeros(self._tree[3] ** 2, dtype=np.uint8)
-            self._cache = GainCache(self._known.shape, self._tree[3])
+            self._cache = GainCache(self._known.shape, self._tree[1], self._tree[3])
             self._gain_map[self._gain_map >= 0] = -1  # (gains of another scan are not kept)
             self._reach = max(int(np.abs(d_row).max()), int(np.abs(d_col).max())) + 1 if d_row.size else 1
 
@@ -959,8 +960,8 @@ class FrontierPlanner:
         assert cache is not None
         cache.reserve(found[0].shape[0])
         gains = tracked_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map,
-                              cache.slots, cache.pool, cache.free, cache.top, found[0], offset, local, skip,
-                              self._seen)
+                              cache.slots, cache.counts, cache.nodes, cache.free, cache.top, found[0], offset,
+                              local, skip, self._seen)
         cells, frontier, sizes, moves, gain_px = keep_gains(found[0], found[1], found[2], found[3], gains,
                                                             self.min_gain_pixels)
         cells -= p
@@ -1041,8 +1042,8 @@ class FrontierPlanner:
         assert cache is not None
         cache.reserve(1)
         return tracked_gain(self._flat_known, view.free_value, view.unknown_value,  # type: ignore[no-any-return]
-                            self._gain_map, cache.slots, cache.pool, cache.free, cache.top, int(cell[0]) + p,
-                            int(cell[1]) + p, offset, local, skip, self._seen, limit)
+                            self._gain_map, cache.slots, cache.counts, cache.nodes, cache.free, cache.top,
+                            int(cell[0]) + p, int(cell[1]) + p, offset, local, skip, self._seen, limit)
 
     def route_end(
         self, view: RobotView, route: Route, switch_fraction: float | None, switch_below_pixels: int = 0
