@@ -183,23 +183,42 @@ def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe
     while side * side < side2:
         side += 1
     half = side // 2
-    crow = np.empty(count, dtype=np.int64)
+    crow = np.empty(count, dtype=np.int64)  # row-major, as sync_changes lists them
     ccol = np.empty(count, dtype=np.int64)
+    any_known = False
+    n_block = 0
     for q in range(count):
         crow[q] = changed[q] // w
         ccol[q] = changed[q] % w
         old_at[changed[q]] = old[q]
+        any_known = any_known or old[q] != unknown_value
+        v = flat[changed[q]]
+        if v != free_value and v != unknown_value:
+            n_block += 1
+    block = np.empty(n_block, dtype=np.int64)  # the changes to an obstacle, in order
+    brow = np.empty(n_block, dtype=np.int64)
+    n_block = 0
+    for q in range(count):
+        v = flat[changed[q]]
+        if v != free_value and v != unknown_value:
+            block[n_block] = q
+            brow[n_block] = crow[q]
+            n_block += 1
     for r in range(max(row_lo - reach, 0), min(row_hi + reach, h)):
+        q_lo = np.searchsorted(crow, r - half)  # the changes on the window's rows
+        q_hi = np.searchsorted(crow, r + half + 1)
+        b_lo = np.searchsorted(brow, r - half)
+        b_hi = np.searchsorted(brow, r + half + 1)
         for c in range(max(col_lo - reach, 0), min(col_hi + reach, w)):
             g = gain_map[r, c]
             if g < 0:
                 continue
             s = slots[r, c]
             keep = s >= 0
-            if keep:
-                for q in range(count):  # a known pixel changed within reach: scan afresh
-                    dr, dc = crow[q] - r, ccol[q] - c
-                    if -half <= dr <= half and -half <= dc <= half and old[q] != unknown_value:
+            if keep and any_known:
+                for q in range(q_lo, q_hi):  # a known pixel changed within reach: scan afresh
+                    dc = ccol[q] - c
+                    if -half <= dc <= half and old[q] != unknown_value:
                         keep = False
                         break
             if not keep:
@@ -210,12 +229,10 @@ def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe
                     top[0] += 1
                 continue
             base = r * w + c
-            for q in range(count):  # new obstacles stop the beams through them
+            for t0 in range(b_lo, b_hi):  # new obstacles stop the beams through them
+                q = block[t0]
                 dr, dc = crow[q] - r, ccol[q] - c
-                if not (-half <= dr <= half and -half <= dc <= half):
-                    continue
-                v = flat[changed[q]]
-                if v in (free_value, unknown_value):
+                if not -half <= dc <= half:
                     continue
                 li = (dr + half) * side + dc + half
                 if counts[s, li] == 0:
@@ -235,10 +252,9 @@ def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe
                             was = old_at[y] if old_at[y] >= 0 else flat[y]
                             if was == unknown_value:
                                 g -= 1
-            for q in range(count):  # reached pixels that were unknown are known now
+            for q in range(q_lo, q_hi):  # reached pixels that were unknown are known now
                 dr, dc = crow[q] - r, ccol[q] - c
-                if -half <= dr <= half and -half <= dc <= half \
-                        and counts[s, (dr + half) * side + dc + half] > 0:
+                if -half <= dc <= half and counts[s, (dr + half) * side + dc + half] > 0:
                     g -= 1
             gain_map[r, c] = g
     for q in range(count):
