@@ -111,7 +111,7 @@ def test_changes_update_a_cached_gain_without_a_scan_and_a_known_pixel_changed_f
         refresh_tracked(known, FREE, UNKNOWN, trail, np.zeros(1, dtype=np.int64), np.zeros_like(trail),
                         np.zeros_like(trail), gain_map, 4, *box, cache.changed, cache.old, n, cache.slots,
                         cache.counts, cache.nodes, cache.free, cache.top, offset, local, skip, cache.by_pixel,
-                        cache.by_pixel_start, cache.old_at)
+                        cache.by_pixel_start, cache.old_at, True)
 
     change(5, 7, FREE)  # counted, now free: one less, kept without a scan
     assert gain_map[5, 5] == 12 and cache.slots[5, 5] >= 0

@@ -20,6 +20,12 @@ pixels both let a beam through, so:
 * a pixel that was already known changed (a moment restored from a snapshot takes the map
   back): the cached gain is forgotten and computed afresh when next asked for, as before.
 
+Keeping a pose's gain up to date costs work at every change within its reach, which pays where
+the gains are asked for at every step (the planner options' masks) and not where they are asked
+for only now and then (an explorer alone, at its decisions): the planner tracks the gains it
+computes, and updates them at a change, only where the targets were asked for at the two moments
+just before (:class:`oi.planning.targets.FrontierPlanner`); otherwise it forgets them as before.
+
 So every gain read from the cache is the one a fresh scan gives (``tests/planning/test_gain_cache.py``
 compares them along whole episodes, and the planner's targets with :func:`frontier_targets`
 computed from scratch).
@@ -67,6 +73,7 @@ class GainCache:
 
     def __init__(self, shape: tuple[int, int], local: np.ndarray, side: int) -> None:
         self.side = side
+        self.local = local
         self.slots = np.full(shape, -1, dtype=np.int64)
         self.counts = np.zeros((0, side * side), dtype=np.uint8)
         self.nodes = np.zeros((0, local.shape[0]), dtype=np.uint8)
@@ -78,6 +85,18 @@ class GainCache:
         self.changed = np.zeros(shape[0] * shape[1], dtype=np.int64)
         self.old = np.zeros(shape[0] * shape[1], dtype=np.uint8)
         self.old_at = np.full(shape[0] * shape[1], -1, dtype=np.int16)
+
+    def fits(self, shape: tuple[int, int], local: np.ndarray, side: int) -> bool:
+        """Whether this cache serves a frame of ``shape`` and a tree of ``local`` and ``side``."""
+        return (self.slots.shape == shape and self.side == side and self.local.shape == local.shape
+                and bool(np.array_equal(self.local, local)))
+
+    def clear(self) -> None:
+        """Forget every pose (a new episode); the rows are kept for reuse."""
+        self.slots.fill(-1)
+        n = self.counts.shape[0]
+        self.free[:] = np.arange(n - 1, -1, -1, dtype=np.int64)
+        self.top[0] = n
 
     def reserve(self, count: int) -> None:
         """At least ``count`` free rows (fewer where :data:`MAX_TRACKED` would be passed)."""
@@ -165,10 +184,11 @@ def tracked_scan(known, free_value, unknown_value, base, offset, local, skip, co
 @njit(cache=True)
 def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe, frontier,  # type: ignore[no-untyped-def]
                     gain_map, reach, row_lo, row_hi, col_lo, col_hi, changed, old, count, slots, counts,
-                    nodes, free, top, offset, local, skip, by_pixel, by_pixel_start, old_at):
+                    nodes, free, top, offset, local, skip, by_pixel, by_pixel_start, old_at, track):
     """:func:`oi.planning.frame.refresh` (without bounds), the cached gains within ``reach`` of
     the box updated from the ``count`` changes of :func:`sync_changes` (the module docstring's
-    rules) instead of forgotten; a gain without a pool row is forgotten (``-1``)."""
+    rules) instead of forgotten; a gain without a pool row, or every gain when not ``track``, is
+    forgotten (``-1``; its row freed)."""
     if row_lo >= row_hi:
         return
     k = half_widths.shape[0] // 2
@@ -177,6 +197,17 @@ def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe
     update_frontier(frontier, known, free_value, unknown_value, row_lo - 1, row_hi + 1, col_lo - 1,
                     col_hi + 1)
     h, w = gain_map.shape
+    if not track:  # forget, as refresh does (and free the rows)
+        for r in range(max(row_lo - reach, 0), min(row_hi + reach, h)):
+            for c in range(max(col_lo - reach, 0), min(col_hi + reach, w)):
+                if gain_map[r, c] >= 0:
+                    gain_map[r, c] = -1
+                    s = slots[r, c]
+                    if s >= 0:
+                        slots[r, c] = -1
+                        free[top[0]] = s
+                        top[0] += 1
+        return
     flat = known.reshape(-1)
     side2 = counts.shape[1]
     side = 1
@@ -263,18 +294,18 @@ def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe
 
 @njit(cache=True)
 def tracked_gain(known, free_value, unknown_value, gain_map, slots, counts, nodes, free, top, row, col,  # type: ignore[no-untyped-def]
-                 offset, local, skip, seen, limit):
-    """:func:`oi.planning.frame.cached_gain`: the cached gain, else one computed and cached; with
-    a free pool row the scan is :func:`tracked_scan`'s (exact, whatever ``limit``; a gain above
-    ``limit`` is above it), without one :func:`oi.planning.frame.flat_gain`'s (stopping past
-    ``limit``, then not cached)."""
+                 offset, local, skip, seen, limit, track=True):
+    """:func:`oi.planning.frame.cached_gain` (the same value, the same caching): with ``track``,
+    without a limit (``limit < 0``) and with a free pool row the scan is :func:`tracked_scan`'s
+    (what it reached kept in the row), else :func:`oi.planning.frame.flat_gain`'s (stopping past
+    ``limit``, then not cached; a gain cached so is forgotten at the next change within reach)."""
     g = gain_map[row, col]
     if g >= 0:
         return g
     if limit >= 0 and g <= -2 and -g - 2 <= limit:
         return -g - 2
     w = gain_map.shape[1]
-    if top[0] > 0 and slots[row, col] < 0:
+    if track and limit < 0 and top[0] > 0 and slots[row, col] < 0:
         s = free[top[0] - 1]
         top[0] -= 1
         g = tracked_scan(known, free_value, unknown_value, row * w + col, offset, local, skip, counts[s],
@@ -290,10 +321,10 @@ def tracked_gain(known, free_value, unknown_value, gain_map, slots, counts, node
 
 @njit(cache=True)
 def tracked_gains(known, free_value, unknown_value, gain_map, slots, counts, nodes, free, top, cells, offset,  # type: ignore[no-untyped-def]
-                  local, skip, seen):
+                  local, skip, seen, track):
     """``int64[k]``: :func:`tracked_gain` (exact) of each of ``cells`` (frame poses)."""
     out = np.empty(cells.shape[0], dtype=np.int64)
     for q in range(cells.shape[0]):
         out[q] = tracked_gain(known, free_value, unknown_value, gain_map, slots, counts, nodes, free, top,
-                              cells[q, 0], cells[q, 1], offset, local, skip, seen, -1)
+                              cells[q, 0], cells[q, 1], offset, local, skip, seen, -1, track)
     return out

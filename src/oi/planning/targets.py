@@ -814,6 +814,9 @@ class FrontierPlanner:
         self._tree: tuple[np.ndarray, np.ndarray, np.ndarray, int] | None = None
         self._tree_of: tuple[np.ndarray, int] | None = None
         self._cache: GainCache | None = None
+        self._asked: tuple[int, int] | None = None  # the last moment whose targets were computed
+        self._asked_before: tuple[int, int] | None = None  # and the one before it
+        self._track = False  # whether that moment's gains were tracked
         self._seen = np.zeros(0, dtype=np.uint8)
         self._clusters: tuple[np.ndarray, np.ndarray] | None = None
         self._dist: np.ndarray | None = None
@@ -862,7 +865,7 @@ class FrontierPlanner:
                                 self._unsafe, self._frontier, self._gain_map, reach, lo, hi, left, right,
                                 cache.changed, cache.old, count, cache.slots, cache.counts, cache.nodes,
                                 cache.free, cache.top, tree[0], tree[1], tree[2], cache.by_pixel,
-                                cache.by_pixel_start, cache.old_at)
+                                cache.by_pixel_start, cache.old_at, self._tracking(view))
                 self._clusters = None
                 self._version += 1
         self._check_tree(view)
@@ -900,6 +903,13 @@ class FrontierPlanner:
         self._clusters = None
         self._tree_of = None
 
+    def _tracking(self, view: RobotView) -> bool:
+        """Whether gains are tracked at ``view``'s moment: the targets were computed at the two
+        moments before it (as the planner options ask for them, at every step; an explorer alone
+        asks at its decisions only, and the work of keeping the gains would not pay)."""
+        episode, steps = view.moment
+        return self._asked == (episode, steps - 1) and self._asked_before == (episode, steps - 2)
+
     def _check_tree(self, view: RobotView) -> None:
         """The flat ray tree of ``view``'s scan on this frame (rebuilt when either changes)."""
         d_row, d_col, skip = view.scan
@@ -908,7 +918,11 @@ class FrontierPlanner:
             self._tree = flat_tree(d_row, d_col, skip, width)
             self._tree_of = (d_row, width)
             self._seen = np.zeros(self._tree[3] ** 2, dtype=np.uint8)
-            self._cache = GainCache(self._known.shape, self._tree[1], self._tree[3])
+            cache = self._cache
+            if cache is not None and cache.fits(self._known.shape, self._tree[1], self._tree[3]):
+                cache.clear()  # (its rows reused from episode to episode)
+            else:
+                self._cache = GainCache(self._known.shape, self._tree[1], self._tree[3])
             self._gain_map[self._gain_map >= 0] = -1  # (gains of another scan are not kept)
             self._reach = max(int(np.abs(d_row).max()), int(np.abs(d_col).max())) + 1 if d_row.size else 1
 
@@ -958,10 +972,17 @@ class FrontierPlanner:
         offset, local, skip, _ = self._tree
         cache = self._cache
         assert cache is not None
-        cache.reserve(found[0].shape[0])
+        # gains are tracked (and then updated at each change) where the targets are asked for at
+        # every moment (see oi.planning.gain_cache)
+        if self._asked != view.moment:
+            self._track = self._tracking(view)
+            self._asked_before, self._asked = self._asked, view.moment
+        track = self._track
+        if track:
+            cache.reserve(found[0].shape[0])
         gains = tracked_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map,
                               cache.slots, cache.counts, cache.nodes, cache.free, cache.top, found[0], offset,
-                              local, skip, self._seen)
+                              local, skip, self._seen, track)
         cells, frontier, sizes, moves, gain_px = keep_gains(found[0], found[1], found[2], found[3], gains,
                                                             self.min_gain_pixels)
         cells -= p
@@ -1040,7 +1061,6 @@ class FrontierPlanner:
         p = self._pad
         cache = self._cache
         assert cache is not None
-        cache.reserve(1)
         return tracked_gain(self._flat_known, view.free_value, view.unknown_value,  # type: ignore[no-any-return]
                             self._gain_map, cache.slots, cache.counts, cache.nodes, cache.free, cache.top,
                             int(cell[0]) + p, int(cell[1]) + p, offset, local, skip, self._seen, limit)
