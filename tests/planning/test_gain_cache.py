@@ -52,9 +52,9 @@ def test_cached_targets_are_the_targets_from_scratch_over_whole_episodes(house: 
                                               err_msg=f"{name} at step {step}")
         if step % 10 == 0:
             _fresh_gains_hold(planner, view)
-        cache = planner.gain_cache
-        assert cache is not None
-        kept = max(kept, int((cache.slots >= 0).sum()))
+        cache = planner.gain_cache  # built once the targets were asked at a few moments in a row
+        if cache is not None:
+            kept = max(kept, int((cache.slots >= 0).sum()))
         action = explorer(obs, info)
         if explorer.done:
             break

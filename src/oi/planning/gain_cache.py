@@ -23,8 +23,9 @@ pixels both let a beam through, so:
 Keeping a pose's gain up to date costs work at every change within its reach, which pays where
 the gains are asked for at every step (the planner options' masks) and not where they are asked
 for only now and then (an explorer alone, at its decisions): the planner tracks the gains it
-computes, and updates them at a change, only where the targets were asked for at the two moments
-just before (:class:`oi.planning.targets.FrontierPlanner`); otherwise it forgets them as before.
+computes, and updates them at a change, only where the targets were asked for at each of the
+moments just before (:data:`oi.planning.targets.TRACK_AFTER` of them); otherwise it forgets them
+as before.
 
 So every gain read from the cache is the one a fresh scan gives (``tests/planning/test_gain_cache.py``
 compares them along whole episodes, and the planner's targets with :func:`frontier_targets`
@@ -99,21 +100,15 @@ class GainCache:
         self.top[0] = n
 
     def reserve(self, count: int) -> None:
-        """At least ``count`` free rows (fewer where :data:`MAX_TRACKED` would be passed)."""
-        have = int(self.top[0])
-        if have >= count:
+        """Rows for the pool: all :data:`MAX_TRACKED` of them at the first call (zeroed memory, so
+        that only the rows used are touched); ``count`` is the number needed now."""
+        if self.counts.shape[0] or count <= 0:
             return
-        n = self.counts.shape[0]
-        grow = min(max(count - have, n, 64), MAX_TRACKED - n)
-        if grow <= 0:
-            return
-        self.counts = np.concatenate([self.counts, np.zeros((grow, self.counts.shape[1]), dtype=np.uint8)])
-        self.nodes = np.concatenate([self.nodes, np.zeros((grow, self.nodes.shape[1]), dtype=np.uint8)])
-        free = np.empty(n + grow, dtype=np.int64)
-        free[:have] = self.free[:have]
-        free[have: have + grow] = np.arange(n + grow - 1, n - 1, -1, dtype=np.int64)
-        self.free = free
-        self.top[0] = have + grow
+        n = MAX_TRACKED
+        self.counts = np.zeros((n, self.counts.shape[1]), dtype=np.uint8)
+        self.nodes = np.zeros((n, self.nodes.shape[1]), dtype=np.uint8)
+        self.free = np.arange(n - 1, -1, -1, dtype=np.int64)
+        self.top[0] = n
 
 
 @njit(cache=True)

@@ -35,12 +35,16 @@ import numpy as np
 
 from oi.planning.frame import (
     block_value,
+    cached_gain,
+    candidate_gains,
     cluster_candidates,
     flat_tree,
     keep_gains,
     node_candidates,
+    refresh,
+    sync_into,
 )
-from oi.planning.gain_cache import GainCache, refresh_tracked, sync_changes, tracked_gain, tracked_gains
+from oi.planning.gain_cache import GainCache, refresh_tracked, sync_changes, tracked_gains
 from oi.planning.kernels import (
     cluster_frontier,
     frontier_clusters,
@@ -55,6 +59,10 @@ from oi.planning.kernels import (
     update_frontier,
 )
 from oi.planning.view import RobotView, disk_half_widths
+
+#: Moments in a row whose targets were computed before :class:`FrontierPlanner` tracks its gains
+#: (:mod:`oi.planning.gain_cache`).
+TRACK_AFTER: int = 4
 
 #: How a followed route ended (see :func:`route_end`).
 RouteEnd = Literal["reached", "seen", "blocked"]
@@ -815,7 +823,7 @@ class FrontierPlanner:
         self._tree_of: tuple[np.ndarray, int] | None = None
         self._cache: GainCache | None = None
         self._asked: tuple[int, int] | None = None  # the last moment whose targets were computed
-        self._asked_before: tuple[int, int] | None = None  # and the one before it
+        self._streak = 0  # for how many moments before it they were, without a gap
         self._track = False  # whether that moment's gains were tracked
         self._seen = np.zeros(0, dtype=np.uint8)
         self._clusters: tuple[np.ndarray, np.ndarray] | None = None
@@ -850,22 +858,31 @@ class FrontierPlanner:
         else:
             p = self._pad
             reach = self._reach
-            cache, tree = self._cache, self._tree
-            assert cache is not None and tree is not None  # built at the episode's first moment
             if last is not None and view.moment[1] == last.moment[1] + 1:
                 (r, c), (r_last, c_last) = view.cell, last.cell
                 window = (min(r, r_last) - reach, max(r, r_last) + reach + 1,
                           min(c, c_last) - reach, max(c, c_last) + reach + 1)
             else:
                 window = (0, h, 0, w)
-            lo, hi, left, right, count = sync_changes(view.known, self._known, view.trail, self._trail, p,
-                                                      *window, cache.changed, cache.old)
+            track = self._tracking(view)
+            cache, tree = self._cache, self._tree
+            if track and cache is None and tree is not None:  # built at the first tracked moment
+                cache = self._cache = GainCache(self._known.shape, tree[1], tree[3])
+            if cache is None or tree is None:  # (no gain was tracked: the planner as before)
+                lo, hi, left, right = sync_into(view.known, self._known, view.trail, self._trail, p, *window)
+                if hi > lo:
+                    refresh(self._known, view.free_value, view.unknown_value, self._trail, self._widths,
+                            self._unsafe, self._frontier, self._gain_map, reach, lo, hi, left, right)
+            else:
+                lo, hi, left, right, count = sync_changes(view.known, self._known, view.trail, self._trail, p,
+                                                          *window, cache.changed, cache.old)
+                if hi > lo:
+                    refresh_tracked(self._known, view.free_value, view.unknown_value, self._trail,
+                                    self._widths, self._unsafe, self._frontier, self._gain_map, reach, lo, hi,
+                                    left, right, cache.changed, cache.old, count, cache.slots, cache.counts,
+                                    cache.nodes, cache.free, cache.top, tree[0], tree[1], tree[2],
+                                    cache.by_pixel, cache.by_pixel_start, cache.old_at, track)
             if hi > lo:
-                refresh_tracked(self._known, view.free_value, view.unknown_value, self._trail, self._widths,
-                                self._unsafe, self._frontier, self._gain_map, reach, lo, hi, left, right,
-                                cache.changed, cache.old, count, cache.slots, cache.counts, cache.nodes,
-                                cache.free, cache.top, tree[0], tree[1], tree[2], cache.by_pixel,
-                                cache.by_pixel_start, cache.old_at, self._tracking(view))
                 self._clusters = None
                 self._version += 1
         self._check_tree(view)
@@ -904,11 +921,12 @@ class FrontierPlanner:
         self._tree_of = None
 
     def _tracking(self, view: RobotView) -> bool:
-        """Whether gains are tracked at ``view``'s moment: the targets were computed at the two
-        moments before it (as the planner options ask for them, at every step; an explorer alone
-        asks at its decisions only, and the work of keeping the gains would not pay)."""
+        """Whether gains are tracked at ``view``'s moment: the targets were computed at each of
+        the :data:`TRACK_AFTER` moments before it (as the planner options ask for them, at every
+        step; an explorer alone asks at its decisions only, and keeping its gains would not pay).
+        """
         episode, steps = view.moment
-        return self._asked == (episode, steps - 1) and self._asked_before == (episode, steps - 2)
+        return self._asked == (episode, steps - 1) and self._streak + 1 >= TRACK_AFTER
 
     def _check_tree(self, view: RobotView) -> None:
         """The flat ray tree of ``view``'s scan on this frame (rebuilt when either changes)."""
@@ -922,7 +940,7 @@ class FrontierPlanner:
             if cache is not None and cache.fits(self._known.shape, self._tree[1], self._tree[3]):
                 cache.clear()  # (its rows reused from episode to episode)
             else:
-                self._cache = GainCache(self._known.shape, self._tree[1], self._tree[3])
+                self._cache = None  # built when first needed (see _tracking)
             self._gain_map[self._gain_map >= 0] = -1  # (gains of another scan are not kept)
             self._reach = max(int(np.abs(d_row).max()), int(np.abs(d_col).max())) + 1 if d_row.size else 1
 
@@ -971,18 +989,21 @@ class FrontierPlanner:
         assert self._tree is not None
         offset, local, skip, _ = self._tree
         cache = self._cache
-        assert cache is not None
         # gains are tracked (and then updated at each change) where the targets are asked for at
         # every moment (see oi.planning.gain_cache)
         if self._asked != view.moment:
             self._track = self._tracking(view)
-            self._asked_before, self._asked = self._asked, view.moment
-        track = self._track
-        if track:
+            follows = self._asked == (view.moment[0], view.moment[1] - 1)
+            self._streak = self._streak + 1 if follows else 0
+            self._asked = view.moment
+        if cache is None or not self._track:
+            gains = candidate_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map,
+                                    found[0], offset, local, skip, self._seen)
+        else:
             cache.reserve(found[0].shape[0])
-        gains = tracked_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map,
-                              cache.slots, cache.counts, cache.nodes, cache.free, cache.top, found[0], offset,
-                              local, skip, self._seen, track)
+            gains = tracked_gains(self._flat_known, view.free_value, view.unknown_value, self._gain_map,
+                                  cache.slots, cache.counts, cache.nodes, cache.free, cache.top, found[0],
+                                  offset, local, skip, self._seen, True)
         cells, frontier, sizes, moves, gain_px = keep_gains(found[0], found[1], found[2], found[3], gains,
                                                             self.min_gain_pixels)
         cells -= p
@@ -1059,11 +1080,9 @@ class FrontierPlanner:
         assert self._tree is not None
         offset, local, skip, _ = self._tree
         p = self._pad
-        cache = self._cache
-        assert cache is not None
-        return tracked_gain(self._flat_known, view.free_value, view.unknown_value,  # type: ignore[no-any-return]
-                            self._gain_map, cache.slots, cache.counts, cache.nodes, cache.free, cache.top,
-                            int(cell[0]) + p, int(cell[1]) + p, offset, local, skip, self._seen, limit)
+        # with a limit the scan may stop early: never tracked (tracked_gain), the same as cached_gain
+        return cached_gain(self._flat_known, view.free_value, view.unknown_value, self._gain_map,  # type: ignore[no-any-return]
+                           int(cell[0]) + p, int(cell[1]) + p, offset, local, skip, self._seen, limit)
 
     def route_end(
         self, view: RobotView, route: Route, switch_fraction: float | None, switch_below_pixels: int = 0
