@@ -769,7 +769,9 @@ class FrontierPlanner:
     (:func:`oi.planning.frame.sync_into`), recomputes the pose map and the frontier mask only
     there (:func:`oi.planning.frame.refresh`), reclusters the frontier only when something
     changed, and recomputes a pose's gain only when a change lies within the scan's reach of it
-    (the gains are kept per pixel, shared by both candidate sets and by the early switch). The
+    (the gains are kept per pixel, shared by both candidate sets and by the early switch); where
+    the targets are asked for at every step (:data:`TRACK_AFTER` moments in a row), it updates a
+    cached gain from the changes instead (:mod:`oi.planning.gain_cache`). The
     targets are the same as :func:`frontier_targets` gives (a test checks it); they are computed
     at most once per moment and candidate set, however many options ask.
 
