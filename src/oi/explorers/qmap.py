@@ -148,7 +148,8 @@ def moment_inputs(known: np.ndarray, view: Any, moment: Any, factor: int = 4) ->
         if route is None:  # pragma: no cover - every target is reachable by construction
             continue
         ks.append(k)
-        xs.append(encode(pooled, shape, view.cell, t[:2], route_cells(route, factor), ref[:2], ref_cells, factor))
+        cells = route_cells(route, factor)
+        xs.append(encode(pooled, shape, view.cell, t[:2], cells, ref[:2], ref_cells, factor))
     return ks, np.stack(xs) if xs else np.zeros((0, len(CHANNELS), *pooled.shape[1:]), np.float32)
 
 
