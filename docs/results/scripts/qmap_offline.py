@@ -1,7 +1,7 @@
 """Score a trained map-and-candidate net (oi.explorers.qmap) offline on more qmap_label.py data
 (houses it never saw): the correlation of predicted and teacher cost differences (clipped to +-30
 steps), and the regret (steps per decision over the cheapest method) of its argmin at each margin,
-against always the reference, per behaviour and in all.
+against always the reference, per behaviour and in all, and the steps saved per house.
 Usage: qmap_offline.py NET.pt WIDTH OUT.json DATA.npz[,DATA2.npz]"""
 import json
 import os
@@ -19,9 +19,9 @@ net.eval()
 out = sys.argv[3]
 MARGINS = (0.0, 1.0, 2.0, 3.0, 5.0, 8.0)
 result = {"net": sys.argv[1], "data": sys.argv[4], "sets": {}}
-preds, labels, per_dec = [], [], []  # per decision: (costs, best k, best pred, behaviour)
+preds, labels, per_dec, house_of = [], [], [], []  # per decision: (costs, best k, best pred, behaviour)
 for path in sys.argv[4].split(","):
-    p = np.load(path)
+    p = dict(np.load(path))
     factor = int(p["factor"])
     ends = np.cumsum(p["route_lengths"])
     routes = np.split(p["route_cells"].astype(np.int64), ends[:-1])
@@ -46,9 +46,11 @@ for path in sys.argv[4].split(","):
             j = int(np.argmin(d))
             best = (ks[j], float(d[j]))
         per_dec.append((costs[i], best[0], best[1], int(p["behaviour"][i])))
+        house_of.append(int(p["house"][i]))
 cheapest = np.array([c[np.isfinite(c)].min() for c, _, _, _ in per_dec])
 ref = np.array([c[0] for c, _, _, _ in per_dec]) - cheapest
 behaviour = np.array([b for _, _, _, b in per_dec])
+houses = np.array(house_of)
 result["decisions"] = len(per_dec)
 result["corr"] = float(np.corrcoef(preds, labels)[0, 1])
 result["always_reference"] = {"all": float(ref.mean()), "reference_states": float(ref[behaviour == 0].mean()),
@@ -59,7 +61,9 @@ for m in MARGINS:
     result["sets"][str(m)] = {"regret": float(reg.mean()), "cut": float(1 - reg.mean() / ref.mean()),
                               "reference_states": float(reg[behaviour == 0].mean()),
                               "mixed_states": float(reg[behaviour == 2].mean()),
-                              "departs": float(np.mean([k != 0 for k in picks]))}
+                              "departs": float(np.mean([k != 0 for k in picks])),
+                              "saved_per_house": {int(h): float((ref - reg)[houses == h].sum())
+                                                  for h in np.unique(houses)}}
 print(json.dumps(result, indent=1))
 with open(out + ".tmp", "w") as fh:
     json.dump(result, fh, indent=1)
