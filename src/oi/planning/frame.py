@@ -139,6 +139,18 @@ def sync_into(known, known_copy, trail, trail_copy, pad, row_lo, row_hi, col_lo,
 
 
 @njit(cache=True)
+def update_masks(known, free_value, unknown_value, trail, half_widths, unsafe, frontier, row_lo,  # type: ignore[no-untyped-def]
+                 row_hi, col_lo, col_hi):
+    """The unsafe mask and the frontier mask brought up to date where the known map changed in the
+    box ``[row_lo, row_hi) x [col_lo, col_hi)`` (each grown by the reach of what it depends on)."""
+    k = half_widths.shape[0] // 2
+    update_unsafe(unsafe, known, free_value, trail, half_widths, row_lo - k, row_hi + k, col_lo - k,
+                  col_hi + k)
+    update_frontier(frontier, known, free_value, unknown_value, row_lo - 1, row_hi + 1, col_lo - 1,
+                    col_hi + 1)
+
+
+@njit(cache=True)
 def refresh(known, free_value, unknown_value, trail, half_widths, unsafe, frontier, gain_map, reach,  # type: ignore[no-untyped-def]
             row_lo, row_hi, col_lo, col_hi, keep_bounds=False):
     """After the pixels of box ``[lo, hi)`` (frame) changed: the pose map (within the disk's
@@ -152,11 +164,8 @@ def refresh(known, free_value, unknown_value, trail, half_widths, unsafe, fronti
     keep bounds (its known map can go back, after a restored snapshot)."""
     if row_lo >= row_hi:
         return
-    k = half_widths.shape[0] // 2
-    update_unsafe(unsafe, known, free_value, trail, half_widths, row_lo - k, row_hi + k, col_lo - k,
-                  col_hi + k)
-    update_frontier(frontier, known, free_value, unknown_value, row_lo - 1, row_hi + 1, col_lo - 1,
-                    col_hi + 1)
+    update_masks(known, free_value, unknown_value, trail, half_widths, unsafe, frontier, row_lo,
+                 row_hi, col_lo, col_hi)
     h, w = gain_map.shape
     for r in range(max(row_lo - reach, 0), min(row_hi + reach, h)):
         for c in range(max(col_lo - reach, 0), min(col_hi + reach, w)):

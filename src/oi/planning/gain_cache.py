@@ -47,8 +47,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from oi.planning.frame import flat_gain
-from oi.planning.kernels import update_frontier, update_unsafe
+from oi.planning.frame import flat_gain, update_masks
 
 #: Most poses whose reached nodes are kept (a byte per tree node and per window pixel each, about
 #: 15 kB with the default laser); a gain computed beyond that is cached as before, and forgotten
@@ -186,11 +185,8 @@ def refresh_tracked(known, free_value, unknown_value, trail, half_widths, unsafe
     forgotten (``-1``; its row freed)."""
     if row_lo >= row_hi:
         return
-    k = half_widths.shape[0] // 2
-    update_unsafe(unsafe, known, free_value, trail, half_widths, row_lo - k, row_hi + k, col_lo - k,
-                  col_hi + k)
-    update_frontier(frontier, known, free_value, unknown_value, row_lo - 1, row_hi + 1, col_lo - 1,
-                    col_hi + 1)
+    update_masks(known, free_value, unknown_value, trail, half_widths, unsafe, frontier, row_lo,
+                 row_hi, col_lo, col_hi)
     h, w = gain_map.shape
     if not track:  # forget, as refresh does (and free the rows)
         for r in range(max(row_lo - reach, 0), min(row_hi + reach, h)):

@@ -1,5 +1,6 @@
 """The yardstick of ``oi bench fourrooms``: Option-Critic on Four-Rooms written as one plain numba
-function, without the option API, the agents' kernels or the world's kernels.
+function, without the option API, the agents' kernels or the world's kernels (of ``oi.learn.tabular`` it
+shares only the categorical draw and the logistic function).
 
 :func:`plain_option_critic` trains Option-Critic at its default settings (intra-option
 Q-learning of ``Q_Ω`` and ``Q_U``, the intra-option policy gradient at the current state, the
@@ -24,6 +25,7 @@ from oi.agents.config import OptionCriticConfig
 from oi.agents.tabular.world import FourRoomsArrays
 from oi.envs.fourrooms.dynamics import SLIP_PAPER
 from oi.errors import ConfigError
+from oi.learn.tabular import sample_categorical, sigmoid
 
 #: The settings the yardstick is written for (Option-Critic's defaults).
 PLAIN_SETTINGS = {"state_value": "expected", "termination_order": "update_then_sample",
@@ -47,27 +49,6 @@ def _softmax(table: np.ndarray, row: int, temperature: float, out: np.ndarray) -
         total += out[k]
     for k in range(n):
         out[k] /= total
-
-
-@njit(cache=True)
-def _draw(probs: np.ndarray, u: float) -> int:
-    cumulative = 0.0
-    last = -1
-    for k in range(probs.shape[0]):
-        if probs[k] > 0.0:
-            last = k
-            cumulative += probs[k]
-            if u < cumulative:
-                return k
-    return last
-
-
-@njit(cache=True)
-def _logistic(x: float) -> float:
-    if x >= 0.0:
-        return 1.0 / (1.0 + math.exp(-x))
-    z = math.exp(x)
-    return z / (1.0 + z)
 
 
 @njit(cache=True)
@@ -98,12 +79,12 @@ def plain_option_critic(world_rng: np.random.Generator, agent_rng: np.random.Gen
             pick -= 1
         s = cell
         _softmax(Q_omega, s, temperature, probs)
-        omega = _draw(probs, agent_rng.random())
+        omega = sample_categorical(probs, agent_rng.random())
         t = 0
         while True:
             row = s * k + omega
             _softmax(theta_intra, row, intra_temperature, aprobs)
-            a = _draw(aprobs, agent_rng.random())
+            a = sample_categorical(aprobs, agent_rng.random())
             # the paper's slip: with probability slip_prob to a uniformly drawn neighbour
             u_slip = world_rng.random()
             u_pick = world_rng.random()
@@ -118,7 +99,7 @@ def plain_option_critic(world_rng: np.random.Generator, agent_rng: np.random.Gen
             r = 1.0 if terminated else 0.0
             u_term = agent_rng.random()
             # critic: intra-option Q-learning towards r + γ U(s', ω)
-            beta_next = _logistic(vartheta[s_next, omega])
+            beta_next = sigmoid(vartheta[s_next, omega])
             _softmax(Q_omega, s_next, temperature, probs)
             v_next = 0.0
             for j in range(k):
@@ -135,15 +116,15 @@ def plain_option_critic(world_rng: np.random.Generator, agent_rng: np.random.Gen
             if terminated:
                 break
             # termination gradient at s', then the termination sampled with the updated ϑ
-            beta = _logistic(vartheta[s_next, omega])
+            beta = sigmoid(vartheta[s_next, omega])
             vartheta[s_next, omega] -= (lr_termination * (Q_omega[s_next, omega] - v_next
                                                           + deliberation_cost)
                                         * beta * (1.0 - beta))
             if truncated:
                 break
-            if u_term < _logistic(vartheta[s_next, omega]):
+            if u_term < sigmoid(vartheta[s_next, omega]):
                 _softmax(Q_omega, s_next, temperature, probs)
-                omega = _draw(probs, agent_rng.random())
+                omega = sample_categorical(probs, agent_rng.random())
             s = s_next
         lengths[episode] = t
 
