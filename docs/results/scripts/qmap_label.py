@@ -12,10 +12,11 @@ import time
 
 import numpy as np
 
-from oi.envs.exploration.constants import FREE, UNKNOWN
 from oi.envs.exploration.env import ExplorationEnv
 from oi.explorers.episode import run_episode
 from oi.explorers.methods import METHODS, MethodsExplorer, method_costs
+from oi.explorers.prediction import pool_known
+from oi.explorers.qmap import route_cells as coarse_route_cells
 from oi.planning.targets import plan_route
 
 out, first, houses = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
@@ -31,14 +32,9 @@ paths = []
 
 
 def pool(known: np.ndarray) -> np.ndarray:
-    h, w = known.shape
-    hh, ww = -(-h // factor), -(-w // factor)
-    pad = np.full((hh * factor, ww * factor), UNKNOWN, dtype=known.dtype)
-    pad[:h, :w] = known
-    b = pad.reshape(hh, factor, ww, factor)
-    free = (b == FREE).sum(axis=(1, 3))
-    obstacle = ((b != FREE) & (b != UNKNOWN)).sum(axis=(1, 3))
-    return np.stack([free, obstacle]).astype(np.uint8)
+    """uint8[2, h, w]: the known-free and known-obstacle pixel counts of each coarse cell (the
+    shares of oi.explorers.prediction.pool_known, times the cell's pixel count, exactly)."""
+    return np.rint(pool_known(known, factor)[:2] * factor * factor).astype(np.uint8)
 
 
 def chooser(behaviour, seed):
@@ -54,13 +50,7 @@ def chooser(behaviour, seed):
                 t[k] = target[:2]
                 route = plan_route(view, target[:2], target[2])
                 if route is not None:
-                    r, q = route.start
-                    pts = [(r, q)]
-                    for m in route.moves:
-                        dr, dc = ((-1, 0), (1, 0), (0, -1), (0, 1))[m]
-                        r, q = r + dr * route.step, q + dc * route.step
-                        pts.append((r, q))
-                    cells = np.unique(np.array(pts, dtype=np.int64) // factor, axis=0).astype(np.int16)
+                    cells = coarse_route_cells(route, factor).astype(np.int16)
             route_cells.append(cells)
         targets.append(t)
         costs.append(c)
