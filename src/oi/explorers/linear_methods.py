@@ -151,6 +151,9 @@ def save_weights(path: str | Path, weights: np.ndarray, scale: np.ndarray | None
             else:
                 fh.write(json.dumps({"weights": w.tolist(), "scale": s.tolist(),
                                      "names": list(PHI_NAMES)}).encode())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # as an ordinary file (mkstemp's is private)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
