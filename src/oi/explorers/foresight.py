@@ -35,6 +35,7 @@ from oi.explorers.methods import (
     imagined_costs,
 )
 from oi.explorers.rollout import RolloutStart
+from oi.planning.kernels import label_components
 from oi.planning.view import RobotView
 
 #: What fills the band past the known map.
@@ -107,8 +108,6 @@ def foresight_chooser(radius: float = 2.0, source: str = "predicted", wall_at: f
         net = load_net()
 
     def choose(explorer: MethodsExplorer, view: RobotView, moment: MethodMoment) -> int:
-        from scipy.ndimage import label
-
         start = RolloutStart(explorer.env, explorer.planner, METHOD_RULE, view)
         frame, free, unknown = start.frame, view.free_value, view.unknown_value
         known, p = frame.known, frame.pad
@@ -120,11 +119,12 @@ def foresight_chooser(radius: float = 2.0, source: str = "predicted", wall_at: f
             walls = np.ones(known.shape, dtype=bool)
             walls[p:-p, p:-p] = predict_occupancy(net, np.asarray(explorer.env.known_map)) >= wall_at
         world = band_world(known, walls, radius * explorer.env.config.resolution, p, free, unknown, margin)
-        reachable = int((world == free).sum())
         if source == "predicted":  # the predicted free region that holds the robot
-            regions, _ = label(world == free)
+            regions, sizes = label_components(world == free)
             row, col = view.cell
-            reachable = int((regions == regions[row + p, col + p]).sum())
+            reachable = int(sizes[regions[row + p, col + p]])
+        else:
+            reachable = int((world == free).sum())
         costs = imagined_costs(start, view, moment, world, reachable, bound)
         costs = np.where(np.isfinite(costs), costs, np.inf)
         best = int(np.argmin(costs))
