@@ -31,6 +31,9 @@ from oi.utils.numbers import MAX_SEED, check_integer, check_real, is_integer, is
 #: Side of the construction grid, in metres: every coordinate of a generated house is a multiple.
 CELL: float = 0.1
 
+#: A rectangle of construction cells: ``(x0, y0, x1, y1)``, half-open.
+Rect = tuple[int, int, int, int]  # x0, y0, x1, y1 in cells, half-open
+
 #: Houses of seeds below this are training houses; the evaluation set starts here
 #: (:mod:`oi.envs.exploration.maps`).
 EVAL_SEED_START: int = 1_000_000
@@ -204,20 +207,60 @@ def house_for_seed(seed: int, distribution: HouseDistribution | None = None) -> 
     Raises:
         ConfigError: a negative seed.
     """
+    parts = house_parts_for_seed(seed, distribution)
+    return house_layout(parts, f"house-{seed}")
+
+
+def house_parts_for_seed(seed: int, distribution: HouseDistribution | None = None) -> HouseParts:
+    """The rooms and doors of the house of ``seed`` (:func:`house_for_seed` is their layout).
+
+    Raises:
+        ConfigError: a negative seed.
+    """
     seed = check_integer("house seed", seed, 0, MAX_SEED)
     dist = distribution if distribution is not None else HouseDistribution()
     rng = np.random.default_rng([seed, 0x48534545])
     for _ in range(10):  # a specification with no connected layout draws another (rare)
         spec = dist.spec(rng)
         try:
-            return generate_house(spec, int(rng.integers(2**31)), name=f"house-{seed}")
+            return generate_parts(spec, int(rng.integers(2**31)))
         except ConfigError:
             continue
     raise ConfigError(f"no house could be generated for seed {seed} from {dist}")
 
 
+@dataclass(frozen=True)
+class HouseParts:
+    """What a generated house is made of, in construction cells (:data:`CELL`).
+
+    Attributes:
+        spec: Its specification.
+        rooms: Each room's rectangle ``(x0, y0, x1, y1)``, half-open, walls included.
+        kinds: Each room's type (``"corridor"`` for a corridor).
+        doors: Each door's rectangle, cut through a wall along the spanning tree of the rooms.
+    """
+
+    spec: HouseSpec
+    rooms: list[Rect]
+    kinds: list[str]
+    doors: list[Rect]
+
+    def free(self) -> np.ndarray:
+        """``bool[h, w]``: the free construction cells (rooms inside their walls, and doors)."""
+        return _free_cells(self.rooms, self.doors, self.spec)
+
+
 def generate_house(spec: HouseSpec, seed: int, *, name: str | None = None) -> HouseLayout:
     """Generate a house from ``spec``; the same ``(spec, seed)`` always gives the same layout.
+
+    Raises:
+        ConfigError: ``spec`` is invalid, or no connected layout was found for it.
+    """
+    return house_layout(generate_parts(spec, seed), name or f"generated-{seed}")
+
+
+def generate_parts(spec: HouseSpec, seed: int) -> HouseParts:
+    """The rooms and doors :func:`generate_house` draws for ``(spec, seed)``.
 
     Raises:
         ConfigError: ``spec`` is invalid, or no connected layout was found for it.
@@ -241,9 +284,14 @@ def generate_house(spec: HouseSpec, seed: int, *, name: str | None = None) -> Ho
             break
     if best is None:
         raise ConfigError(f"no connected house found for {spec} with seed {seed}")
-    rooms, kinds, doors = best
-    free = _free_cells(rooms, doors, spec)
-    verts = _trace_contour(free) * CELL
+    return HouseParts(spec, *best)
+
+
+def house_layout(parts: HouseParts, name: str) -> HouseLayout:
+    """The HouseExpo contour of ``parts``, named ``name``."""
+    spec, rooms, kinds = parts.spec, parts.rooms, parts.kinds
+    irregular = spec.style == "irregular"
+    verts = _trace_contour(parts.free()) * CELL
     if irregular:  # the outline may not fill the rectangle: the contour's own box
         lo, hi = verts.min(axis=0), verts.max(axis=0)
         box = {"min": [round(float(lo[0]), 6), round(float(lo[1]), 6)],
@@ -257,7 +305,7 @@ def generate_house(spec: HouseSpec, seed: int, *, name: str | None = None) -> Ho
         box = {"min": [0.0, 0.0], "max": [round(w * CELL, 6), round(h * CELL, 6)]}
     return HouseLayout(
         verts=verts,
-        id=name or f"generated-{seed}",
+        id=name,
         room_num=len(rooms),
         bbox=box,
         room_category=categories,
@@ -286,8 +334,6 @@ def max_rooms(spec: HouseSpec) -> int:
 def _cells(metres: float) -> int:
     return round(metres / CELL)
 
-
-Rect = tuple[int, int, int, int]  # x0, y0, x1, y1 in cells, half-open
 
 
 def _partition(spec: HouseSpec, rng: np.random.Generator) -> tuple[list[Rect], list[str]]:

@@ -1,0 +1,74 @@
+"""How much of the methods' teacher's gain needs the unseen doors? (issue 13)
+
+The teacher over the methods (``teacher-methods``) simulates each method's target, then the
+reference, on the TRUE house. This script deploys the same one-step rule on the Bayes average
+over houses that agree with everything the robot has seen and keep every true wall, but whose
+unseen doors are drawn again as the generator draws them (oi.explorers.posterior): a chooser
+that knows the walls of the house but not where its unseen doors are.
+
+Usage: methods_posterior.py OUT.json HOUSES STARTS SAMPLES [SEED]
+HOUSES: the first HOUSES evaluation houses, or largeN for the first N large houses.
+Writes per (house, start): the reference's path, the chooser's path, success, collisions,
+seconds, the methods picked, and per decision the simulated costs on the true house and on each
+drawn house; and the paired reduction with a bootstrap 95% CI (oi.experiments.studies.explorers).
+"""
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from oi.envs.exploration.env import ExplorationEnv
+from oi.envs.exploration.generator import LARGE_HOUSES, house_parts_for_seed
+from oi.envs.exploration.maps import evaluation_seeds
+from oi.experiments.studies.explorers import paired_reduction, write_large_houses
+from oi.explorers.episode import run_episode
+from oi.explorers.methods import METHODS
+from oi.explorers.posterior import PosteriorExplorer
+from oi.explorers.registry import make_explorer
+from oi.utils.atomic import write_json
+
+
+def parts_of(env):
+    name = Path(str(env.map_name)).stem
+    kind, seed = name.rsplit("-", 1)
+    return house_parts_for_seed(int(seed), LARGE_HOUSES if kind == "large" else None)
+
+
+def main() -> None:
+    out_path, houses, starts, samples = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+    seed = int(sys.argv[5]) if len(sys.argv) > 5 else 0
+    tmp = tempfile.TemporaryDirectory()
+    if houses.startswith("large"):
+        maps = [str(path) for path in write_large_houses(tmp.name, int(houses[5:]))]
+    else:
+        maps = [f"house-{h}" for h in evaluation_seeds(int(houses))]
+    rows: list[dict] = []
+    for h in maps:
+        env = ExplorationEnv(map_name=h, max_steps=10000)
+        for start in range(starts):
+            ref = run_episode(env, make_explorer("frontier-gain-nodes", env), seed=start)
+            record: list[dict] = []
+            t = time.perf_counter()
+            explorer = PosteriorExplorer(env, parts_of, samples, seed=seed + 1000 * start, record=record)
+            res = run_episode(env, explorer, seed=start)
+            seconds = time.perf_counter() - t
+            picks = np.bincount([k for _, k, _ in explorer.log], minlength=len(METHODS)).tolist()
+            rows.append({"house": Path(h).stem, "start": start, "reference": ref.path_length,
+                         "path": res.path_length, "success": bool(res.success),
+                         "collisions": int(res.collisions), "seconds": seconds, "picks": picks,
+                         "decisions": record})
+            print(h, start, round(ref.path_length, 1), round(res.path_length, 1), res.success,
+                  res.collisions, round(seconds, 1), flush=True)
+            ok = [x for x in rows if x["success"]]
+            summary = {"samples": samples, "seed": seed, "episodes": len(rows),
+                       "success": len(ok) / len(rows), "collisions": sum(x["collisions"] for x in rows),
+                       "seconds_per_episode": float(np.mean([x["seconds"] for x in rows])),
+                       "reduction": paired_reduction(np.array([x["reference"] for x in ok]), np.array([x["path"] for x in ok]), np.random.default_rng(0))}
+            write_json(out_path, {"summary": summary, "rows": rows})
+    print(summary)
+
+
+if __name__ == "__main__":
+    main()

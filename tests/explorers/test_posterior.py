@@ -1,0 +1,124 @@
+"""The walls-known, doors-drawn lookahead (oi.explorers.posterior): its houses agree with what was
+seen, its plumbing is the teacher's on the true house, its errors."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import oi.explorers.posterior as posterior
+from oi.envs.exploration.builtin import BUILTIN_SPECS
+from oi.envs.exploration.env import ExplorationEnv
+from oi.envs.exploration.floorplan import rasterise
+from oi.envs.exploration.generator import (
+    LARGE_HOUSES,
+    HouseParts,
+    _touch,
+    generate_parts,
+    house_parts_for_seed,
+    large_house,
+)
+from oi.errors import ConfigError
+from oi.explorers.episode import run_episode
+from oi.explorers.foresight import ForesightExplorer
+from oi.explorers.posterior import CellRaster, PosteriorExplorer, door_pairs, sample_doors
+from oi.explorers.utility import UtilityExplorer
+from oi.planning.kernels import label_components
+from oi.planning.targets import FRONTIER_NODES_RULE
+
+HOUSE = 5  # a training house of 4 rooms
+
+
+def _parts_of(env: ExplorationEnv) -> HouseParts:
+    return generate_parts(*BUILTIN_SPECS["apartment"])  # the built-in map "apartment", 5 rooms
+
+
+def _partly_seen(steps: int) -> tuple[ExplorationEnv, HouseParts, CellRaster, np.ndarray]:
+    env = ExplorationEnv(map_name=f"house-{HOUSE}", max_steps=10000)
+    parts = house_parts_for_seed(HOUSE)
+    raster = CellRaster.of(parts, env.world.plan.shape, env.config.resolution)
+    explorer = UtilityExplorer(env, FRONTIER_NODES_RULE)
+    obs, info = env.reset(seed=0)
+    for _ in range(steps):
+        obs, _, terminated, truncated, info = env.step(explorer.act(obs, info))
+        assert not (terminated or truncated)
+    return env, parts, raster, np.asarray(env.known_map)
+
+
+@pytest.mark.parametrize("seed, large", [(1, False), (HOUSE, False), (1_000_003, False), (2_000_000, True)])
+def test_the_cell_raster_is_the_rasterised_contour(seed: int, large: bool) -> None:
+    parts = house_parts_for_seed(seed, LARGE_HOUSES if large else None)
+    plan = rasterise(large_house(seed)) if large else ExplorationEnv(map_name=f"house-{seed}").world.plan
+    raster = CellRaster.of(parts, plan.shape, plan.resolution)
+    assert (raster.raster(parts.free()) == ~plan.occupied).all()
+
+
+@pytest.mark.parametrize("seed, large", [(1, False), (2_000_001, True)])
+def test_every_door_joins_two_rooms_that_share_a_wall(seed: int, large: bool) -> None:
+    parts = house_parts_for_seed(seed, LARGE_HOUSES if large else None)
+    pairs = door_pairs(parts)
+    assert len(pairs) == len(parts.rooms) - 1 == len(set(pairs))
+    assert all(_touch(parts.rooms[a], parts.rooms[b]) for a, b in pairs)
+
+
+def test_nothing_hidden_keeps_the_true_doors_and_everything_hidden_draws_others() -> None:
+    parts = house_parts_for_seed(1)
+    env = ExplorationEnv(map_name="house-1")
+    raster = CellRaster.of(parts, env.world.plan.shape, env.config.resolution)
+    pairs = door_pairs(parts)
+    hidden = np.ones(env.world.plan.shape, dtype=bool)
+    assert sample_doors(parts, pairs, raster, ~hidden, np.random.default_rng(0)) == list(parts.doors)
+    drawn = [sample_doors(parts, pairs, raster, hidden, np.random.default_rng(k)) for k in range(5)]
+    assert all(len(d) == len(parts.rooms) - 1 for d in drawn)
+    assert any(sorted(d) != sorted(parts.doors) for d in drawn)
+    for doors in drawn:  # a spanning tree of doors: the free space is one region
+        _, sizes = label_components(raster.raster(replace(parts, doors=doors).free()))
+        assert len(sizes) == 1
+
+
+def test_a_drawn_house_agrees_with_every_seen_pixel() -> None:
+    env, parts, raster, known = _partly_seen(60)
+    view = env.option_state().view()
+    hidden = known == view.unknown_value
+    assert 0.1 < hidden.mean() < 0.9
+    free_seen = known == view.free_value
+    wall_seen = ~hidden & ~free_seen
+    changed = 0
+    for k in range(20):
+        doors = sample_doors(parts, door_pairs(parts), raster, hidden, np.random.default_rng(k))
+        free = raster.raster(replace(parts, doors=doors).free())
+        assert free[free_seen].all() and not free[wall_seen].any()
+        changed += sorted(doors) != sorted(parts.doors)
+    assert changed > 0  # the unseen doors do move
+
+
+def test_drawing_the_true_house_is_the_teacher(monkeypatch: pytest.MonkeyPatch) -> None:
+    env = ExplorationEnv(map_name="apartment", max_steps=10000)
+    teacher = run_episode(env, ForesightExplorer(env, radius=100.0, source="true"), seed=0)
+    monkeypatch.setattr(posterior, "sample_doors", lambda parts, *args, **kwargs: list(parts.doors))
+    record: list[dict] = []
+    explorer = PosteriorExplorer(env, _parts_of, samples=2, record=record)
+    result = run_episode(env, explorer, seed=0)
+    assert result.success and result.collisions == 0
+    assert result.path_length == teacher.path_length
+    assert len(record) == len(explorer.log) > 0
+    for decision in record:  # every drawn house is the true one: the same simulated costs
+        np.testing.assert_array_equal(np.array(decision["samples"]), np.array([decision["true"]] * 2))
+
+
+def test_the_posterior_explores_without_a_collision() -> None:
+    env = ExplorationEnv(map_name="apartment", max_steps=10000)
+    record: list[dict] = []
+    result = run_episode(env, PosteriorExplorer(env, _parts_of, samples=2, seed=3, record=record), seed=0)
+    assert result.success and result.collisions == 0
+    assert any(np.array(d["samples"])[0].tolist() != d["true"] for d in record)  # not the truth
+
+
+def test_bad_settings_and_wrong_parts_are_refused() -> None:
+    with pytest.raises(ConfigError, match="samples must be an integer >= 1, got 0"):
+        posterior.posterior_chooser(_parts_of, samples=0)
+    env = ExplorationEnv(map_name="house-1", max_steps=10000)
+    with pytest.raises(ConfigError, match="are not its map"):
+        run_episode(env, PosteriorExplorer(env, _parts_of, samples=1), seed=0)
