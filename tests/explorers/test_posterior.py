@@ -14,6 +14,7 @@ from oi.envs.exploration.env import ExplorationEnv
 from oi.envs.exploration.floorplan import rasterise
 from oi.envs.exploration.generator import (
     LARGE_HOUSES,
+    HouseDistribution,
     HouseParts,
     _touch,
     generate_parts,
@@ -21,6 +22,7 @@ from oi.envs.exploration.generator import (
     large_house,
 )
 from oi.errors import ConfigError
+from oi.experiments.studies.explorers import write_large_houses
 from oi.explorers.episode import run_episode
 from oi.explorers.foresight import ForesightExplorer
 from oi.explorers.posterior import CellRaster, PosteriorExplorer, door_pairs, sample_doors
@@ -122,3 +124,57 @@ def test_bad_settings_and_wrong_parts_are_refused() -> None:
     env = ExplorationEnv(map_name="house-1", max_steps=10000)
     with pytest.raises(ConfigError, match="are not its map"):
         run_episode(env, PosteriorExplorer(env, _parts_of, samples=1), seed=0)
+
+
+def test_drawn_rooms_tile_the_outline_as_the_generator_cuts_them() -> None:
+    parts = house_parts_for_seed(1)
+    nothing = np.zeros(parts.free().shape, dtype=bool)
+    counts = set()
+    for k in range(30):
+        rng = np.random.default_rng(k)
+        drawn = posterior.sample_rooms(parts.spec, HouseDistribution(), nothing, nothing, rng)
+        assert drawn is not None
+        rooms, kinds = drawn
+        w, h = parts.free().shape[1], parts.free().shape[0]
+        assert sum((x1 - x0) * (y1 - y0) for x0, y0, x1, y1 in rooms) == w * h
+        assert kinds.count("corridor") <= 1
+        counts.add(len(rooms))
+    assert counts <= set(range(4, 9)) and len(counts) > 1
+
+
+def test_a_house_drawn_from_the_known_map_agrees_with_it_and_is_one_region() -> None:
+    env, parts, raster, known = _partly_seen(60)
+    view = env.option_state().view()
+    known_free = known == view.free_value
+    known_wall = (known != view.free_value) & (known != view.unknown_value)
+    cells = posterior.seen_cells(raster, parts.free().shape, known_free, known_wall)
+    assert posterior.agrees(parts, raster, known_free, known_wall)
+    rng = np.random.default_rng(0)
+    spec, dist = parts.spec, HouseDistribution()
+    drawn = [posterior.sample_house(spec, dist, raster, cells, known_free, known_wall, rng) for _ in range(5)]
+    assert all(house is not None for house in drawn)
+    for house in drawn:
+        assert house is not None
+        assert posterior.agrees(house, raster, known_free, known_wall)
+        _, sizes = label_components(raster.raster(house.free()))
+        assert len(sizes) == 1 and len(house.doors) == len(house.rooms) - 1
+    assert any(house is not None and house.rooms != parts.rooms for house in drawn)
+
+
+def test_the_rooms_posterior_explores_without_a_collision() -> None:
+    env = ExplorationEnv(map_name="apartment", max_steps=10000)
+    record: list[dict] = []
+    explorer = PosteriorExplorer(env, _parts_of, samples=2, seed=1, record=record, level="rooms")
+    result = run_episode(env, explorer, seed=0)
+    assert result.success and result.collisions == 0
+    assert all(1 <= d["drawn"] <= 2 for d in record)
+
+
+def test_the_rooms_posterior_refuses_irregular_houses(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    (path,) = write_large_houses(tmp_path, 1)
+    env = ExplorationEnv(map_name=str(path), max_steps=10000)
+    chooser = PosteriorExplorer(env, lambda env: house_parts_for_seed(2_000_000, LARGE_HOUSES), level="rooms")
+    with pytest.raises(ConfigError, match="draws rectangular houses"):
+        run_episode(env, chooser, seed=0)
+    with pytest.raises(ConfigError, match="posterior level 'walls'; expected one of"):
+        posterior.posterior_chooser(_parts_of, level="walls")

@@ -6,7 +6,9 @@ over houses that agree with everything the robot has seen and keep every true wa
 unseen doors are drawn again as the generator draws them (oi.explorers.posterior): a chooser
 that knows the walls of the house but not where its unseen doors are.
 
-Usage: methods_posterior.py OUT.json HOUSES STARTS SAMPLES [SEED]
+Usage: methods_posterior.py OUT.json HOUSES STARTS SAMPLES [LEVEL] [SEED]
+LEVEL: doors (default: the true walls kept, the unseen doors drawn) or rooms (the outline kept,
+rooms and doors drawn consistent with the known map: reads no hidden map but the outline).
 HOUSES: the first HOUSES evaluation houses, or largeN for the first N large houses.
 Writes per (house, start): the reference's path, the chooser's path, success, collisions,
 seconds, the methods picked, and per decision the simulated costs on the true house and on each
@@ -36,9 +38,34 @@ def parts_of(env):
     return house_parts_for_seed(int(seed), LARGE_HOUSES if kind == "large" else None)
 
 
+def decision_stats(rows: list[dict], clip: float = 30.0) -> dict:
+    """How well the drawn houses determine the teacher's cost differences, over every decision
+    and every method with a target other than the reference's: the correlation of the mean
+    drawn difference with the true one, and the share of the true differences' variance left
+    within the draws (clipped to +-clip steps, as scripts/methods_optimistic.py)."""
+    true_d, mean_d, within = [], [], []
+    for row in rows:
+        for d in row["decisions"]:
+            t = np.array(d["true"], dtype=float)
+            s = np.array(d["samples"], dtype=float)
+            for m in range(1, len(t)):
+                if np.isnan(t[m]):
+                    continue
+                dt = np.clip(t[m] - t[0], -clip, clip)
+                ds = np.clip(s[:, m] - s[:, 0], -clip, clip)
+                true_d.append(dt)
+                mean_d.append(ds.mean())
+                within.append(ds.var(ddof=1) if len(ds) > 1 else 0.0)
+    true_d, mean_d = np.array(true_d), np.array(mean_d)
+    return {"pairs": len(true_d), "corr_mean_vs_true": float(np.corrcoef(true_d, mean_d)[0, 1]),
+            "true_variance": float(true_d.var()), "within_draw_variance": float(np.mean(within)),
+            "share_left_within_draws": float(np.mean(within) / true_d.var())}
+
+
 def main() -> None:
     out_path, houses, starts, samples = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
-    seed = int(sys.argv[5]) if len(sys.argv) > 5 else 0
+    level = sys.argv[5] if len(sys.argv) > 5 else "doors"
+    seed = int(sys.argv[6]) if len(sys.argv) > 6 else 0
     tmp = tempfile.TemporaryDirectory()
     if houses.startswith("large"):
         maps = [str(path) for path in write_large_houses(tmp.name, int(houses[5:]))]
@@ -51,7 +78,8 @@ def main() -> None:
             ref = run_episode(env, make_explorer("frontier-gain-nodes", env), seed=start)
             record: list[dict] = []
             t = time.perf_counter()
-            explorer = PosteriorExplorer(env, parts_of, samples, seed=seed + 1000 * start, record=record)
+            explorer = PosteriorExplorer(env, parts_of, samples, seed=seed + 1000 * start, record=record,
+                                         level=level)
             res = run_episode(env, explorer, seed=start)
             seconds = time.perf_counter() - t
             picks = np.bincount([k for _, k, _ in explorer.log], minlength=len(METHODS)).tolist()
@@ -62,10 +90,12 @@ def main() -> None:
             print(h, start, round(ref.path_length, 1), round(res.path_length, 1), res.success,
                   res.collisions, round(seconds, 1), flush=True)
             ok = [x for x in rows if x["success"]]
-            summary = {"samples": samples, "seed": seed, "episodes": len(rows),
+            summary = {"samples": samples, "level": level, "seed": seed, "episodes": len(rows),
                        "success": len(ok) / len(rows), "collisions": sum(x["collisions"] for x in rows),
                        "seconds_per_episode": float(np.mean([x["seconds"] for x in rows])),
                        "reduction": paired_reduction(np.array([x["reference"] for x in ok]), np.array([x["path"] for x in ok]), np.random.default_rng(0))}
+            if len(rows) > 1:
+                summary["decisions"] = decision_stats(rows)
             write_json(out_path, {"summary": summary, "rows": rows})
     print(summary)
 

@@ -39,7 +39,9 @@ import numpy as np
 from oi.envs.exploration.env import ExplorationEnv
 from oi.envs.exploration.generator import (
     CELL,
+    HouseDistribution,
     HouseParts,
+    HouseSpec,
     Rect,
     _cells,
     _door_between,
@@ -197,28 +199,257 @@ def sample_doors(parts: HouseParts, pairs: list[tuple[int, int]], raster: CellRa
     return doors if len(doors) == len(rooms) - 1 else list(parts.doors)
 
 
+def seen_cells(raster: CellRaster, shape: tuple[int, int], known_free: np.ndarray,
+               known_wall: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``bool[h, w]`` twice: the construction cells with a pixel seen free, and with one seen as
+    an obstacle (pixels outside the cell grid are left out)."""
+    free = np.zeros(shape, dtype=bool)
+    wall = np.zeros(shape, dtype=bool)
+    r, c = raster.rows >= 0, raster.cols >= 0
+    rows, cols = np.meshgrid(raster.rows[r], raster.cols[c], indexing="ij")
+    free[rows[known_free[np.ix_(r, c)]], cols[known_free[np.ix_(r, c)]]] = True
+    wall[rows[known_wall[np.ix_(r, c)]], cols[known_wall[np.ix_(r, c)]]] = True
+    return free, wall
+
+
+def _strip(rect: Rect, at: int, vertical: bool, sides: tuple[int, int]) -> tuple[slice, slice]:
+    """The cells (rows, columns) of the wall a cut of ``rect`` at ``at`` cells draws, less its
+    ends (which lie in the walls across it)."""
+    x0, y0, x1, y1 = rect
+    lo, hi = sides
+    if vertical:
+        s = x0 + at
+        return slice(y0 + lo, y1 - hi), slice(s - hi, s + lo)
+    s = y0 + at
+    return slice(s - hi, s + lo), slice(x0 + lo, x1 - hi)
+
+
+def _longest_run(mask: np.ndarray) -> int:
+    best = run = 0
+    for v in mask.tolist():
+        run = run + 1 if v else 0
+        best = max(best, run)
+    return best
+
+
+def _cut_weights(rect: Rect, positions: np.ndarray, vertical: bool, free: np.ndarray, wall: np.ndarray,
+                 sides: tuple[int, int], door: int, boost: float) -> np.ndarray:
+    """Proposal weights of cutting ``rect`` at each of ``positions``: 0 where the wall would run
+    through a seen free stretch longer than a door, ``1 + boost`` where it runs along a seen
+    obstacle (it explains it), 1 elsewhere."""
+    weights = np.zeros(len(positions))
+    for k, at in enumerate(positions.tolist()):
+        rows, cols = _strip(rect, at, vertical, sides)
+        seen_free = np.asarray(free[rows, cols].any(axis=1 if vertical else 0))
+        if _longest_run(seen_free) > door:
+            continue
+        weights[k] = 1.0 + (boost if wall[rows, cols].any() else 0.0)
+    return weights
+
+
+def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndarray, wall: np.ndarray,
+                 rng: np.random.Generator, boost: float = 100.0) -> tuple[list[Rect], list[str]] | None:
+    """Rooms of a rectangular house of ``spec``'s outline, drawn as :mod:`~oi.envs.exploration.
+    generator` cuts them (room count and corridor from ``distribution``), each cut's position
+    drawn among those consistent with the seen cells ``free`` and ``wall`` (weights of
+    :func:`_cut_weights`); ``None`` where a room cannot be cut consistently or a seen obstacle
+    is left inside a room."""
+    w, h = _cells(spec.width), _cells(spec.height)
+    min_side, cw, door = _cells(spec.min_room), _cells(spec.corridor_width), _cells(spec.door_width)
+    sides = _wall_sides(spec)
+    n_rooms = int(rng.integers(distribution.rooms[0], distribution.rooms[1] + 1))
+    corridor = bool(rng.random() < distribution.corridor_probability)
+
+    def pick(rect: Rect, positions: np.ndarray, vertical: bool) -> int | None:
+        weights = _cut_weights(rect, positions, vertical, free, wall, sides, door, boost)
+        if weights.sum() <= 0:
+            return None
+        return int(positions[rng.choice(len(positions), p=weights / weights.sum())])
+
+    rooms: list[Rect] = [(0, 0, w, h)]
+    kinds = ["room"]
+    if corridor and n_rooms >= 3:
+        long_x = w >= h
+        span = h if long_x else w
+        if span >= 2 * min_side + cw:
+            positions = np.arange(min_side, span - min_side - cw + 1)
+            weights = np.array([_cut_weights(rooms[0], np.array([a, a + cw]), not long_x, free, wall, sides,
+                                             door, boost).prod() for a in positions.tolist()])
+            if weights.sum() <= 0:
+                return None
+            at = int(positions[rng.choice(len(positions), p=weights / weights.sum())])
+            if long_x:
+                rooms = [(0, 0, w, at), (0, at, w, at + cw), (0, at + cw, w, h)]
+            else:
+                rooms = [(0, 0, at, h), (at, 0, at + cw, h), (at + cw, 0, w, h)]
+            kinds = ["room", "corridor", "room"]
+    while len(rooms) < n_rooms:
+        order = sorted((i for i, k in enumerate(kinds) if k != "corridor"),
+                       key=lambda i: -(rooms[i][2] - rooms[i][0]) * (rooms[i][3] - rooms[i][1]))
+        for i in order:
+            x0, y0, x1, y1 = rooms[i]
+            vertical = x1 - x0 >= y1 - y0
+            span = x1 - x0 if vertical else y1 - y0
+            if span < 2 * min_side:
+                continue
+            cut = pick(rooms[i], np.arange(min_side, span - min_side + 1), vertical)
+            if cut is None:
+                return None
+            halves = ((x0, y0, x0 + cut, y1), (x0 + cut, y0, x1, y1)) if vertical else \
+                ((x0, y0, x1, y0 + cut), (x0, y0 + cut, x1, y1))
+            rooms[i : i + 1] = list(halves)
+            kinds[i : i + 1] = ["room", "room"]
+            break
+        else:
+            break
+    lo, hi = sides
+    for x0, y0, x1, y1 in rooms:  # a seen obstacle inside a room: no later cut explains it
+        if wall[y0 + lo : y1 - hi, x0 + lo : x1 - hi].any():
+            return None
+    return rooms, kinds
+
+
+def _shared_wall(a: Rect, b: Rect) -> tuple[int, int, int, bool] | None:
+    """The wall two rooms share: ``(line, from, to, vertical)`` in cells, or ``None``."""
+    if a[2] == b[0] or b[2] == a[0]:
+        s, lo, hi, vertical = (a[2] if a[2] == b[0] else b[2]), max(a[1], b[1]), min(a[3], b[3]), True
+    elif a[3] == b[1] or b[3] == a[1]:
+        s, lo, hi, vertical = (a[3] if a[3] == b[1] else b[3]), max(a[0], b[0]), min(a[2], b[2]), False
+    else:
+        return None
+    return (s, lo, hi, vertical) if hi > lo else None
+
+
+def _door_rect(s: int, at: int, vertical: bool, door: int, sides: tuple[int, int]) -> Rect:
+    """The door of ``door`` cells from ``at`` through the wall on line ``s`` (the generator's)."""
+    below, above = sides
+    return (s - above, at, s + below, at + door) if vertical else (at, s - above, at + door, s + below)
+
+
+def sample_room_doors(rooms: list[Rect], kinds: list[str], spec: HouseSpec, free: np.ndarray,
+                      wall: np.ndarray, rng: np.random.Generator) -> list[Rect] | None:
+    """Doors for ``rooms`` consistent with the seen cells: a door through every seen free stretch
+    of a wall (those pairs are joined), the rest along a random spanning tree of the pairs whose
+    door can lie in unseen wall (corridor links first); ``None`` if that is impossible."""
+    door = _cells(spec.door_width)
+    below, above = _wall_sides(spec)
+    margin = max(below, above) + 1
+    fixed: list[tuple[int, int, Rect]] = []
+    optional: list[tuple[int, int, int, Rect]] = []
+    for a in range(len(rooms)):
+        for b in range(a + 1, len(rooms)):
+            shared = _shared_wall(rooms[a], rooms[b])
+            if shared is None:
+                continue
+            s, lo, hi, vertical = shared
+            across = slice(s - above, s + below)
+            strip = (slice(lo, hi), across) if vertical else (across, slice(lo, hi))
+            seen_free = np.nonzero(free[strip].any(axis=1 if vertical else 0))[0] + lo
+            seen_wall = np.asarray(wall[strip].any(axis=1 if vertical else 0))
+            positions = np.arange(lo + margin, hi - margin - door + 1).tolist()
+            clear = [at for at in positions if not seen_wall[at - lo : at - lo + door].any()]
+            if len(seen_free):  # a seen opening: the door is there
+                first, last = int(seen_free.min()), int(seen_free.max())
+                ok = [at for at in clear if at <= first and last < at + door]
+                if not ok:
+                    return None
+                at = ok[int(rng.integers(len(ok)))]
+                fixed.append((a, b, _door_rect(s, at, vertical, door, (below, above))))
+            elif clear:
+                at = clear[int(rng.integers(len(clear)))]
+                cut = _door_rect(s, at, vertical, door, (below, above))
+                optional.append((0 if "corridor" in (kinds[a], kinds[b]) else 1, a, b, cut))
+    parent = list(range(len(rooms)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    doors = []
+    for a, b, cut in fixed:
+        if root(a) == root(b):  # seen doors that close a cycle: not a generated house
+            return None
+        parent[root(a)] = root(b)
+        doors.append(cut)
+    keys = rng.permutation(len(optional))
+    ranked = sorted(zip(keys.tolist(), optional, strict=True), key=lambda kc: (kc[1][0], kc[0]))
+    for _, (_, a, b, cut) in ranked:
+        if root(a) != root(b):
+            parent[root(a)] = root(b)
+            doors.append(cut)
+    return doors if len(doors) == len(rooms) - 1 else None
+
+
+def sample_house(spec: HouseSpec, distribution: HouseDistribution, raster: CellRaster,
+                 seen: tuple[np.ndarray, np.ndarray], known_free: np.ndarray, known_wall: np.ndarray,
+                 rng: np.random.Generator, attempts: int = 50) -> HouseParts | None:
+    """A rectangular house of ``spec``'s outline whose rooms and doors are drawn
+    (:func:`sample_rooms`, :func:`sample_room_doors`) and that shows every seen pixel as it was
+    seen; ``None`` after ``attempts`` draws that all fail."""
+    free_cells, wall_cells = seen
+    for _ in range(attempts):
+        drawn = sample_rooms(spec, distribution, free_cells, wall_cells, rng)
+        if drawn is None:
+            continue
+        doors = sample_room_doors(*drawn, spec, free_cells, wall_cells, rng)
+        if doors is None:
+            continue
+        parts = HouseParts(spec, drawn[0], drawn[1], doors)
+        if agrees(parts, raster, known_free, known_wall):
+            return parts
+    return None
+
+
+def agrees(parts: HouseParts, raster: CellRaster, known_free: np.ndarray, known_wall: np.ndarray) -> bool:
+    """Whether ``parts`` shows every pixel seen free as free and every seen obstacle as one."""
+    free = raster.raster(parts.free())
+    return bool(free[known_free].all() and not free[known_wall].any())
+
+
+#: What the posterior draws again, from most to least known (:func:`posterior_chooser`).
+LEVELS: dict[str, str] = {
+    "doors": "every true wall kept, the unseen doors drawn again (reads the hidden walls)",
+    "rooms": "the house's outline kept, its rooms and doors drawn again consistent with the known map "
+    "(reads the outline only; rectangular houses)",
+}
+
+
 def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int = 3000,
-                      record: list[dict[str, Any]] | None = None) -> Chooser:
+                      record: list[dict[str, Any]] | None = None, level: str = "doors",
+                      distribution: HouseDistribution | None = None, attempts: int = 50) -> Chooser:
     """A :data:`oi.explorers.methods.Chooser`: the method whose mean simulated cost over
-    ``samples`` houses drawn by :func:`sample_doors` is least (the reference on ties).
+    ``samples`` drawn houses is least (the reference on ties).
 
     Args:
         parts_of: ``env -> HouseParts`` of the environment's current house (e.g.
-            ``lambda env: house_parts_for_seed(seed)``).
+            ``lambda env: house_parts_for_seed(seed)``); ``"rooms"`` reads only its outline.
         samples: Houses drawn per decision (at least 1).
         seed: Seed of the draws (one generator per chooser, drawn in decision order).
         bound: Steps after which a simulation stops.
         record: If given, each decision appends ``{"true": costs on the true house, "samples":
             costs on each drawn house, "chosen": index}`` (the true costs cost one more
             simulation per decision).
+        level: A key of :data:`LEVELS`. ``"doors"`` draws :func:`sample_doors` afresh at every
+            decision. ``"rooms"`` draws :func:`sample_house` (room count and corridor from
+            ``distribution``, the generator's default by default) and keeps the drawn houses
+            that still agree with the known map from one decision to the next, drawing new ones
+            (up to ``attempts`` tries each) to make up ``samples``; with none, the decision
+            takes the optimistic world (unknown free inside the known map's grown box).
 
     Raises:
-        ConfigError: ``samples`` below 1.
+        ConfigError: ``samples`` below 1, an unknown level, or ``"rooms"`` on a house that is not
+            rectangular.
     """
     if not (isinstance(samples, int) and samples >= 1):
         raise ConfigError(f"posterior samples must be an integer >= 1, got {samples!r}")
+    if level not in LEVELS:
+        raise ConfigError(f"posterior level {level!r}; expected one of {list(LEVELS)}")
+    dist = distribution if distribution is not None else HouseDistribution()
     rng = np.random.default_rng(seed)
     cache: dict[int, tuple[Any, HouseParts, list[tuple[int, int]], CellRaster]] = {}
+    pool: list[HouseParts] = []
 
     def choose(explorer: MethodsExplorer, view: RobotView, moment: MethodMoment) -> int:
         env = explorer.env
@@ -228,20 +459,40 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
             raster = CellRaster.of(parts, env.world.plan.shape, env.config.resolution)
             if not (raster.raster(parts.free()) == ~env.world.plan.occupied).all():
                 raise ConfigError(f"the house parts given for {env.map_name!r} are not its map")
+            if level == "rooms" and parts.spec.style != "rectangular":
+                raise ConfigError(f"posterior level 'rooms' draws rectangular houses; {env.map_name!r} is "
+                                  f"{parts.spec.style!r}")
             cache.clear()
+            pool.clear()
             cache[key] = (env.world, parts, door_pairs(parts), raster)
         _, parts, pairs, raster = cache[key]
         start = RolloutStart(env, explorer.planner, METHOD_RULE, view)
         frame, free, unknown = start.frame, view.free_value, view.unknown_value
         known, p = frame.known, frame.pad
         truth = start.occupied.copy()
-        hidden = np.asarray(env.known_map) == unknown
+        seen = np.asarray(env.known_map)
+        hidden = seen == unknown
+        if level == "doors":
+            drawn = [replace(parts, doors=sample_doors(parts, pairs, raster, hidden, rng))
+                     for _ in range(samples)]
+        else:
+            known_free, known_wall = seen == free, ~hidden & (seen != free)
+            pool[:] = [h for h in pool if agrees(h, raster, known_free, known_wall)]
+            cells = seen_cells(raster, parts.free().shape, known_free, known_wall)
+            while len(pool) < samples:
+                house = sample_house(parts.spec, dist, raster, cells, known_free, known_wall, rng, attempts)
+                if house is None:
+                    break
+                pool.append(house)
+            drawn = list(pool)
         costs = []
-        for _ in range(samples):
-            drawn = replace(parts, doors=sample_doors(parts, pairs, raster, hidden, rng))
+        for house in drawn:
             occupied = truth.copy()
-            occupied[p:-p, p:-p] = ~raster.raster(drawn.free())
+            occupied[p:-p, p:-p] = ~raster.raster(house.free())
             world = band_world(known, occupied, np.inf, p, free, unknown)
+            costs.append(imagined_costs(start, view, moment, world, int((world == free).sum()), bound))
+        if not drawn:  # nothing agrees: the optimistic world
+            world = band_world(known, truth, 0.0, p, free, unknown)
             costs.append(imagined_costs(start, view, moment, world, int((world == free).sum()), bound))
         table = np.array(costs)  # nan: the method has no target (on every drawn house alike)
         mean = table.mean(axis=0)
@@ -251,7 +502,8 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         if record is not None:
             world = band_world(known, truth, np.inf, p, free, unknown)
             true_costs = imagined_costs(start, view, moment, world, int((world == free).sum()), bound)
-            record.append({"true": true_costs.tolist(), "samples": table.tolist(), "chosen": chosen})
+            record.append({"true": true_costs.tolist(), "samples": table.tolist(), "chosen": chosen,
+                           "drawn": len(drawn)})
         return chosen
 
     return choose
@@ -261,6 +513,6 @@ class PosteriorExplorer(MethodsExplorer):
     """:class:`oi.explorers.methods.MethodsExplorer` choosing by :func:`posterior_chooser`."""
 
     def __init__(self, env: gym.Env[Any, Any] | ExplorationEnv, parts_of: Any, samples: int = 8,
-                 seed: int = 0, record: list[dict[str, Any]] | None = None) -> None:
-        super().__init__(env, posterior_chooser(parts_of, samples, seed, record=record))
-        self.samples, self.seed = samples, seed
+                 seed: int = 0, record: list[dict[str, Any]] | None = None, level: str = "doors") -> None:
+        super().__init__(env, posterior_chooser(parts_of, samples, seed, record=record, level=level))
+        self.samples, self.seed, self.level = samples, seed, level
