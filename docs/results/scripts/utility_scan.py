@@ -1,5 +1,4 @@
 """frontier-gain-nodes with other utility forms (gain^a / d, gain exp(-lambda d), gain / (d + d0)) on training houses, paired with gain / distance. Usage: utility_scan.py HOUSES [START]"""
-Usage: utility_scan.py HOUSES [START]"""
 import sys, time, numpy as np
 import oi.planning.targets as T
 from oi.envs.exploration.env import ExplorationEnv
