@@ -178,3 +178,25 @@ def test_the_rooms_posterior_refuses_irregular_houses(tmp_path) -> None:  # type
         run_episode(env, chooser, seed=0)
     with pytest.raises(ConfigError, match="posterior level 'walls'; expected one of"):
         posterior.posterior_chooser(_parts_of, level="walls")
+
+
+@pytest.mark.parametrize("seed", [1, 4, 1_000_004])
+def test_the_outline_read_from_the_raster_is_the_house_s(seed: int) -> None:
+    env = ExplorationEnv(map_name=f"house-{seed}")
+    parts = house_parts_for_seed(seed)
+    spec = posterior.outline_spec(env.world.plan.shape, env.config.resolution, HouseDistribution())
+    assert (spec.width, spec.height) == (parts.spec.width, parts.spec.height)
+    raster = CellRaster.at((1, 1), parts.free().shape, env.world.plan.shape, env.config.resolution)
+    assert (raster.raster(parts.free()) == ~env.world.plan.occupied).all()
+    with pytest.raises(ConfigError, match="a raster side of 30 pixels at 16 px/m"):
+        posterior.outline_spec((34, 34), 16.0, HouseDistribution())
+
+
+def test_without_parts_the_rooms_posterior_reads_only_the_map() -> None:
+    env = ExplorationEnv(map_name="apartment", max_steps=10000)
+    with_parts = run_episode(env, PosteriorExplorer(env, _parts_of, samples=2, seed=1, level="rooms"), seed=0)
+    alone = run_episode(env, PosteriorExplorer(env, None, samples=2, seed=1, level="rooms"), seed=0)
+    assert alone.success and alone.collisions == 0
+    assert alone.path_length == with_parts.path_length  # the parts gave it nothing but the outline
+    with pytest.raises(ConfigError, match="needs the house's parts"):
+        posterior.posterior_chooser(None, level="doors")

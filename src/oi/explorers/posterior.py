@@ -30,6 +30,7 @@ the true house only where the robot has not looked.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -37,6 +38,7 @@ import gymnasium as gym
 import numpy as np
 
 from oi.envs.exploration.env import ExplorationEnv
+from oi.envs.exploration.floorplan import DEFAULT_BORDER
 from oi.envs.exploration.generator import (
     CELL,
     HouseDistribution,
@@ -68,18 +70,25 @@ class CellRaster:
     cols: np.ndarray
 
     @staticmethod
-    def of(parts: HouseParts, shape: tuple[int, int], resolution: float, border: int = 2) -> CellRaster:
+    def of(parts: HouseParts, shape: tuple[int, int], resolution: float,
+           border: int = DEFAULT_BORDER) -> CellRaster:
         """The lookup for ``parts`` rasterised at ``resolution`` pixels per metre into ``shape``."""
         free = parts.free()
         ys, xs = np.nonzero(free)
-        x0, y0 = int(xs.min()), int(ys.min())  # the contour's corner, in cells
+        return CellRaster.at((int(ys.min()), int(xs.min())), free.shape, shape, resolution, border)
+
+    @staticmethod
+    def at(corner: tuple[int, int], cells: tuple[int, int], shape: tuple[int, int], resolution: float,
+           border: int = DEFAULT_BORDER) -> CellRaster:
+        """The lookup for a grid of ``cells`` whose first free cell (the contour's corner) is
+        ``corner`` (row, column), rasterised at ``resolution`` into ``shape``."""
 
         def index(n: int, start: int, size: int) -> np.ndarray:
             centre = start * CELL + (np.arange(n) - border + 0.5) / resolution
-            cells = np.floor(centre / CELL + 1e-9).astype(np.int64)
-            return np.where((cells >= 0) & (cells < size), cells, -1)
+            at = np.floor(centre / CELL + 1e-9).astype(np.int64)
+            return np.where((at >= 0) & (at < size), at, -1)
 
-        return CellRaster(index(shape[0], y0, free.shape[0]), index(shape[1], x0, free.shape[1]))
+        return CellRaster(index(shape[0], corner[0], cells[0]), index(shape[1], corner[1], cells[1]))
 
     def raster(self, free_cells: np.ndarray) -> np.ndarray:
         """``bool[H, W]``: the free pixels of a cell grid."""
@@ -96,6 +105,27 @@ class CellRaster:
         if len(r) == 0 or len(c) == 0:
             return slice(0, 0), slice(0, 0)
         return slice(int(r[0]), int(r[-1]) + 1), slice(int(c[0]), int(c[-1]) + 1)
+
+
+def outline_spec(shape: tuple[int, int], resolution: float, distribution: HouseDistribution,
+                 border: int = DEFAULT_BORDER) -> HouseSpec:
+    """The specification of a rectangular generated house whose raster has ``shape``: its outer
+    size read from the raster (the rooms' walls inside the outer wall), its room count and
+    corridor left at the defaults (they are drawn), the rest from ``distribution``.
+
+    Raises:
+        ConfigError: no house side gives that raster side.
+    """
+    spec = HouseSpec(door_width=distribution.door_width, wall=distribution.wall)
+    lo, hi = _wall_sides(spec)  # the outer wall's cells on the low and the high side
+
+    def side(pixels: int) -> float:
+        for cells in range(lo + hi + 1, 2001):  # the rasteriser's arithmetic, to the rounding
+            if math.ceil(((cells - hi) * CELL - lo * CELL) * resolution) == pixels:
+                return round(cells * CELL, 1)
+        raise ConfigError(f"a raster side of {pixels} pixels at {resolution:g} px/m is no generated house's")
+
+    return replace(spec, width=side(shape[1] - 2 * border), height=side(shape[0] - 2 * border))
 
 
 def door_pairs(parts: HouseParts) -> list[tuple[int, int]]:
@@ -424,7 +454,9 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
 
     Args:
         parts_of: ``env -> HouseParts`` of the environment's current house (e.g.
-            ``lambda env: house_parts_for_seed(seed)``); ``"rooms"`` reads only its outline.
+            ``lambda env: house_parts_for_seed(seed)``); ``"rooms"`` reads only its outline, and
+            with ``None`` it reads the outline from the map's raster (:func:`outline_spec`): then
+            the chooser reads nothing the robot has not seen but the box the house fills.
         samples: Houses drawn per decision (at least 1).
         seed: Seed of the draws (one generator per chooser, drawn in decision order).
         bound: Steps after which a simulation stops.
@@ -446,6 +478,8 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         raise ConfigError(f"posterior samples must be an integer >= 1, got {samples!r}")
     if level not in LEVELS:
         raise ConfigError(f"posterior level {level!r}; expected one of {list(LEVELS)}")
+    if parts_of is None and level != "rooms":
+        raise ConfigError(f"posterior level {level!r} needs the house's parts (parts_of)")
     dist = distribution if distribution is not None else HouseDistribution()
     rng = np.random.default_rng(seed)
     cache: dict[int, tuple[Any, HouseParts, list[tuple[int, int]], CellRaster]] = {}
@@ -455,13 +489,20 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         env = explorer.env
         key = id(env.world)
         if key not in cache or cache[key][0] is not env.world:
-            parts = parts_of(env)
-            raster = CellRaster.of(parts, env.world.plan.shape, env.config.resolution)
-            if not (raster.raster(parts.free()) == ~env.world.plan.occupied).all():
-                raise ConfigError(f"the house parts given for {env.map_name!r} are not its map")
-            if level == "rooms" and parts.spec.style != "rectangular":
-                raise ConfigError(f"posterior level 'rooms' draws rectangular houses; {env.map_name!r} is "
-                                  f"{parts.spec.style!r}")
+            shape, resolution = env.world.plan.shape, env.config.resolution
+            if parts_of is None:  # the outline only, read from the raster
+                spec = outline_spec(shape, resolution, dist)
+                parts = HouseParts(spec, [], [], [])
+                corner = _wall_sides(spec)[0]
+                raster = CellRaster.at((corner, corner), parts.free().shape, shape, resolution)
+            else:
+                parts = parts_of(env)
+                raster = CellRaster.of(parts, shape, resolution)
+                if not (raster.raster(parts.free()) == ~env.world.plan.occupied).all():
+                    raise ConfigError(f"the house parts given for {env.map_name!r} are not its map")
+                if level == "rooms" and parts.spec.style != "rectangular":
+                    raise ConfigError(f"posterior level 'rooms' draws rectangular houses; "
+                                      f"{env.map_name!r} is {parts.spec.style!r}")
             cache.clear()
             pool.clear()
             cache[key] = (env.world, parts, door_pairs(parts), raster)
