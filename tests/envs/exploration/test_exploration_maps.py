@@ -24,7 +24,15 @@ from oi.envs.exploration.formats import (
     read_text_grid,
     write_houseexpo,
 )
-from oi.envs.exploration.generator import HouseSpec, generate_house
+from oi.envs.exploration.generator import (
+    LARGE_HOUSES,
+    HouseSpec,
+    generate_house,
+    generate_parts,
+    house_for_seed,
+    house_layout,
+    house_parts_for_seed,
+)
 from oi.errors import ConfigError, MapError
 from oi.planning.kernels import label_components
 
@@ -58,6 +66,17 @@ def test_generated_house_is_deterministic_connected_and_one_contour() -> None:
     _, sizes = label_components(~plan.occupied)
     assert sizes.size == 1  # one free region: every room reachable through doors
     assert 0.75 * 12 * 9 < plan.free_area_m2 < 12 * 9
+
+
+def test_a_house_s_parts_are_its_layout() -> None:
+    spec = HouseSpec(width=12, height=9, n_rooms=5)
+    parts = generate_parts(spec, 4)
+    assert len(parts.rooms) == len(parts.kinds) == 5 and len(parts.doors) == 4
+    np.testing.assert_array_equal(house_layout(parts, "x").verts, generate_house(spec, 4).verts)
+    for seed, dist in ((3, None), (2_000_001, LARGE_HOUSES)):
+        a, b = house_layout(house_parts_for_seed(seed, dist), "x"), house_for_seed(seed, dist)
+        np.testing.assert_array_equal(a.verts, b.verts)
+        assert a.room_category == b.room_category
 
 
 def test_houseexpo_round_trip(tmp_path: Path) -> None:
