@@ -242,39 +242,28 @@ def seen_cells(raster: CellRaster, shape: tuple[int, int], known_free: np.ndarra
     return free, wall
 
 
-def _strip(rect: Rect, at: int, vertical: bool, sides: tuple[int, int]) -> tuple[slice, slice]:
-    """The cells (rows, columns) of the wall a cut of ``rect`` at ``at`` cells draws, less its
-    ends (which lie in the walls across it)."""
-    x0, y0, x1, y1 = rect
-    lo, hi = sides
-    if vertical:
-        s = x0 + at
-        return slice(y0 + lo, y1 - hi), slice(s - hi, s + lo)
-    s = y0 + at
-    return slice(s - hi, s + lo), slice(x0 + lo, x1 - hi)
-
-
-def _longest_run(mask: np.ndarray) -> int:
-    best = run = 0
-    for v in mask.tolist():
-        run = run + 1 if v else 0
-        best = max(best, run)
-    return best
-
-
 def _cut_weights(rect: Rect, positions: np.ndarray, vertical: bool, free: np.ndarray, wall: np.ndarray,
                  sides: tuple[int, int], door: int, boost: float) -> np.ndarray:
     """Proposal weights of cutting ``rect`` at each of ``positions``: 0 where the wall would run
     through a seen free stretch longer than a door, ``1 + boost`` where it runs along a seen
     obstacle (it explains it), 1 elsewhere."""
-    weights = np.zeros(len(positions))
-    for k, at in enumerate(positions.tolist()):
-        rows, cols = _strip(rect, at, vertical, sides)
-        seen_free = np.asarray(free[rows, cols].any(axis=1 if vertical else 0))
-        if _longest_run(seen_free) > door:
-            continue
-        weights[k] = 1.0 + (boost if wall[rows, cols].any() else 0.0)
-    return weights
+    x0, y0, x1, y1 = rect
+    lo, hi = sides
+    if not vertical:  # the same question on the transposed grids
+        return _cut_weights((y0, x0, y1, x1), positions, True, free.T, wall.T, sides, door, boost)
+    rows = slice(y0 + lo, y1 - hi)
+    lines = x0 + np.asarray(positions)
+    seen_free = np.zeros((y1 - hi - y0 - lo, len(lines)), dtype=bool)
+    seen_wall = np.zeros(len(lines), dtype=bool)
+    for offset in range(-hi, lo):  # the wall's columns, line - hi .. line + lo - 1
+        seen_free |= free[rows, lines + offset]
+        seen_wall |= wall[rows, lines + offset].any(axis=0)
+    run = np.zeros(len(lines), dtype=np.int64)
+    longest = np.zeros(len(lines), dtype=np.int64)
+    for row in seen_free:  # the longest seen free stretch along each wall
+        run = (run + 1) * row
+        np.maximum(longest, run, out=longest)
+    return np.where(longest > door, 0.0, 1.0 + boost * seen_wall)
 
 
 def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndarray, wall: np.ndarray,
