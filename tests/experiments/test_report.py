@@ -115,3 +115,11 @@ def test_a_file_that_is_not_json_is_named(tmp_path: Path) -> None:
     (tmp_path / "bad.json").write_text("{")
     with pytest.raises(ReportError, match=r"bad.json' is not JSON"):
         render("<!-- results: table1 bad.json --><!-- end results -->", tmp_path)
+
+
+def test_posterior_shorter_reads_the_paired_reduction(tmp_path: Path) -> None:
+    summary = {"success": 1.0, "collisions": 0,
+               "reduction": {"mean": 0.0981, "ci95_low": 0.0552, "ci95_high": 0.1414, "episodes": 20}}
+    (tmp_path / "p.json").write_text(json.dumps({"summary": summary, "rows": []}))
+    out = render("<!-- results: posterior-shorter p.json -->x<!-- end results -->", tmp_path)
+    assert ">+9.8% [+5.5%, +14.1%] over 20 episodes, 100% success and 0 collisions<" in out

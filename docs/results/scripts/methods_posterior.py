@@ -6,7 +6,7 @@ over houses that agree with everything the robot has seen and keep every true wa
 unseen doors are drawn again as the generator draws them (oi.explorers.posterior): a chooser
 that knows the walls of the house but not where its unseen doors are.
 
-Usage: methods_posterior.py OUT.json HOUSES STARTS SAMPLES [LEVEL] [SEED]
+Usage: methods_posterior.py OUT.json HOUSES STARTS SAMPLES [LEVEL] [SEED]    (STARTS: N, or FIRST:LAST)
 LEVEL: doors (default: the true walls kept, the unseen doors drawn) or rooms (the outline kept,
 rooms and doors drawn consistent with the known map: reads no hidden map but the outline).
 HOUSES: the first HOUSES evaluation houses, or largeN for the first N large houses.
@@ -63,7 +63,9 @@ def decision_stats(rows: list[dict], clip: float = 30.0) -> dict:
 
 
 def main() -> None:
-    out_path, houses, starts, samples = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4])
+    out_path, houses, samples = sys.argv[1], sys.argv[2], int(sys.argv[4])
+    first, _, last = sys.argv[3].partition(":")  # STARTS, or FIRST:LAST (those starts, LAST excluded)
+    starts = range(int(first), int(last)) if last else range(int(first))
     level = sys.argv[5] if len(sys.argv) > 5 else "doors"
     seed = int(sys.argv[6]) if len(sys.argv) > 6 else 0
     tmp = tempfile.TemporaryDirectory()
@@ -74,7 +76,7 @@ def main() -> None:
     rows: list[dict] = []
     for h in maps:
         env = ExplorationEnv(map_name=h, max_steps=10000)
-        for start in range(starts):
+        for start in starts:
             ref = run_episode(env, make_explorer("frontier-gain-nodes", env), seed=start)
             record: list[dict] = []
             t = time.perf_counter()

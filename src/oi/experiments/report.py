@@ -429,6 +429,16 @@ def shipped_longer(docs: Sequence[Any]) -> str:
             f"than {e['reference']} over {d['episodes']} episodes")
 
 
+def posterior_shorter(docs: Sequence[Any]) -> str:
+    """A posterior lookahead's path to 95% against ``frontier-gain-nodes`` (a results file of
+    ``docs/results/scripts/methods_posterior.py``), inline: how much shorter per episode, its
+    paired 95% interval, on how many episodes, success and collisions."""
+    s = _one(docs, "posterior-shorter")["summary"]
+    r = s["reduction"]
+    return (f"{_signed(r['mean'])} [{_signed(r['ci95_low'])}, {_signed(r['ci95_high'])}] over "
+            f"{r['episodes']} episodes, {100 * s['success']:.0f}% success and {s['collisions']} collisions")
+
+
 # ---------------------------------------------------------------------------------- the CLI
 def reproduce_options(commands: Mapping[str, tuple[str, Sequence[str]]]) -> str:
     """Every ``oi reproduce`` command, what it does and the options it takes
@@ -477,6 +487,7 @@ GENERATORS: dict[str, Generator] = {
     "imitation-dagger": imitation_shorter("imitation (DAgger iteration 1)"),
     "imitation-oi": imitation_shorter("imitation + Eq. 6/7 (OI) (Eq. 8 reward, γ 0.99)"),
     "shipped-longer": shipped_longer,
+    "posterior-shorter": posterior_shorter,
 }
 
 
