@@ -6,7 +6,8 @@ over houses that agree with everything the robot has seen and keep every true wa
 unseen doors are drawn again as the generator draws them (oi.explorers.posterior): a chooser
 that knows the walls of the house but not where its unseen doors are.
 
-Usage: methods_posterior.py OUT.json HOUSES STARTS SAMPLES [LEVEL] [SEED]    (STARTS: N, or FIRST:LAST)
+Usage: methods_posterior.py OUT.json HOUSES STARTS SAMPLES [LEVEL] [SEED] [features]
+(STARTS: N, or FIRST:LAST; with a 7th argument each episode's decision features go to OUT_features.npz)
 LEVEL: doors (default: the true walls kept, the unseen doors drawn) or rooms (the outline kept,
 rooms and doors drawn consistent with the known map: reads no hidden map but the outline).
 HOUSES: the first HOUSES evaluation houses, or largeN for the first N large houses.
@@ -74,6 +75,8 @@ def main() -> None:
     else:
         maps = [f"house-{h}" for h in evaluation_seeds(int(houses))]
     rows: list[dict] = []
+    features_path = out_path.replace(".json", "_features.npz") if len(sys.argv) > 7 else ""
+    features: list[np.ndarray] = []
     for h in maps:
         env = ExplorationEnv(map_name=h, max_steps=10000)
         for start in starts:
@@ -85,6 +88,8 @@ def main() -> None:
             res = run_episode(env, explorer, seed=start)
             seconds = time.perf_counter() - t
             picks = np.bincount([k for _, k, _ in explorer.log], minlength=len(METHODS)).tolist()
+            if features_path:  # each decision's METHOD_FEATURES, for an offline model of the chooser
+                features.append(np.array([f for f, _, _ in explorer.log]))
             rows.append({"house": Path(h).stem, "start": start, "reference": ref.path_length,
                          "path": res.path_length, "success": bool(res.success),
                          "collisions": int(res.collisions), "seconds": seconds, "picks": picks,
@@ -99,6 +104,8 @@ def main() -> None:
             if len(rows) > 1:
                 summary["decisions"] = decision_stats(rows)
             write_json(out_path, {"summary": summary, "rows": rows})
+            if features_path:
+                np.savez_compressed(features_path, *features)
     print(summary)
 
 
