@@ -170,12 +170,29 @@ def test_the_rooms_posterior_explores_without_a_collision() -> None:
     assert all(1 <= d["drawn"] <= 2 for d in record)
 
 
-def test_the_rooms_posterior_refuses_irregular_houses(tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_an_irregular_house_drawn_from_what_was_seen_agrees_with_it(tmp_path) -> None:  # type: ignore[no-untyped-def]
     (path,) = write_large_houses(tmp_path, 1)
     env = ExplorationEnv(map_name=str(path), max_steps=10000)
-    chooser = PosteriorExplorer(env, lambda env: house_parts_for_seed(2_000_000, LARGE_HOUSES), level="rooms")
-    with pytest.raises(ConfigError, match="draws rectangular houses"):
-        run_episode(env, chooser, seed=0)
+    parts = house_parts_for_seed(2_000_000, LARGE_HOUSES)
+    raster = CellRaster.of(parts, env.world.plan.shape, env.config.resolution)
+    explorer = UtilityExplorer(env, FRONTIER_NODES_RULE)
+    obs, info = env.reset(seed=0)
+    for _ in range(150):
+        obs, _, _, _, info = env.step(explorer.act(obs, info))
+    view = env.option_state().view()
+    known = np.asarray(env.known_map)
+    known_free = known == view.free_value
+    known_wall = (known != view.free_value) & (known != view.unknown_value)
+    cells = posterior.seen_cells(raster, parts.free().shape, known_free, known_wall)
+    rng = np.random.default_rng(0)
+    drawn = [posterior.sample_house(parts.spec, LARGE_HOUSES, raster, cells, known_free, known_wall, rng, 200)
+             for _ in range(3)]
+    assert all(house is not None for house in drawn)
+    for house in drawn:
+        assert house is not None
+        assert posterior.agrees(house, raster, known_free, known_wall)
+        assert len(house.doors) == len(house.rooms) - 1
+        assert 10 <= len(house.rooms) <= 24 + 24 // 5
     with pytest.raises(ConfigError, match="posterior level 'walls'; expected one of"):
         posterior.posterior_chooser(_parts_of, level="walls")
 

@@ -83,8 +83,9 @@ def main() -> None:
             ref = run_episode(env, make_explorer("frontier-gain-nodes", env), seed=start)
             record: list[dict] = []
             t = time.perf_counter()
+            large = Path(h).stem.startswith("large")
             explorer = PosteriorExplorer(env, parts_of, samples, seed=seed + 1000 * start, record=record,
-                                         level=level)
+                                         level=level, distribution=LARGE_HOUSES if large else None)
             res = run_episode(env, explorer, seed=start)
             seconds = time.perf_counter() - t
             picks = np.bincount([k for _, k, _ in explorer.log], minlength=len(METHODS)).tolist()

@@ -26,6 +26,14 @@ How a door set is drawn (:func:`sample_doors`), as the generator draws doors:
 
 So a drawn house agrees with the known map everywhere, has every room reachable, and differs from
 the true house only where the robot has not looked.
+
+The level ``"rooms"`` knows less: only the house's outer rectangle. It draws the rooms as the
+generator cuts them (:func:`sample_rooms`: room count and corridor from the houses'
+distribution, then each cut's position among those consistent with what was seen, favouring cuts
+along seen walls), their doors (:func:`sample_room_doors`: through every seen opening, the rest
+along a random spanning tree), and keeps a house only if it shows every seen pixel as seen
+(:func:`agrees`). Without the true parts it reads the rectangle of a rectangular house from the
+map's raster (:func:`outline_spec`), and then nothing of the hidden house at all.
 """
 
 from __future__ import annotations
@@ -45,8 +53,11 @@ from oi.envs.exploration.generator import (
     HouseParts,
     HouseSpec,
     Rect,
+    _area,
     _cells,
+    _connected,
     _door_between,
+    _on_outline,
     _touch,
     _wall_sides,
 )
@@ -243,14 +254,16 @@ def seen_cells(raster: CellRaster, shape: tuple[int, int], known_free: np.ndarra
 
 
 def _cut_weights(rect: Rect, positions: np.ndarray, vertical: bool, free: np.ndarray, wall: np.ndarray,
-                 sides: tuple[int, int], door: int, boost: float) -> np.ndarray:
-    """Proposal weights of cutting ``rect`` at each of ``positions``: 0 where the wall would run
-    through a seen free stretch longer than a door, ``1 + boost`` where it runs along a seen
+                 sides: tuple[int, int], door: int, boost: float, open_weight: float = 0.0) -> np.ndarray:
+    """Proposal weights of cutting ``rect`` at each of ``positions``: ``open_weight`` where the
+    wall would run through a seen free stretch longer than a door (0: impossible; an open-plan
+    wall of the irregular style makes it possible), ``1 + boost`` where it runs along a seen
     obstacle (it explains it), 1 elsewhere."""
     x0, y0, x1, y1 = rect
     lo, hi = sides
     if not vertical:  # the same question on the transposed grids
-        return _cut_weights((y0, x0, y1, x1), positions, True, free.T, wall.T, sides, door, boost)
+        return _cut_weights((y0, x0, y1, x1), positions, True, free.T, wall.T, sides, door, boost,
+                            open_weight)
     rows = slice(y0 + lo, y1 - hi)
     lines = x0 + np.asarray(positions)
     seen_free = np.zeros((y1 - hi - y0 - lo, len(lines)), dtype=bool)
@@ -263,24 +276,41 @@ def _cut_weights(rect: Rect, positions: np.ndarray, vertical: bool, free: np.nda
     for row in seen_free:  # the longest seen free stretch along each wall
         run = (run + 1) * row
         np.maximum(longest, run, out=longest)
-    return np.where(longest > door, 0.0, 1.0 + boost * seen_wall)
+    return np.where(longest > door, open_weight, 1.0 + boost * seen_wall)
 
 
 def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndarray, wall: np.ndarray,
                  rng: np.random.Generator, boost: float = 100.0) -> tuple[list[Rect], list[str]] | None:
-    """Rooms of a rectangular house of ``spec``'s outline, drawn as :mod:`~oi.envs.exploration.
-    generator` cuts them (room count and corridor from ``distribution``), each cut's position
+    """Rooms of a house of ``spec``'s outline and style, drawn as :mod:`~oi.envs.exploration.
+    generator` cuts them (room count and corridor from ``distribution``; the irregular style's
+    branch corridor and rooms left out of the outline too, never one the robot has seen free
+    space in), each cut's and corridor's position
     drawn among those consistent with the seen cells ``free`` and ``wall`` (weights of
     :func:`_cut_weights`); ``None`` where a room cannot be cut consistently or a seen obstacle
     is left inside a room."""
     w, h = _cells(spec.width), _cells(spec.height)
     min_side, cw, door = _cells(spec.min_room), _cells(spec.corridor_width), _cells(spec.door_width)
     sides = _wall_sides(spec)
+    irregular = spec.style == "irregular"
     n_rooms = int(rng.integers(distribution.rooms[0], distribution.rooms[1] + 1))
     corridor = bool(rng.random() < distribution.corridor_probability)
+    drop = int(rng.integers(0, max(1, n_rooms // 5) + 1)) if irregular and n_rooms >= 6 else 0
+    target = n_rooms + drop
+    if irregular:  # doors up to 0.3 m wider, and walls open along their whole length
+        door, open_weight = door + 3, 0.3
+    else:
+        open_weight = 0.0
+
+    def pick_pair(rect: Rect, positions: np.ndarray, gap: int, vertical: bool) -> int | None:
+        """A position of two parallel walls ``gap`` cells apart (a corridor's)."""
+        weights = (_cut_weights(rect, positions, vertical, free, wall, sides, door, boost, open_weight)
+                   * _cut_weights(rect, positions + gap, vertical, free, wall, sides, door, boost, open_weight))
+        if weights.sum() <= 0:
+            return None
+        return int(positions[rng.choice(len(positions), p=weights / weights.sum())])
 
     def pick(rect: Rect, positions: np.ndarray, vertical: bool) -> int | None:
-        weights = _cut_weights(rect, positions, vertical, free, wall, sides, door, boost)
+        weights = _cut_weights(rect, positions, vertical, free, wall, sides, door, boost, open_weight)
         if weights.sum() <= 0:
             return None
         return int(positions[rng.choice(len(positions), p=weights / weights.sum())])
@@ -291,18 +321,30 @@ def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndar
         long_x = w >= h
         span = h if long_x else w
         if span >= 2 * min_side + cw:
-            positions = np.arange(min_side, span - min_side - cw + 1)
-            weights = np.array([_cut_weights(rooms[0], np.array([a, a + cw]), not long_x, free, wall, sides,
-                                             door, boost).prod() for a in positions.tolist()])
-            if weights.sum() <= 0:
+            at = pick_pair(rooms[0], np.arange(min_side, span - min_side - cw + 1), cw, not long_x)
+            if at is None:
                 return None
-            at = int(positions[rng.choice(len(positions), p=weights / weights.sum())])
             if long_x:
                 rooms = [(0, 0, w, at), (0, at, w, at + cw), (0, at + cw, w, h)]
             else:
                 rooms = [(0, 0, at, h), (at, 0, at + cw, h), (at + cw, 0, w, h)]
             kinds = ["room", "corridor", "room"]
-    while len(rooms) < n_rooms:
+            if irregular:  # a branch corridor across the larger side, as the generator's
+                side = 0 if _area(rooms[0]) >= _area(rooms[2]) else 2
+                x0, y0, x1, y1 = rooms[side]
+                length = x1 - x0 if long_x else y1 - y0
+                if target >= 8 and length >= 2 * min_side + cw:
+                    a = pick_pair(rooms[side], np.arange(min_side, length - min_side - cw + 1), cw, long_x)
+                    if a is None:
+                        return None
+                    b = a + cw
+                    if long_x:
+                        three = [(x0, y0, x0 + a, y1), (x0 + a, y0, x0 + b, y1), (x0 + b, y0, x1, y1)]
+                    else:
+                        three = [(x0, y0, x1, y0 + a), (x0, y0 + a, x1, y0 + b), (x0, y0 + b, x1, y1)]
+                    rooms[side : side + 1] = three
+                    kinds[side : side + 1] = ["room", "corridor", "room"]
+    while len(rooms) < target:
         order = sorted((i for i, k in enumerate(kinds) if k != "corridor"),
                        key=lambda i: -(rooms[i][2] - rooms[i][0]) * (rooms[i][3] - rooms[i][1]))
         for i in order:
@@ -321,6 +363,17 @@ def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndar
             break
         else:
             break
+    for _ in range(drop):  # rooms on the outer wall left out, none the robot has seen free space in
+        outer = [i for i, k in enumerate(kinds) if k != "corridor" and _on_outline(rooms[i], w, h)]
+        for i in rng.permutation(len(outer)).tolist():
+            x0, y0, x1, y1 = rooms[outer[i]]
+            if free[y0:y1, x0:x1].any():
+                continue
+            rest = rooms[: outer[i]] + rooms[outer[i] + 1 :]
+            if len(rest) > n_rooms - 1 and _connected(rest):
+                del rooms[outer[i]]
+                del kinds[outer[i]]
+                break
     lo, hi = sides
     for x0, y0, x1, y1 in rooms:  # a seen obstacle inside a room: no later cut explains it
         if wall[y0 + lo : y1 - hi, x0 + lo : x1 - hi].any():
@@ -345,6 +398,41 @@ def _door_rect(s: int, at: int, vertical: bool, door: int, sides: tuple[int, int
     return (s - above, at, s + below, at + door) if vertical else (at, s - above, at + door, s + below)
 
 
+def _irregular_door(seen_free: np.ndarray, seen_wall: np.ndarray, lo: int, hi: int, margin: int, door: int,
+                    p_open: float, rng: np.random.Generator) -> tuple[int, int] | None:
+    """A door ``(from, width)`` on a wall from ``lo`` to ``hi`` of the irregular style, drawn from
+    the generator's prior (width ``door - 1 .. door + 3`` cells, uniform position; the whole wall
+    but its ends with probability ``p_open``) given the seen cells: no seen obstacle in it, and
+    every seen free cell (``seen_free``: their positions along the wall) inside it."""
+    count = np.concatenate([[0], np.cumsum(seen_wall)])
+    first, last = (int(seen_free.min()), int(seen_free.max())) if len(seen_free) else (None, None)
+
+    def valid(at: np.ndarray, width: int) -> np.ndarray:
+        ok = count[at - lo + width] - count[at - lo] == 0
+        if first is not None:
+            ok &= (at <= first) & (last < at + width)
+        return np.asarray(ok)
+
+    widths = range(door - 1, door + 4)
+    options: list[tuple[int, int]] = []
+    weights: list[float] = []
+    for width in widths:
+        at = np.arange(lo + margin, hi - margin - width + 1)
+        if len(at) == 0:
+            continue
+        keep = at[valid(at, width)]
+        options += [(int(x), width) for x in keep.tolist()]
+        weights += [(1 - p_open) / len(widths) / len(at)] * len(keep)
+    whole = hi - lo - 2 * margin
+    if whole >= door - 1 and valid(np.array([lo + margin]), whole)[0]:
+        options.append((lo + margin, whole))
+        weights.append(p_open)
+    if not options:
+        return None
+    w = np.array(weights)
+    return options[int(rng.choice(len(options), p=w / w.sum()))]
+
+
 def sample_room_doors(rooms: list[Rect], kinds: list[str], spec: HouseSpec, free: np.ndarray,
                       wall: np.ndarray, rng: np.random.Generator) -> list[Rect] | None:
     """Doors for ``rooms`` consistent with the seen cells: a door through every seen free stretch
@@ -353,6 +441,7 @@ def sample_room_doors(rooms: list[Rect], kinds: list[str], spec: HouseSpec, free
     door = _cells(spec.door_width)
     below, above = _wall_sides(spec)
     margin = max(below, above) + 1
+    irregular = spec.style == "irregular"
     fixed: list[tuple[int, int, Rect]] = []
     optional: list[tuple[int, int, int, Rect]] = []
     for a in range(len(rooms)):
@@ -365,6 +454,20 @@ def sample_room_doors(rooms: list[Rect], kinds: list[str], spec: HouseSpec, free
             strip = (slice(lo, hi), across) if vertical else (across, slice(lo, hi))
             seen_free = np.nonzero(free[strip].any(axis=1 if vertical else 0))[0] + lo
             seen_wall = np.asarray(wall[strip].any(axis=1 if vertical else 0))
+            if irregular:  # doors of several widths, some walls open along their whole length
+                corridor = "corridor" in (kinds[a], kinds[b])
+                p_open = 0.1 if corridor else 0.3
+                choice = _irregular_door(seen_free, seen_wall, lo, hi, margin, door, p_open, rng)
+                if choice is None:
+                    if len(seen_free):
+                        return None
+                    continue
+                cut = _door_rect(s, choice[0], vertical, choice[1], (below, above))
+                if len(seen_free):
+                    fixed.append((a, b, cut))
+                else:
+                    optional.append((0 if corridor else 1, a, b, cut))
+                continue
             positions = np.arange(lo + margin, hi - margin - door + 1).tolist()
             clear = [at for at in positions if not seen_wall[at - lo : at - lo + door].any()]
             if len(seen_free):  # a seen opening: the door is there
@@ -404,7 +507,7 @@ def sample_room_doors(rooms: list[Rect], kinds: list[str], spec: HouseSpec, free
 def sample_house(spec: HouseSpec, distribution: HouseDistribution, raster: CellRaster,
                  seen: tuple[np.ndarray, np.ndarray], known_free: np.ndarray, known_wall: np.ndarray,
                  rng: np.random.Generator, attempts: int = 50) -> HouseParts | None:
-    """A rectangular house of ``spec``'s outline whose rooms and doors are drawn
+    """A house of ``spec``'s outer rectangle and style whose rooms and doors are drawn
     (:func:`sample_rooms`, :func:`sample_room_doors`) and that shows every seen pixel as it was
     seen; ``None`` after ``attempts`` draws that all fail."""
     free_cells, wall_cells = seen
@@ -430,8 +533,8 @@ def agrees(parts: HouseParts, raster: CellRaster, known_free: np.ndarray, known_
 #: What the posterior draws again, from most to least known (:func:`posterior_chooser`).
 LEVELS: dict[str, str] = {
     "doors": "every true wall kept, the unseen doors drawn again (reads the hidden walls)",
-    "rooms": "the house's outline kept, its rooms and doors drawn again consistent with the known map "
-    "(reads the outline only; rectangular houses)",
+    "rooms": "the house's outer rectangle kept, its rooms and doors drawn again consistent with the known "
+    "map (reads the outer rectangle only)",
 }
 
 
@@ -460,8 +563,7 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
             takes the optimistic world (unknown free inside the known map's grown box).
 
     Raises:
-        ConfigError: ``samples`` below 1, an unknown level, or ``"rooms"`` on a house that is not
-            rectangular.
+        ConfigError: ``samples`` below 1, an unknown level, or no parts for ``"doors"``.
     """
     if not (isinstance(samples, int) and samples >= 1):
         raise ConfigError(f"posterior samples must be an integer >= 1, got {samples!r}")
@@ -489,9 +591,6 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
                 raster = CellRaster.of(parts, shape, resolution)
                 if not (raster.raster(parts.free()) == ~env.world.plan.occupied).all():
                     raise ConfigError(f"the house parts given for {env.map_name!r} are not its map")
-                if level == "rooms" and parts.spec.style != "rectangular":
-                    raise ConfigError(f"posterior level 'rooms' draws rectangular houses; "
-                                      f"{env.map_name!r} is {parts.spec.style!r}")
             cache.clear()
             pool.clear()
             cache[key] = (env.world, parts, door_pairs(parts), raster)
@@ -543,6 +642,8 @@ class PosteriorExplorer(MethodsExplorer):
     """:class:`oi.explorers.methods.MethodsExplorer` choosing by :func:`posterior_chooser`."""
 
     def __init__(self, env: gym.Env[Any, Any] | ExplorationEnv, parts_of: Any, samples: int = 8,
-                 seed: int = 0, record: list[dict[str, Any]] | None = None, level: str = "doors") -> None:
-        super().__init__(env, posterior_chooser(parts_of, samples, seed, record=record, level=level))
+                 seed: int = 0, record: list[dict[str, Any]] | None = None, level: str = "doors",
+                 distribution: HouseDistribution | None = None) -> None:
+        super().__init__(env, posterior_chooser(parts_of, samples, seed, record=record, level=level,
+                                                distribution=distribution))
         self.samples, self.seed, self.level = samples, seed, level
