@@ -60,6 +60,8 @@ from oi.envs.exploration.generator import (
     _on_outline,
     _touch,
     _wall_sides,
+    corridor_cut,
+    spanning_doors,
 )
 from oi.errors import ConfigError
 from oi.explorers.foresight import band_world
@@ -218,26 +220,8 @@ def sample_doors(parts: HouseParts, pairs: list[tuple[int, int]], raster: CellRa
             else:
                 if (a, b) in unseen_true:  # the true door is always a consistent position
                     candidates.append((0 if corridor else 1, a, b, unseen_true[(a, b)]))
-    parent = list(range(len(rooms)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    doors = []
-    for a, b, door in fixed:
-        parent[root(a)] = root(b)
-        doors.append(door)
-    keys = rng.permutation(len(candidates))
-    ranked = sorted(zip(keys.tolist(), candidates, strict=True), key=lambda kc: (kc[1][0], kc[0]))
-    for _, (_, a, b, cut) in ranked:
-        ra, rb = root(a), root(b)
-        if ra != rb:
-            parent[ra] = rb
-            doors.append(cut)
-    return doors if len(doors) == len(rooms) - 1 else list(parts.doors)
+    doors = spanning_doors(len(rooms), candidates, rng, fixed)
+    return doors if doors is not None else list(parts.doors)
 
 
 def seen_cells(raster: CellRaster, shape: tuple[int, int], known_free: np.ndarray,
@@ -303,8 +287,10 @@ def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndar
 
     def pick_pair(rect: Rect, positions: np.ndarray, gap: int, vertical: bool) -> int | None:
         """A position of two parallel walls ``gap`` cells apart (a corridor's)."""
-        weights = (_cut_weights(rect, positions, vertical, free, wall, sides, door, boost, open_weight)
-                   * _cut_weights(rect, positions + gap, vertical, free, wall, sides, door, boost, open_weight))
+        def weigh(at: np.ndarray) -> np.ndarray:
+            return _cut_weights(rect, at, vertical, free, wall, sides, door, boost, open_weight)
+
+        weights = weigh(positions) * weigh(positions + gap)
         if weights.sum() <= 0:
             return None
         return int(positions[rng.choice(len(positions), p=weights / weights.sum())])
@@ -324,10 +310,7 @@ def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndar
             at = pick_pair(rooms[0], np.arange(min_side, span - min_side - cw + 1), cw, not long_x)
             if at is None:
                 return None
-            if long_x:
-                rooms = [(0, 0, w, at), (0, at, w, at + cw), (0, at + cw, w, h)]
-            else:
-                rooms = [(0, 0, at, h), (at, 0, at + cw, h), (at + cw, 0, w, h)]
+            rooms = corridor_cut((0, 0, w, h), at, cw, vertical=not long_x)
             kinds = ["room", "corridor", "room"]
             if irregular:  # a branch corridor across the larger side, as the generator's
                 side = 0 if _area(rooms[0]) >= _area(rooms[2]) else 2
@@ -337,12 +320,7 @@ def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndar
                     a = pick_pair(rooms[side], np.arange(min_side, length - min_side - cw + 1), cw, long_x)
                     if a is None:
                         return None
-                    b = a + cw
-                    if long_x:
-                        three = [(x0, y0, x0 + a, y1), (x0 + a, y0, x0 + b, y1), (x0 + b, y0, x1, y1)]
-                    else:
-                        three = [(x0, y0, x1, y0 + a), (x0, y0 + a, x1, y0 + b), (x0, y0 + b, x1, y1)]
-                    rooms[side : side + 1] = three
+                    rooms[side : side + 1] = corridor_cut(rooms[side], a, cw, vertical=long_x)
                     kinds[side : side + 1] = ["room", "corridor", "room"]
     while len(rooms) < target:
         order = sorted((i for i, k in enumerate(kinds) if k != "corridor"),
@@ -481,27 +459,7 @@ def sample_room_doors(rooms: list[Rect], kinds: list[str], spec: HouseSpec, free
                 at = clear[int(rng.integers(len(clear)))]
                 cut = _door_rect(s, at, vertical, door, (below, above))
                 optional.append((0 if "corridor" in (kinds[a], kinds[b]) else 1, a, b, cut))
-    parent = list(range(len(rooms)))
-
-    def root(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    doors = []
-    for a, b, cut in fixed:
-        if root(a) == root(b):  # seen doors that close a cycle: not a generated house
-            return None
-        parent[root(a)] = root(b)
-        doors.append(cut)
-    keys = rng.permutation(len(optional))
-    ranked = sorted(zip(keys.tolist(), optional, strict=True), key=lambda kc: (kc[1][0], kc[0]))
-    for _, (_, a, b, cut) in ranked:
-        if root(a) != root(b):
-            parent[root(a)] = root(b)
-            doors.append(cut)
-    return doors if len(doors) == len(rooms) - 1 else None
+    return spanning_doors(len(rooms), optional, rng, fixed)
 
 
 def sample_house(spec: HouseSpec, distribution: HouseDistribution, raster: CellRaster,

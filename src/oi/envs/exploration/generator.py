@@ -347,10 +347,7 @@ def _partition(spec: HouseSpec, rng: np.random.Generator) -> tuple[list[Rect], l
         span = h if long_x else w
         if span >= 2 * min_side + cw:
             at = int(rng.integers(min_side, span - min_side - cw + 1))
-            if long_x:
-                rooms = [(0, 0, w, at), (0, at, w, at + cw), (0, at + cw, w, h)]
-            else:
-                rooms = [(0, 0, at, h), (at, 0, at + cw, h), (at + cw, 0, w, h)]
+            rooms = corridor_cut((0, 0, w, h), at, cw, vertical=not long_x)
             kinds = ["room", "corridor", "room"]
     while len(rooms) < spec.n_rooms:
         order = sorted(
@@ -395,22 +392,14 @@ def _partition_irregular(spec: HouseSpec, rng: np.random.Generator) -> tuple[lis
         span = h if long_x else w
         if span >= 2 * min_side + cw:
             at = int(rng.integers(min_side, span - min_side - cw + 1))
-            if long_x:
-                rooms = [(0, 0, w, at), (0, at, w, at + cw), (0, at + cw, w, h)]
-            else:
-                rooms = [(0, 0, at, h), (at, 0, at + cw, h), (at + cw, 0, w, h)]
+            rooms = corridor_cut((0, 0, w, h), at, cw, vertical=not long_x)
             kinds = ["room", "corridor", "room"]
             side = 0 if _area(rooms[0]) >= _area(rooms[2]) else 2
             x0, y0, x1, y1 = rooms[side]
             length = x1 - x0 if long_x else y1 - y0  # along the main corridor
             if target >= 8 and length >= 2 * min_side + cw:
                 cut = int(rng.integers(min_side, length - min_side - cw + 1))
-                a, b = cut, cut + cw
-                if long_x:
-                    parts = [(x0, y0, x0 + a, y1), (x0 + a, y0, x0 + b, y1), (x0 + b, y0, x1, y1)]
-                else:
-                    parts = [(x0, y0, x1, y0 + a), (x0, y0 + a, x1, y0 + b), (x0, y0 + b, x1, y1)]
-                rooms[side : side + 1] = parts
+                rooms[side : side + 1] = corridor_cut(rooms[side], cut, cw, vertical=long_x)
                 kinds[side : side + 1] = ["room", "corridor", "room"]
     while len(rooms) < target:
         order = sorted((i for i, k in enumerate(kinds) if k != "corridor"), key=lambda i: -_area(rooms[i]))
@@ -438,6 +427,15 @@ def _partition_irregular(spec: HouseSpec, rng: np.random.Generator) -> tuple[lis
             labels[i] = "living_room" if first else next(names)
             first = False
     return rooms, labels
+
+
+def corridor_cut(rect: Rect, at: int, width: int, *, vertical: bool) -> list[Rect]:
+    """``rect`` cut into a room, a strip of ``width`` cells from ``at`` (a corridor) and a room:
+    across x (walls along y) when ``vertical``, across y otherwise."""
+    x0, y0, x1, y1 = rect
+    if vertical:
+        return [(x0, y0, x0 + at, y1), (x0 + at, y0, x0 + at + width, y1), (x0 + at + width, y0, x1, y1)]
+    return [(x0, y0, x1, y0 + at), (x0, y0 + at, x1, y0 + at + width), (x0, y0 + at + width, x1, y1)]
 
 
 def _area(rect: Rect) -> int:
@@ -506,9 +504,25 @@ def _doors(
             if cut is not None:
                 corridor = "corridor" in (kinds[a], kinds[b])
                 candidates.append((0 if corridor else 1, a, b, cut))
-    keys = rng.permutation(len(candidates))
-    ranked = sorted(zip(keys.tolist(), candidates, strict=True), key=lambda kc: (kc[1][0], kc[0]))
-    parent = list(range(len(rooms)))
+    return spanning_doors(len(rooms), candidates, rng)
+
+
+def spanning_doors(n_rooms: int, candidates: list[tuple[int, int, int, Rect]], rng: np.random.Generator,
+                   fixed: list[tuple[int, int, Rect]] | None = None) -> list[Rect] | None:
+    """The doors of a random spanning tree of ``n_rooms`` rooms (Kruskal's order).
+
+    Args:
+        n_rooms: Rooms to join.
+        candidates: ``(rank, a, b, door)`` per pair of rooms that can have a door; lower ranks
+            come first (corridor links), in a random order within a rank.
+        rng: Draws the order.
+        fixed: ``(a, b, door)`` of doors that must be in the tree, joined first.
+
+    Returns:
+        The fixed doors, then the tree's other doors; ``None`` when the fixed doors close a cycle
+        or the candidates cannot join every room.
+    """
+    parent = list(range(n_rooms))
 
     def root(i: int) -> int:
         while parent[i] != i:
@@ -517,12 +531,19 @@ def _doors(
         return i
 
     doors: list[Rect] = []
+    for a, b, cut in fixed or []:
+        if root(a) == root(b):
+            return None
+        parent[root(a)] = root(b)
+        doors.append(cut)
+    keys = rng.permutation(len(candidates))
+    ranked = sorted(zip(keys.tolist(), candidates, strict=True), key=lambda kc: (kc[1][0], kc[0]))
     for _, (_, a, b, cut) in ranked:
         ra, rb = root(a), root(b)
         if ra != rb:
             parent[ra] = rb
             doors.append(cut)
-    return doors if len(doors) == len(rooms) - 1 else None
+    return doors if len(doors) == n_rooms - 1 else None
 
 
 def _door_between(
