@@ -8,6 +8,7 @@ that knows the walls of the house but not where its unseen doors are.
 
 Usage: methods_posterior.py OUT.json HOUSES STARTS SAMPLES [LEVEL] [SEED] [features]
 (STARTS: N, or FIRST:LAST; with a 7th argument each episode's decision features go to OUT_features.npz)
+       methods_posterior.py merge OUT.json IN.json [IN.json ...]   (runs of the same settings, one file)
 LEVEL: doors (default: the true walls kept, the unseen doors drawn) or rooms (the outline kept,
 rooms and doors drawn consistent with the known map: reads no hidden map but the outline).
 HOUSES: the first HOUSES evaluation houses, or largeN for the first N large houses.
@@ -15,6 +16,7 @@ Writes per (house, start): the reference's path, the chooser's path, success, co
 seconds, the methods picked, and per decision the simulated costs on the true house and on each
 drawn house; and the paired reduction with a bootstrap 95% CI (oi.experiments.studies.explorers).
 """
+import json
 import sys
 import tempfile
 import time
@@ -63,7 +65,33 @@ def decision_stats(rows: list[dict], clip: float = 30.0) -> dict:
             "share_left_within_draws": float(np.mean(within) / true_d.var())}
 
 
+def summarise(rows: list[dict], samples: int, level: str, seed: int) -> dict:
+    """The paired reduction, success, collisions, time and decision statistics of ``rows``."""
+    ok = [x for x in rows if x["success"]]
+    summary = {"samples": samples, "level": level, "seed": seed, "episodes": len(rows),
+               "success": len(ok) / len(rows), "collisions": sum(x["collisions"] for x in rows),
+               "seconds_per_episode": float(np.mean([x["seconds"] for x in rows])),
+               "reduction": paired_reduction(np.array([x["reference"] for x in ok]),
+                                             np.array([x["path"] for x in ok]), np.random.default_rng(0))}
+    if len(rows) > 1:
+        summary["decisions"] = decision_stats(rows)
+    return summary
+
+
+def merge(out_path: str, paths: list[str]) -> None:
+    """One results file from several runs of the same settings (e.g. different starts)."""
+    docs = [json.load(open(p)) for p in paths]
+    settings = {(d["summary"]["samples"], d["summary"]["level"], d["summary"]["seed"]) for d in docs}
+    if len(settings) != 1:
+        raise SystemExit(f"the runs differ in (samples, level, seed): {sorted(settings)}")
+    rows = sorted((r for d in docs for r in d["rows"]), key=lambda r: (r["start"], r["house"]))
+    write_json(out_path, {"summary": summarise(rows, *settings.pop()), "rows": rows})
+    print(json.load(open(out_path))["summary"])
+
+
 def main() -> None:
+    if sys.argv[1] == "merge":
+        return merge(sys.argv[2], sys.argv[3:])
     out_path, houses, samples = sys.argv[1], sys.argv[2], int(sys.argv[4])
     first, _, last = sys.argv[3].partition(":")  # STARTS, or FIRST:LAST (those starts, LAST excluded)
     starts = range(int(first), int(last)) if last else range(int(first))
@@ -97,13 +125,7 @@ def main() -> None:
                          "decisions": record})
             print(h, start, round(ref.path_length, 1), round(res.path_length, 1), res.success,
                   res.collisions, round(seconds, 1), flush=True)
-            ok = [x for x in rows if x["success"]]
-            summary = {"samples": samples, "level": level, "seed": seed, "episodes": len(rows),
-                       "success": len(ok) / len(rows), "collisions": sum(x["collisions"] for x in rows),
-                       "seconds_per_episode": float(np.mean([x["seconds"] for x in rows])),
-                       "reduction": paired_reduction(np.array([x["reference"] for x in ok]), np.array([x["path"] for x in ok]), np.random.default_rng(0))}
-            if len(rows) > 1:
-                summary["decisions"] = decision_stats(rows)
+            summary = summarise(rows, samples, level, seed)
             write_json(out_path, {"summary": summary, "rows": rows})
             if features_path:
                 np.savez_compressed(features_path, *features)
