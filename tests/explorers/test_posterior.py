@@ -16,10 +16,10 @@ from oi.envs.exploration.generator import (
     LARGE_HOUSES,
     HouseDistribution,
     HouseParts,
-    _touch,
     generate_parts,
     house_parts_for_seed,
     large_house,
+    rooms_touch,
 )
 from oi.errors import ConfigError
 from oi.experiments.studies.explorers import write_large_houses
@@ -62,7 +62,7 @@ def test_every_door_joins_two_rooms_that_share_a_wall(seed: int, large: bool) ->
     parts = house_parts_for_seed(seed, LARGE_HOUSES if large else None)
     pairs = door_pairs(parts)
     assert len(pairs) == len(parts.rooms) - 1 == len(set(pairs))
-    assert all(_touch(parts.rooms[a], parts.rooms[b]) for a, b in pairs)
+    assert all(rooms_touch(parts.rooms[a], parts.rooms[b]) for a, b in pairs)
 
 
 def test_nothing_hidden_keeps_the_true_doors_and_everything_hidden_draws_others() -> None:

@@ -53,15 +53,15 @@ from oi.envs.exploration.generator import (
     HouseParts,
     HouseSpec,
     Rect,
-    _area,
-    _cells,
-    _connected,
-    _door_between,
-    _on_outline,
-    _touch,
-    _wall_sides,
     corridor_cut,
+    door_between,
+    on_outline,
+    rect_area,
+    rooms_connected,
+    rooms_touch,
     spanning_doors,
+    to_cells,
+    wall_sides,
 )
 from oi.errors import ConfigError
 from oi.explorers.foresight import band_world
@@ -130,7 +130,7 @@ def outline_spec(shape: tuple[int, int], resolution: float, distribution: HouseD
         ConfigError: no house side gives that raster side.
     """
     spec = HouseSpec(door_width=distribution.door_width, wall=distribution.wall)
-    lo, hi = _wall_sides(spec)  # the outer wall's cells on the low and the high side
+    lo, hi = wall_sides(spec)  # the outer wall's cells on the low and the high side
 
     def side(pixels: int) -> float:
         for cells in range(lo + hi + 1, 2001):  # the rasteriser's arithmetic, to the rounding
@@ -149,7 +149,7 @@ def door_pairs(parts: HouseParts) -> list[tuple[int, int]]:
         for a, ra in enumerate(parts.rooms):
             for b in range(a + 1, len(parts.rooms)):
                 rb = parts.rooms[b]
-                if not _touch(ra, rb):
+                if not rooms_touch(ra, rb):
                     continue
                 if ra[2] == rb[0] or rb[2] == ra[0]:  # a vertical shared wall at x = s
                     s = ra[2] if ra[2] == rb[0] else rb[2]
@@ -188,7 +188,7 @@ def sample_doors(parts: HouseParts, pairs: list[tuple[int, int]], raster: CellRa
     """
     spec, rooms, kinds = parts.spec, parts.rooms, parts.kinds
     irregular = spec.style == "irregular"
-    width, sides = _cells(spec.door_width), _wall_sides(spec)
+    width, sides = to_cells(spec.door_width), wall_sides(spec)
     fixed: list[tuple[int, int, Rect]] = []
     unseen_true: dict[tuple[int, int], Rect] = {}
     for door, pair in zip(parts.doors, pairs, strict=True):
@@ -201,16 +201,16 @@ def sample_doors(parts: HouseParts, pairs: list[tuple[int, int]], raster: CellRa
     candidates: list[tuple[int, int, int, Rect]] = []
     for a in range(len(rooms)):
         for b in range(a + 1, len(rooms)):
-            if (a, b) in fixed_pairs or not _touch(rooms[a], rooms[b]):
+            if (a, b) in fixed_pairs or not rooms_touch(rooms[a], rooms[b]):
                 continue
             corridor = "corridor" in (kinds[a], kinds[b])
             for _ in range(tries):
                 if irregular:
                     w = width + int(rng.integers(-1, 4))
                     opening = bool(rng.random() < (0.1 if corridor else 0.3))
-                    cut = _door_between(rooms[a], rooms[b], w, sides, rng, whole_wall=opening)
+                    cut = door_between(rooms[a], rooms[b], w, sides, rng, whole_wall=opening)
                 else:
-                    cut = _door_between(rooms[a], rooms[b], width, sides, rng)
+                    cut = door_between(rooms[a], rooms[b], width, sides, rng)
                 if cut is None:
                     break
                 rows, cols = raster.pixels(cut)
@@ -272,9 +272,9 @@ def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndar
     drawn among those consistent with the seen cells ``free`` and ``wall`` (weights of
     :func:`_cut_weights`); ``None`` where a room cannot be cut consistently or a seen obstacle
     is left inside a room."""
-    w, h = _cells(spec.width), _cells(spec.height)
-    min_side, cw, door = _cells(spec.min_room), _cells(spec.corridor_width), _cells(spec.door_width)
-    sides = _wall_sides(spec)
+    w, h = to_cells(spec.width), to_cells(spec.height)
+    min_side, cw, door = to_cells(spec.min_room), to_cells(spec.corridor_width), to_cells(spec.door_width)
+    sides = wall_sides(spec)
     irregular = spec.style == "irregular"
     n_rooms = int(rng.integers(distribution.rooms[0], distribution.rooms[1] + 1))
     corridor = bool(rng.random() < distribution.corridor_probability)
@@ -313,7 +313,7 @@ def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndar
             rooms = corridor_cut((0, 0, w, h), at, cw, vertical=not long_x)
             kinds = ["room", "corridor", "room"]
             if irregular:  # a branch corridor across the larger side, as the generator's
-                side = 0 if _area(rooms[0]) >= _area(rooms[2]) else 2
+                side = 0 if rect_area(rooms[0]) >= rect_area(rooms[2]) else 2
                 x0, y0, x1, y1 = rooms[side]
                 length = x1 - x0 if long_x else y1 - y0
                 if target >= 8 and length >= 2 * min_side + cw:
@@ -342,13 +342,13 @@ def sample_rooms(spec: HouseSpec, distribution: HouseDistribution, free: np.ndar
         else:
             break
     for _ in range(drop):  # rooms on the outer wall left out, none the robot has seen free space in
-        outer = [i for i, k in enumerate(kinds) if k != "corridor" and _on_outline(rooms[i], w, h)]
+        outer = [i for i, k in enumerate(kinds) if k != "corridor" and on_outline(rooms[i], w, h)]
         for i in rng.permutation(len(outer)).tolist():
             x0, y0, x1, y1 = rooms[outer[i]]
             if free[y0:y1, x0:x1].any():
                 continue
             rest = rooms[: outer[i]] + rooms[outer[i] + 1 :]
-            if len(rest) > n_rooms - 1 and _connected(rest):
+            if len(rest) > n_rooms - 1 and rooms_connected(rest):
                 del rooms[outer[i]]
                 del kinds[outer[i]]
                 break
@@ -416,8 +416,8 @@ def sample_room_doors(rooms: list[Rect], kinds: list[str], spec: HouseSpec, free
     """Doors for ``rooms`` consistent with the seen cells: a door through every seen free stretch
     of a wall (those pairs are joined), the rest along a random spanning tree of the pairs whose
     door can lie in unseen wall (corridor links first); ``None`` if that is impossible."""
-    door = _cells(spec.door_width)
-    below, above = _wall_sides(spec)
+    door = to_cells(spec.door_width)
+    below, above = wall_sides(spec)
     margin = max(below, above) + 1
     irregular = spec.style == "irregular"
     fixed: list[tuple[int, int, Rect]] = []
@@ -542,7 +542,7 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
             if parts_of is None:  # the outline only, read from the raster
                 spec = outline_spec(shape, resolution, dist)
                 parts = HouseParts(spec, [], [], [])
-                corner = _wall_sides(spec)[0]
+                corner = wall_sides(spec)[0]
                 raster = CellRaster.at((corner, corner), parts.free().shape, shape, resolution)
             else:
                 parts = parts_of(env)

@@ -300,7 +300,7 @@ def house_layout(parts: HouseParts, name: str) -> HouseLayout:
     for rect, kind in zip(rooms, kinds, strict=True):
         category = "hallway" if kind == "corridor" else kind  # HouseExpo's name for it
         categories.setdefault(category, []).append([round(v * CELL, 6) for v in rect])
-    w, h = _cells(spec.width), _cells(spec.height)
+    w, h = to_cells(spec.width), to_cells(spec.height)
     if not irregular:
         box = {"min": [0.0, 0.0], "max": [round(w * CELL, 6), round(h * CELL, 6)]}
     return HouseLayout(
@@ -321,9 +321,9 @@ def max_rooms(spec: HouseSpec) -> int:
     tries 50 partitions and keeps the one with the most rooms.
     """
     spec.validate()
-    w, h = _cells(spec.width), _cells(spec.height)
-    side = _cells(spec.min_room)
-    cw = _cells(spec.corridor_width)
+    w, h = to_cells(spec.width), to_cells(spec.height)
+    side = to_cells(spec.min_room)
+    cw = to_cells(spec.corridor_width)
     grid = (w // side) * (h // side)
     span, across = (h, w) if w >= h else (w, h)
     if spec.corridor and spec.n_rooms >= 3 and span >= 2 * side + cw:
@@ -331,17 +331,18 @@ def max_rooms(spec: HouseSpec) -> int:
     return grid
 
 
-def _cells(metres: float) -> int:
+def to_cells(metres: float) -> int:
+    """``metres`` in construction cells (:data:`CELL`), rounded."""
     return round(metres / CELL)
 
 
 
 def _partition(spec: HouseSpec, rng: np.random.Generator) -> tuple[list[Rect], list[str]]:
-    w, h = _cells(spec.width), _cells(spec.height)
-    min_side = _cells(spec.min_room)
+    w, h = to_cells(spec.width), to_cells(spec.height)
+    min_side = to_cells(spec.min_room)
     rooms: list[Rect] = [(0, 0, w, h)]
     kinds = ["room"]
-    cw = _cells(spec.corridor_width)
+    cw = to_cells(spec.corridor_width)
     if spec.corridor and spec.n_rooms >= 3:
         long_x = w >= h
         span = h if long_x else w
@@ -380,9 +381,9 @@ def _partition_irregular(spec: HouseSpec, rng: np.random.Generator) -> tuple[lis
     """Rooms of the ``"irregular"`` style: a main corridor along the long side, a branch across
     the larger side (when it fits), rooms cut as in :func:`_partition`, then up to a quarter of
     the rooms on the outer wall left out (the outline), keeping the rooms connected."""
-    w, h = _cells(spec.width), _cells(spec.height)
-    min_side = _cells(spec.min_room)
-    cw = _cells(spec.corridor_width)
+    w, h = to_cells(spec.width), to_cells(spec.height)
+    min_side = to_cells(spec.min_room)
+    cw = to_cells(spec.corridor_width)
     rooms: list[Rect] = [(0, 0, w, h)]
     kinds = ["room"]
     drop = int(rng.integers(0, max(1, spec.n_rooms // 5) + 1)) if spec.n_rooms >= 6 else 0
@@ -394,7 +395,7 @@ def _partition_irregular(spec: HouseSpec, rng: np.random.Generator) -> tuple[lis
             at = int(rng.integers(min_side, span - min_side - cw + 1))
             rooms = corridor_cut((0, 0, w, h), at, cw, vertical=not long_x)
             kinds = ["room", "corridor", "room"]
-            side = 0 if _area(rooms[0]) >= _area(rooms[2]) else 2
+            side = 0 if rect_area(rooms[0]) >= rect_area(rooms[2]) else 2
             x0, y0, x1, y1 = rooms[side]
             length = x1 - x0 if long_x else y1 - y0  # along the main corridor
             if target >= 8 and length >= 2 * min_side + cw:
@@ -402,7 +403,8 @@ def _partition_irregular(spec: HouseSpec, rng: np.random.Generator) -> tuple[lis
                 rooms[side : side + 1] = corridor_cut(rooms[side], cut, cw, vertical=long_x)
                 kinds[side : side + 1] = ["room", "corridor", "room"]
     while len(rooms) < target:
-        order = sorted((i for i, k in enumerate(kinds) if k != "corridor"), key=lambda i: -_area(rooms[i]))
+        order = sorted((i for i, k in enumerate(kinds) if k != "corridor"),
+                       key=lambda i: -rect_area(rooms[i]))
         for i in order:
             halves = _split(rooms[i], min_side, rng)
             if halves is not None:
@@ -412,17 +414,17 @@ def _partition_irregular(spec: HouseSpec, rng: np.random.Generator) -> tuple[lis
         else:
             break
     for _ in range(drop):
-        outer = [i for i, k in enumerate(kinds) if k != "corridor" and _on_outline(rooms[i], w, h)]
+        outer = [i for i, k in enumerate(kinds) if k != "corridor" and on_outline(rooms[i], w, h)]
         for i in rng.permutation(len(outer)).tolist():
             rest = rooms[: outer[i]] + rooms[outer[i] + 1 :]
-            if len(rest) > spec.n_rooms - 1 and _connected(rest):
+            if len(rest) > spec.n_rooms - 1 and rooms_connected(rest):
                 del rooms[outer[i]]
                 del kinds[outer[i]]
                 break
     names = iter(_ROOM_TYPES[int(j) % len(_ROOM_TYPES)] for j in rng.permutation(64))
     labels = list(kinds)
     first = True
-    for i in sorted(range(len(rooms)), key=lambda i: -_area(rooms[i])):
+    for i in sorted(range(len(rooms)), key=lambda i: -rect_area(rooms[i])):
         if labels[i] != "corridor":
             labels[i] = "living_room" if first else next(names)
             first = False
@@ -438,15 +440,17 @@ def corridor_cut(rect: Rect, at: int, width: int, *, vertical: bool) -> list[Rec
     return [(x0, y0, x1, y0 + at), (x0, y0 + at, x1, y0 + at + width), (x0, y0 + at + width, x1, y1)]
 
 
-def _area(rect: Rect) -> int:
+def rect_area(rect: Rect) -> int:
+    """The area of ``rect``, cells."""
     return (rect[2] - rect[0]) * (rect[3] - rect[1])
 
 
-def _on_outline(rect: Rect, w: int, h: int) -> bool:
+def on_outline(rect: Rect, w: int, h: int) -> bool:
+    """Whether ``rect`` touches the outer wall of a ``w`` x ``h`` cell house."""
     return rect[0] == 0 or rect[1] == 0 or rect[2] == w or rect[3] == h
 
 
-def _touch(a: Rect, b: Rect) -> bool:
+def rooms_touch(a: Rect, b: Rect) -> bool:
     """Whether two rooms share a stretch of wall (not just a corner)."""
     if a[2] == b[0] or b[2] == a[0]:
         return min(a[3], b[3]) - max(a[1], b[1]) > 0
@@ -455,13 +459,14 @@ def _touch(a: Rect, b: Rect) -> bool:
     return False
 
 
-def _connected(rooms: list[Rect]) -> bool:
+def rooms_connected(rooms: list[Rect]) -> bool:
+    """Whether every room can be reached from the first through shared walls."""
     seen = {0}
     todo = [0]
     while todo:
         a = todo.pop()
         for b in range(len(rooms)):
-            if b not in seen and _touch(rooms[a], rooms[b]):
+            if b not in seen and rooms_touch(rooms[a], rooms[b]):
                 seen.add(b)
                 todo.append(b)
     return len(seen) == len(rooms)
@@ -489,8 +494,8 @@ def _doors(
     and a door between two rooms (one between a room and a corridor) is widened to the whole
     shared wall with probability 0.3 (0.1): an open-plan opening.
     """
-    door = _cells(spec.door_width)
-    sides = _wall_sides(spec)
+    door = to_cells(spec.door_width)
+    sides = wall_sides(spec)
     candidates: list[tuple[int, int, int, Rect]] = []
     for a in range(len(rooms)):
         for b in range(a + 1, len(rooms)):
@@ -498,9 +503,9 @@ def _doors(
                 corridor = "corridor" in (kinds[a], kinds[b])
                 width = door + int(rng.integers(-1, 4))
                 opening = bool(rng.random() < (0.1 if corridor else 0.3))
-                cut = _door_between(rooms[a], rooms[b], width, sides, rng, whole_wall=opening)
+                cut = door_between(rooms[a], rooms[b], width, sides, rng, whole_wall=opening)
             else:
-                cut = _door_between(rooms[a], rooms[b], door, sides, rng)
+                cut = door_between(rooms[a], rooms[b], door, sides, rng)
             if cut is not None:
                 corridor = "corridor" in (kinds[a], kinds[b])
                 candidates.append((0 if corridor else 1, a, b, cut))
@@ -546,9 +551,11 @@ def spanning_doors(n_rooms: int, candidates: list[tuple[int, int, int, Rect]], r
     return doors if len(doors) == n_rooms - 1 else None
 
 
-def _door_between(
+def door_between(
     a: Rect, b: Rect, door: int, sides: tuple[int, int], rng: np.random.Generator, *, whole_wall: bool = False
 ) -> Rect | None:
+    """A door of ``door`` cells at a random place of the wall rooms ``a`` and ``b`` share (with
+    ``whole_wall``, the whole wall but its ends), or ``None`` if they share none wide enough."""
     ax0, ay0, ax1, ay1 = a
     bx0, by0, bx1, by1 = b
     below, above = sides
@@ -568,20 +575,20 @@ def _door_between(
     return None
 
 
-def _wall_sides(spec: HouseSpec) -> tuple[int, int]:
+def wall_sides(spec: HouseSpec) -> tuple[int, int]:
     """Cells of a wall on the high and low side of the line it is drawn on: ``(lo, hi)``, a wall
     along ``x = s`` covering cells ``s - hi .. s + lo - 1``. ``"rectangular"``: ``wall / 2`` each
     side (at least one cell); ``"irregular"``: ``wall`` in all, at least one cell (0.1 m)."""
     if spec.style == "irregular":
-        cells = max(1, _cells(spec.wall))
+        cells = max(1, to_cells(spec.wall))
         return cells // 2, (cells + 1) // 2
-    half = max(1, _cells(spec.wall) // 2)
+    half = max(1, to_cells(spec.wall) // 2)
     return half, half
 
 
 def _free_cells(rooms: list[Rect], doors: list[Rect], spec: HouseSpec) -> np.ndarray:
-    w, h = _cells(spec.width), _cells(spec.height)
-    lo, hi = _wall_sides(spec)
+    w, h = to_cells(spec.width), to_cells(spec.height)
+    lo, hi = wall_sides(spec)
     free = np.zeros((h, w), dtype=bool)
     for x0, y0, x1, y1 in rooms:
         free[y0 + lo : y1 - hi, x0 + lo : x1 - hi] = True
