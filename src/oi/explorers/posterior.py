@@ -145,29 +145,25 @@ def door_pairs(parts: HouseParts) -> list[tuple[int, int]]:
     """For each door of ``parts``, the two rooms it joins (``ValueError`` if one joins none)."""
     pairs = []
     for x0, y0, x1, y1 in parts.doors:
-        found = None
-        for a, ra in enumerate(parts.rooms):
-            for b in range(a + 1, len(parts.rooms)):
-                rb = parts.rooms[b]
-                if not rooms_touch(ra, rb):
-                    continue
-                if ra[2] == rb[0] or rb[2] == ra[0]:  # a vertical shared wall at x = s
-                    s = ra[2] if ra[2] == rb[0] else rb[2]
-                    across = x0 <= s <= x1
-                    along = max(ra[1], rb[1]) <= y0 and y1 <= min(ra[3], rb[3])
-                else:
-                    s = ra[3] if ra[3] == rb[1] else rb[3]
-                    across = y0 <= s <= y1
-                    along = max(ra[0], rb[0]) <= x0 and x1 <= min(ra[2], rb[2])
-                if across and along:
-                    found = (a, b)
-                    break
-            if found is not None:
+        for a in range(len(parts.rooms)):
+            hit = next((b for b in range(a + 1, len(parts.rooms))
+                        if _joins((x0, y0, x1, y1), _shared_wall(parts.rooms[a], parts.rooms[b]))), None)
+            if hit is not None:
+                pairs.append((a, hit))
                 break
-        if found is None:
+        else:
             raise ValueError(f"door {(x0, y0, x1, y1)} joins no two rooms")
-        pairs.append(found)
     return pairs
+
+
+def _joins(door: Rect, shared: tuple[int, int, int, bool] | None) -> bool:
+    """Whether ``door`` crosses the wall ``shared`` (:func:`_shared_wall`) within its length."""
+    if shared is None:
+        return False
+    s, lo, hi, vertical = shared
+    x0, y0, x1, y1 = door
+    across, along = ((x0, x1), (y0, y1)) if vertical else ((y0, y1), (x0, x1))
+    return across[0] <= s <= across[1] and lo <= along[0] and along[1] <= hi
 
 
 def sample_doors(parts: HouseParts, pairs: list[tuple[int, int]], raster: CellRaster, hidden: np.ndarray,
@@ -565,7 +561,8 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         else:
             known_free, known_wall = seen == free, ~hidden & (seen != free)
             pool[:] = [h for h in pool if agrees(h, raster, known_free, known_wall)]
-            cells = seen_cells(raster, parts.free().shape, known_free, known_wall)
+            if len(pool) < samples:  # the seen cells only when houses must be drawn
+                cells = seen_cells(raster, parts.free().shape, known_free, known_wall)
             while len(pool) < samples:
                 house = sample_house(parts.spec, dist, raster, cells, known_free, known_wall, rng, attempts)
                 if house is None:
