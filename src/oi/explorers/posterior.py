@@ -492,6 +492,83 @@ LEVELS: dict[str, str] = {
 }
 
 
+class HousePosterior:
+    """The houses one posterior keeps over an episode (``"doors"`` or ``"rooms"``, see
+    :func:`posterior_chooser`): :meth:`draw` gives the houses for the current moment, drawing
+    new ones from one generator seeded by ``seed``, in decision order.
+
+    Raises:
+        ConfigError: ``samples`` below 1, an unknown level, or no parts for ``"doors"``.
+    """
+
+    def __init__(self, parts_of: Any, samples: int = 8, seed: int = 0, level: str = "doors",
+                 distribution: HouseDistribution | None = None, attempts: int = 50) -> None:
+        if not (isinstance(samples, int) and samples >= 1):
+            raise ConfigError(f"posterior samples must be an integer >= 1, got {samples!r}")
+        if level not in LEVELS:
+            raise ConfigError(f"posterior level {level!r}; expected one of {list(LEVELS)}")
+        if parts_of is None and level != "rooms":
+            raise ConfigError(f"posterior level {level!r} needs the house's parts (parts_of)")
+        self.parts_of, self.samples, self.level, self.attempts = parts_of, samples, level, attempts
+        self.distribution = distribution if distribution is not None else HouseDistribution()
+        self.rng = np.random.default_rng(seed)
+        self._cache: dict[int, tuple[Any, HouseParts, list[tuple[int, int]], CellRaster]] = {}
+        self._pool: list[HouseParts] = []
+
+    def raster_of(self, env: Any) -> tuple[HouseParts, list[tuple[int, int]], CellRaster]:
+        """The parts known of ``env``'s house (the outline only without ``parts_of``), its door
+        pairs and its raster (computed once per house)."""
+        key = id(env.world)
+        if key not in self._cache or self._cache[key][0] is not env.world:
+            shape, resolution = env.world.plan.shape, env.config.resolution
+            if self.parts_of is None:  # the outline only, read from the raster
+                spec = outline_spec(shape, resolution, self.distribution)
+                parts = HouseParts(spec, [], [], [])
+                corner = wall_sides(spec)[0]
+                raster = CellRaster.at((corner, corner), parts.free().shape, shape, resolution)
+            else:
+                parts = self.parts_of(env)
+                raster = CellRaster.of(parts, shape, resolution)
+                if not (raster.raster(parts.free()) == ~env.world.plan.occupied).all():
+                    raise ConfigError(f"the house parts given for {env.map_name!r} are not its map")
+            self._cache.clear()
+            self._pool.clear()
+            self._cache[key] = (env.world, parts, door_pairs(parts), raster)
+        _, parts, pairs, raster = self._cache[key]
+        return parts, pairs, raster
+
+    def draw(self, env: Any, view: RobotView) -> tuple[list[HouseParts], CellRaster]:
+        """The houses for this moment of ``env`` (up to ``samples``; none where nothing agrees
+        after ``attempts`` tries) and the raster that maps their cells onto the map."""
+        parts, pairs, raster = self.raster_of(env)
+        free, unknown = view.free_value, view.unknown_value
+        seen = np.asarray(env.known_map)
+        hidden = seen == unknown
+        if self.level == "doors":
+            return [replace(parts, doors=sample_doors(parts, pairs, raster, hidden, self.rng))
+                    for _ in range(self.samples)], raster
+        known_free, known_wall = seen == free, ~hidden & (seen != free)
+        pool = self._pool
+        pool[:] = [h for h in pool if agrees(h, raster, known_free, known_wall)]
+        if len(pool) < self.samples:  # the seen cells only when houses must be drawn
+            cells = seen_cells(raster, parts.free().shape, known_free, known_wall)
+        while len(pool) < self.samples:
+            house = sample_house(parts.spec, self.distribution, raster, cells, known_free, known_wall,
+                                 self.rng, self.attempts)
+            if house is None:
+                break
+            pool.append(house)
+        return list(pool), raster
+
+    def occupied(self, env: Any, view: RobotView) -> np.ndarray | None:
+        """``float32[map]``: the share of this moment's drawn houses occupying each pixel, or
+        None where none was drawn (:meth:`draw`)."""
+        drawn, raster = self.draw(env, view)
+        if not drawn:
+            return None
+        return np.mean([~raster.raster(h.free()) for h in drawn], axis=0, dtype=np.float32)
+
+
 def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int = 3000,
                       record: list[dict[str, Any]] | None = None, level: str = "doors",
                       distribution: HouseDistribution | None = None, attempts: int = 50) -> Chooser:
@@ -507,68 +584,30 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         seed: Seed of the draws (one generator per chooser, drawn in decision order).
         bound: Steps after which a simulation stops.
         record: If given, each decision appends ``{"true": costs on the true house, "samples":
-            costs on each drawn house, "chosen": index}`` (the true costs cost one more
-            simulation per decision).
+            costs on each drawn house, "chosen": index, "drawn": how many houses were drawn,
+            "occupied": float32[map] the share of the drawn houses occupying each pixel, or None}``
+            (the true costs cost one more simulation per decision).
         level: A key of :data:`LEVELS`. ``"doors"`` draws :func:`sample_doors` afresh at every
             decision. ``"rooms"`` draws :func:`sample_house` (room count and corridor from
             ``distribution``, the generator's default by default) and keeps the drawn houses
             that still agree with the known map from one decision to the next, drawing new ones
             (up to ``attempts`` tries each) to make up ``samples``; with none, the decision
             takes the optimistic world (unknown free inside the known map's grown box).
+            (:class:`HousePosterior` keeps them.)
 
     Raises:
         ConfigError: ``samples`` below 1, an unknown level, or no parts for ``"doors"``.
     """
-    if not (isinstance(samples, int) and samples >= 1):
-        raise ConfigError(f"posterior samples must be an integer >= 1, got {samples!r}")
-    if level not in LEVELS:
-        raise ConfigError(f"posterior level {level!r}; expected one of {list(LEVELS)}")
-    if parts_of is None and level != "rooms":
-        raise ConfigError(f"posterior level {level!r} needs the house's parts (parts_of)")
-    dist = distribution if distribution is not None else HouseDistribution()
-    rng = np.random.default_rng(seed)
-    cache: dict[int, tuple[Any, HouseParts, list[tuple[int, int]], CellRaster]] = {}
-    pool: list[HouseParts] = []
+    posterior = HousePosterior(parts_of, samples, seed, level, distribution, attempts)
 
     def choose(explorer: MethodsExplorer, view: RobotView, moment: MethodMoment) -> int:
         env = explorer.env
-        key = id(env.world)
-        if key not in cache or cache[key][0] is not env.world:
-            shape, resolution = env.world.plan.shape, env.config.resolution
-            if parts_of is None:  # the outline only, read from the raster
-                spec = outline_spec(shape, resolution, dist)
-                parts = HouseParts(spec, [], [], [])
-                corner = wall_sides(spec)[0]
-                raster = CellRaster.at((corner, corner), parts.free().shape, shape, resolution)
-            else:
-                parts = parts_of(env)
-                raster = CellRaster.of(parts, shape, resolution)
-                if not (raster.raster(parts.free()) == ~env.world.plan.occupied).all():
-                    raise ConfigError(f"the house parts given for {env.map_name!r} are not its map")
-            cache.clear()
-            pool.clear()
-            cache[key] = (env.world, parts, door_pairs(parts), raster)
-        _, parts, pairs, raster = cache[key]
+        posterior.raster_of(env)  # a new house resets the pool before the start is taken
         start = RolloutStart(env, explorer.planner, METHOD_RULE, view)
         frame, free, unknown = start.frame, view.free_value, view.unknown_value
         known, p = frame.known, frame.pad
         truth = start.occupied.copy()
-        seen = np.asarray(env.known_map)
-        hidden = seen == unknown
-        if level == "doors":
-            drawn = [replace(parts, doors=sample_doors(parts, pairs, raster, hidden, rng))
-                     for _ in range(samples)]
-        else:
-            known_free, known_wall = seen == free, ~hidden & (seen != free)
-            pool[:] = [h for h in pool if agrees(h, raster, known_free, known_wall)]
-            if len(pool) < samples:  # the seen cells only when houses must be drawn
-                cells = seen_cells(raster, parts.free().shape, known_free, known_wall)
-            while len(pool) < samples:
-                house = sample_house(parts.spec, dist, raster, cells, known_free, known_wall, rng, attempts)
-                if house is None:
-                    break
-                pool.append(house)
-            drawn = list(pool)
+        drawn, raster = posterior.draw(env, view)
         costs = []
         for house in drawn:
             occupied = truth.copy()
@@ -586,8 +625,10 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         if record is not None:
             world = band_world(known, truth, np.inf, p, free, unknown)
             true_costs = imagined_costs(start, view, moment, world, int((world == free).sum()), bound)
+            occupied_share = (np.mean([~raster.raster(h.free()) for h in drawn], axis=0, dtype=np.float32)
+                              if drawn else None)
             record.append({"true": true_costs.tolist(), "samples": table.tolist(), "chosen": chosen,
-                           "drawn": len(drawn)})
+                           "drawn": len(drawn), "occupied": occupied_share})
         return chosen
 
     return choose
