@@ -75,7 +75,7 @@ def policy_episode(
     options = 0
     path: list[float] = [0.0]
     coverage: list[float] = []
-    with torch.no_grad():
+    with torch.inference_mode():
         while True:
             phi = None if features is None else torch.from_numpy(features)
             out = model(torch.from_numpy(observation), phi)

@@ -169,13 +169,16 @@ class Actor:
                 self.memories = [ChoiceMemory(allowed.shape[1]) for _ in range(B)]
             keys = [state_key(observation[i]) for i in range(B)]
             allowed = np.stack([untried(allowed[i], self.memories[i].tried(keys[i])) for i in range(B)])
-        masked = masked_logits(logits, torch.from_numpy(np.ascontiguousarray(allowed)))
         beta = _cpu_float(out.termination_prob).numpy()
         running = self.option >= 0
         rows = np.arange(B)
         beta_running = beta[rows, np.maximum(self.option, 0)]
         draw = torch.rand(B, generator=self.generator).numpy()
-        sampled = self._choose(masked)
+        if self.greedy and self.config.greedy_termination != "sampled":
+            # nothing reads the draw of the choice here: the most preferred option, in NumPy
+            sampled = _greedy_choice(logits.numpy(), allowed, self.config.learning_rate)
+        else:
+            sampled = self._choose(masked_logits(logits, torch.from_numpy(np.ascontiguousarray(allowed))))
         ended = ~running | np.asarray(finished, dtype=bool)
         if not self.config.interruption:
             interrupt = np.zeros(B, dtype=bool)
@@ -215,6 +218,22 @@ class Actor:
         if self.greedy:
             return logits.argmax(dim=-1).numpy().astype(np.int64)
         return drawn.astype(np.int64)
+
+
+def _greedy_choice(logits: np.ndarray, allowed: np.ndarray, learning_rate: float) -> np.ndarray:
+    """``int64[B]``: the most probable option of each row of the masked meta-policy: the first
+    largest of the logits over the allowed options (a row with none allowed: over all), as
+    ``masked_logits(...).argmax(-1)`` takes it.
+
+    Raises:
+        DivergenceError: non-finite logits (their probabilities would be NaN).
+    """
+    if not np.isfinite(logits).all():
+        raise DivergenceError(
+            "training diverged: the network's choice probabilities became non-finite (NaN); "
+            f"lower learning_rate (now {learning_rate:g})")
+    keep = allowed | ~allowed.any(axis=1, keepdims=True)
+    return np.where(keep, logits, np.float32(-1e9)).argmax(axis=1).astype(np.int64)  # type: ignore[no-any-return]
 
 
 def _cpu_float(x: torch.Tensor) -> torch.Tensor:

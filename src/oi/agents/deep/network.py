@@ -38,6 +38,7 @@ import math
 from typing import Any, NamedTuple
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 #: Side of the square observation patch of Sec. IV-B.
@@ -117,7 +118,20 @@ class ConvTorso(nn.Module):
         x = observation.float() / 255.0
         if x.dim() == 3:
             x = x.unsqueeze(1)
-        return self.fc(self.convs(x))
+        # the layers' own operations called directly (the same arithmetic as the modules, without
+        # their per-call dispatch: a deployed episode runs one forward pass per step)
+        for conv in self._conv_layers:
+            x = torch.relu(F.conv2d(x, conv.weight, conv.bias, conv.stride))
+        fc = self._fc_layer
+        return torch.relu(F.linear(x.flatten(1), fc.weight, fc.bias))
+
+    @property
+    def _conv_layers(self) -> tuple[nn.Conv2d, ...]:
+        return (self.convs[0], self.convs[2], self.convs[4])  # type: ignore[return-value]
+
+    @property
+    def _fc_layer(self) -> nn.Linear:
+        return self.fc[0]  # type: ignore[return-value]
 
 
 class ActorCriticNet(nn.Module):
@@ -176,8 +190,10 @@ class OptionScorer(nn.Module):
     def forward(self, h: torch.Tensor, features: torch.Tensor) -> torch.Tensor:
         """``[B, n]``: the score of each option, from ``h`` ``[B, embedding]`` and the squashed
         ``features`` ``[B, n, d]``."""
-        hidden = torch.relu(self.state(h).unsqueeze(1) + self.option(features))
-        return self.out(hidden).squeeze(-1)
+        state, option, out = self.state, self.option, self.out
+        hidden = torch.relu(F.linear(h, state.weight, state.bias).unsqueeze(1)
+                            + F.linear(features, option.weight))
+        return F.linear(hidden, out.weight, out.bias).squeeze(-1)
 
 
 class OptionInterruptionNet(nn.Module):
