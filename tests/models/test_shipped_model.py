@@ -100,3 +100,19 @@ def test_bad_input_is_one_line(words: list[str], says: str, capsys: pytest.Captu
     assert main(words) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and says in err and "Traceback" not in err
+
+
+def test_the_shipped_model_takes_the_paths_its_provenance_records() -> None:
+    # speed work on the features, network and option machinery must not change a trajectory:
+    # greedy on two evaluation houses from start 0, the steps, path and coverage `oi ship` recorded
+    model, agent, run = load_explorer()
+    agent, greedy = deployed_agent(agent)
+    recorded = {(r["map"], r["start"]): r["learned"] for r in read_provenance()["evaluation"]["rows"]}
+    kwargs = {k: v for k, v in run.env_kwargs.items() if k != "maps"}
+    for house in ("house-1000000", "house-1000003"):
+        here = dataclasses.replace(run, env_kwargs={**kwargs, "map_name": house})
+        got = policy_episode(model, agent, here, 0, greedy=greedy)
+        want = recorded[(house, 0)]
+        assert (got["steps"], got["path_length"], got["collisions"]) == (
+            want["steps"], want["path_length"], want["collisions"]), house
+        assert got["coverage"] == want["coverage"], house

@@ -24,7 +24,8 @@ def _bench_planners(args: argparse.Namespace) -> int:
     from oi.experiments.bench.planners import bench_planners, format_bench_planners
 
     result = bench_planners(maps=tuple(args.maps), seed=args.seed, repeats=args.repeats,
-                            lookahead=not args.no_lookahead, labels=args.labels, k=args.k)
+                            lookahead=not args.no_lookahead, labels=args.labels, k=args.k,
+                            shipped=not args.no_shipped)
     print(json.dumps(result, sort_keys=True) if args.json else format_bench_planners(result))
     return 0
 
@@ -45,7 +46,8 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
 
     text = ("wall time of the planner machinery against yardsticks of the same run: whole episodes "
             "under planner options against the frontier explorer alone, the lookahead's compiled "
-            "simulations against Python ones, the teacher's labels (compiled, with its memo)")
+            "simulations against Python ones, the teacher's labels (compiled, with its memo), and the "
+            "shipped learned explorer's episodes against frontier-gain-nodes (median s/episode, ratio)")
     p = groups["bench"].add_parser("planners", help=text, description=text)
     p.add_argument("--maps", nargs="+", default=["house-1000000", "house-1000001"],
                    help="exploration maps (house-1000000 house-1000001)")
@@ -56,5 +58,7 @@ def register(groups: dict[str, argparse._SubParsersAction]) -> None:
     p.add_argument("--k", type=positive_int, default=4, help="candidates per label (4)")
     p.add_argument("--no-lookahead", action="store_true",
                    help="leave out the lookahead's whole episodes (the Python ones take seconds each)")
+    p.add_argument("--no-shipped", action="store_true",
+                   help="leave out the shipped learned explorer's whole episodes against frontier-gain-nodes")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_bench_planners)

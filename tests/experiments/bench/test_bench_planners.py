@@ -30,13 +30,21 @@ def test_the_bench_compares_like_with_like() -> None:
     text = format_bench_planners(result)
     assert "x the steps/s of frontier-gain alone" in text and "per label" in text
     assert "x the steps/s of frontier-gain-nodes alone" in text
+    # the shipped explorer against the reference from the same start, as deployed
+    shipped = result["shipped"]
+    assert shipped["reference"] == "frontier-gain-nodes" and shipped["policy"].startswith("greedy")
+    row = shipped["maps"]["studio"]
+    assert row["learned_steps"] > 0 and row["classic_steps"] > 0 and row["learned_collisions"] == 0
+    assert row["ratio"] == round(row["learned_seconds"] / row["classic_seconds"], 2)
+    assert "shipped learned explorer (greedy" in text and "vs frontier-gain-nodes" in text
 
 
 def test_the_command_prints_and_refuses_in_one_line(capsys: Any) -> None:
     assert main(["bench", "planners", "--maps", "studio", "--repeats", "1", "--labels", "0",
-                 "--no-lookahead"]) == 0
+                 "--no-lookahead", "--no-shipped"]) == 0
     out = capsys.readouterr().out
     assert "planner options, features" in out and "lookahead" not in out.split("\n", 1)[1]
+    assert "shipped" not in out
     assert main(["bench", "planners", "--maps", "no-such-map", "--repeats", "1"]) == 2
     assert "no-such-map" in capsys.readouterr().err
     with pytest.raises(SystemExit) as stop:

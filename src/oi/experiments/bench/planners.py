@@ -13,6 +13,11 @@
   :class:`oi.options.OptionsWrapper` with and without features; and the same for ``targets-nodes-8``
   (as the learned explorer deploys them) against ``frontier-gain-nodes`` alone: wall time per
   episode, steps/s and the ratio of steps/s to the explorer's (issue 16 asks at least 0.5).
+* **Shipped learned explorer** (:func:`oi.models.load_explorer`, as deployed: greedy with its
+  ``greedy_termination``): whole episodes (features, network, planner, the option machinery) on
+  each map from the start ``seed``, against :data:`oi.models.REFERENCE` (``frontier-gain-nodes``)
+  from the same start, with the environment's own step cap (as ``oi ship`` evaluates it): median
+  seconds per episode of each, their ratio (issue 13 asks at most 3), and the path each took.
 
 Every figure is a median over ``repeats``, the variants interleaved within each repeat, so that
 the ratios hold while the machine's load changes.
@@ -39,6 +44,9 @@ from oi.planning.targets import BEST_CLASSIC_RULE, plan_route
 _RULE = BEST_CLASSIC_RULE
 #: The yardstick of the ``targets-nodes`` options (as the learned explorer deploys them).
 NODES_BASE = "frontier-gain-nodes explorer alone"
+#: The most wall time per episode the shipped explorer may take, in units of the reference's
+#: (issue 13).
+SHIPPED_TARGET_RATIO = 3.0
 
 
 class _PythonLookahead(LookaheadExplorer):
@@ -125,9 +133,49 @@ def _labels(env: ExplorationEnv, seed: int, decisions: int, k: int, slack: float
     return {"labels": labels, "seconds": times, "simulated_steps": steps, "same_costs": same}
 
 
+def _shipped(maps: tuple[str, ...], seed: int, repeats: int) -> dict[str, Any]:
+    """The shipped explorer's deployed episodes against the reference's, interleaved per map."""
+    from oi.experiments.evaluate import frontier_episode, learned_episode_with
+    from oi.models import REFERENCE, deployed_agent, load_explorer
+
+    model, agent, run = load_explorer()  # one torch thread, as the evaluation runs it
+    agent, greedy = deployed_agent(agent)
+    envs = {m: ExplorationEnv(map_name=m) for m in maps}
+    learned_episode_with(model, agent, run, "studio", seed, greedy=greedy)  # warm, outside the timings
+    seconds: dict[str, dict[str, list[float]]] = {m: {"learned": [], "classic": []} for m in maps}
+    paths: dict[str, dict[str, Any]] = {}
+    for _ in range(repeats):
+        for m in maps:
+            began = time.perf_counter()
+            mine = learned_episode_with(model, agent, run, m, seed, greedy=greedy)
+            middle = time.perf_counter()
+            theirs = frontier_episode(envs[m], seed, explorer=REFERENCE)
+            seconds[m]["learned"].append(middle - began)
+            seconds[m]["classic"].append(time.perf_counter() - middle)
+            paths[m] = {"learned_steps": int(mine["steps"]),
+                        "learned_path_length": float(mine["path_length"]),
+                        "learned_collisions": int(mine["collisions"]), "classic_steps": int(theirs["steps"]),
+                        "classic_path_length": float(theirs["path_length"])}
+    rows = {m: {"learned_seconds": round(float(np.median(s["learned"])), 4),
+                "classic_seconds": round(float(np.median(s["classic"])), 4), **paths[m]}
+            for m, s in seconds.items()}
+    for row in rows.values():
+        row["ratio"] = round(row["learned_seconds"] / max(row["classic_seconds"], 1e-9), 2)
+    learned = float(np.median([r["learned_seconds"] for r in rows.values()]))
+    classic = float(np.median([r["classic_seconds"] for r in rows.values()]))
+    total = sum(r["classic_seconds"] for r in rows.values())
+    return {"reference": REFERENCE,
+            "policy": f"greedy ({agent.greedy_termination})" if greedy else "sampled",
+            "learned_seconds_per_episode": round(learned, 4),
+            "classic_seconds_per_episode": round(classic, 4),
+            "ratio": round(learned / max(classic, 1e-9), 2),
+            "ratio_of_totals": round(sum(r["learned_seconds"] for r in rows.values()) / max(total, 1e-9), 2),
+            "target_ratio": SHIPPED_TARGET_RATIO, "maps": rows}
+
+
 def bench_planners(*, maps: tuple[str, ...] = ("house-1000000", "house-1000001"), seed: int = 0,
                    repeats: int = 3, lookahead: bool = True, labels: int = 10, k: int = 4,
-                   slack: float = 10.0, max_steps: int = 10_000) -> dict[str, Any]:
+                   slack: float = 10.0, max_steps: int = 10_000, shipped: bool = True) -> dict[str, Any]:
     """The figures of the module docstring on ``maps`` (one start, ``seed``), medians of ``repeats``.
 
     Args:
@@ -138,7 +186,8 @@ def bench_planners(*, maps: tuple[str, ...] = ("house-1000000", "house-1000001")
             minutes per episode).
         labels: Decisions labelled per map by the teacher's simulations (0: none).
         k: Candidates per label; ``slack``: steps beyond the best a simulation may run.
-        max_steps: The episodes' step cap.
+        max_steps: The episodes' step cap (not the shipped explorer's: the environment's own).
+        shipped: Also time the shipped learned explorer against the reference.
     """
     envs = {m: ExplorationEnv(map_name=m, max_steps=max_steps) for m in maps}
     warm = ExplorationEnv(map_name="studio", max_steps=max_steps)
@@ -177,6 +226,8 @@ def bench_planners(*, maps: tuple[str, ...] = ("house-1000000", "house-1000001")
                                 "steps_per_second": round(rate, 1), "baseline": base_name,
                                 "ratio": round(float(np.median(s)) / base, 2),
                                 "steps_per_second_ratio": round(rate / base_rate, 2)}
+    if shipped:
+        out["shipped"] = _shipped(maps, seed, repeats)
     # the lookahead's whole episodes
     if lookahead:
         rows: dict[str, dict[str, list[float]]] = {"compiled": {}, "python": {}}
@@ -233,6 +284,18 @@ def format_bench_planners(result: dict[str, Any]) -> str:
         yardstick = "frontier-gain-nodes" if row["baseline"] == NODES_BASE else "frontier-gain"
         lines.append(f"  {name:36s} {row['seconds']:8.3f} s  {row['steps_per_second']:8.0f} steps/s  "
                      f"{row['steps_per_second_ratio']:5.2f}x the steps/s of {yardstick} alone")
+    if "shipped" in result:
+        sh = result["shipped"]
+        lines.append(f"shipped learned explorer ({sh['policy']}) vs {sh['reference']}, whole episodes: "
+                     f"median {sh['learned_seconds_per_episode']:.3f} s vs "
+                     f"{sh['classic_seconds_per_episode']:.3f} s per episode, {sh['ratio']:.2f}x "
+                     f"({sh['ratio_of_totals']:.2f}x in total; target at "
+                     f"most {sh['target_ratio']:g}x)")
+        for m, row in sh["maps"].items():
+            lines.append(f"  {m}: {row['learned_seconds']:.3f} s ({row['learned_steps']} steps, "
+                         f"{row['learned_path_length']:g} m) vs {row['classic_seconds']:.3f} s "
+                         f"({row['classic_steps']} steps, {row['classic_path_length']:g} m), "
+                         f"{row['ratio']:.2f}x")
     if "lookahead" in result:
         look = result["lookahead"]
         lines.append(f"lookahead, whole episodes (same paths: {look['same_paths']}):")
