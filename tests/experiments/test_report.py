@@ -123,3 +123,7 @@ def test_posterior_shorter_reads_the_paired_reduction(tmp_path: Path) -> None:
     (tmp_path / "p.json").write_text(json.dumps({"summary": summary, "rows": []}))
     out = render("<!-- results: posterior-shorter p.json -->x<!-- end results -->", tmp_path)
     assert ">+9.8% [+5.5%, +14.1%] over 20 episodes, 100% success and 0 collisions<" in out
+    summary["reduction"]["mean"] = -0.0113
+    (tmp_path / "d.json").write_text(json.dumps({"summary": summary, "rows": []}))
+    out = render("<!-- results: paired-shorter d.json -->x<!-- end results -->", tmp_path)
+    assert ">-1.1% [+5.5%, +14.1%] over 20 episodes, 100% success and 0 collisions<" in out

@@ -439,6 +439,16 @@ def posterior_shorter(docs: Sequence[Any]) -> str:
             f"{r['episodes']} episodes, {100 * s['success']:.0f}% success and {s['collisions']} collisions")
 
 
+def paired_shorter(docs: Sequence[Any]) -> str:
+    """Any chooser's path to 95% against ``frontier-gain-nodes`` from a results file with the
+    summary of :func:`posterior_shorter` (e.g. ``docs/results/scripts/distill_deploy.py``'s),
+    inline, as :func:`posterior_shorter` writes it."""
+    s = _one(docs, "paired-shorter")["summary"]
+    r = s["reduction"]
+    return (f"{_signed(r['mean'])} [{_signed(r['ci95_low'])}, {_signed(r['ci95_high'])}] over "
+            f"{r['episodes']} episodes, {100 * s['success']:.0f}% success and {s['collisions']} collisions")
+
+
 # ---------------------------------------------------------------------------------- the CLI
 def reproduce_options(commands: Mapping[str, tuple[str, Sequence[str]]]) -> str:
     """Every ``oi reproduce`` command, what it does and the options it takes
@@ -488,6 +498,7 @@ GENERATORS: dict[str, Generator] = {
     "imitation-oi": imitation_shorter("imitation + Eq. 6/7 (OI) (Eq. 8 reward, γ 0.99)"),
     "shipped-longer": shipped_longer,
     "posterior-shorter": posterior_shorter,
+    "paired-shorter": paired_shorter,
 }
 
 
