@@ -7,13 +7,13 @@ from oi.envs.exploration.env import ExplorationEnv
 from oi.errors import ConfigError
 from oi.explorers.distilled import (
     CHANNELS,
-    SHIPPED_NET,
     DistilledExplorer,
     build_value_net,
     decision_inputs,
     distilled_chooser,
     load_net,
     moment_inputs,
+    pool_occupied,
     predicted_differences,
     save_net,
 )
@@ -163,10 +163,30 @@ def test_loading_a_missing_or_foreign_file_says_which_file(tmp_path):
         load_net(bad)
 
 
-@pytest.mark.skipif(not SHIPPED_NET.is_file(), reason="no shipped distilled net")
-def test_the_shipped_net_explores_an_unseen_house_fully_without_collisions():
-    env = ExplorationEnv(map_name="house-1000000", max_steps=4000)
-    explorer = DistilledExplorer(env)
+def test_the_occupancy_channel_holds_the_drawn_share_inside_and_occupied_beyond():
+    share = np.full((4, 5), 0.25, np.float32)
+    x, _, _ = decision_inputs(_pooled(4, 5), (4, 5), (0, 0), [None], [np.zeros((0, 2))], 4, (6, 7), share)
+    assert x.shape == (len(CHANNELS) + 1, 6, 7)
+    assert x[-1, 3, 4] == 0.25 and x[-1, 5, 6] == 1.0 and x[-1, 0, 6] == 1.0
+    with pytest.raises(ConfigError, match="occupancy"):
+        decision_inputs(_pooled(4, 5), (4, 5), (0, 0), [None], [np.zeros((0, 2))], 4, occupancy=share[:3])
+    net = build_value_net(4, 8, occupancy=True)
+    assert net.enc[0].in_channels == len(CHANNELS) + 1
+
+
+def test_pool_occupied_averages_each_coarse_cell_of_the_zero_padded_map():
+    occupied = np.ones((5, 6), np.float32)
+    pooled = pool_occupied(occupied, 4)
+    assert pooled.shape == (2, 2)
+    np.testing.assert_allclose(pooled, [[1.0, 8 / 16], [4 / 16, 2 / 16]])
+
+
+def test_a_net_reading_drawn_houses_explores_a_generated_house_and_saves_its_config(tmp_path):
+    net = build_value_net(4, 8, seed=0, occupancy=True)
+    path = tmp_path / "occ.pt"
+    config = {"width": 4, "hidden": 8, "margin": 0.0, "factor": 4, "occupancy": True, "samples": 2}
+    save_net(path, net, config)
+    env = ExplorationEnv(map_name="house-5", max_steps=3000)
+    explorer = DistilledExplorer(env, path, seed=1)
     result = run_episode(env, explorer, seed=0)
-    assert result.success and result.collisions == 0
-    assert explorer.config["width"] >= 1 and explorer.margin >= 0
+    assert result.success and result.collisions == 0 and explorer.config["occupancy"] is True

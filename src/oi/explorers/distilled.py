@@ -53,8 +53,6 @@ CHANNELS: tuple[str, ...] = ("free", "obstacle", "unknown", "inside", "robot")
 OCCUPANCY: str = "drawn_occupied"
 #: Training labels (cost differences, steps) are clipped to +-CLIP.
 CLIP: float = 30.0
-#: The net shipped with the package (``oi explore --policy learned-methods``).
-SHIPPED_NET: Path = Path(__file__).parent / "data" / "distilled_net.pt"
 
 
 def decision_inputs(pooled: np.ndarray, shape: tuple[int, int], robot: tuple[int, int],
@@ -178,6 +176,8 @@ def build_value_net(width: int = 24, hidden: int = 64, seed: int = 0, occupancy:
             )
             self.head = nn.Sequential(nn.Linear(4 * width + 2 * n_f, hidden), nn.ReLU(),
                                       nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+            self.mu: torch.Tensor
+            self.sd: torch.Tensor
             self.register_buffer("mu", torch.zeros(n_f))
             self.register_buffer("sd", torch.ones(n_f))
 
@@ -259,14 +259,15 @@ def save_net(path: str | Path, net: Any, config: dict[str, Any]) -> None:
         f.write(buffer.getvalue())
 
 
-def load_net(path: str | Path | None = None) -> tuple[Any, dict[str, Any]]:
-    """The net at ``path`` (default :data:`SHIPPED_NET`), loaded with ``weights_only``, in eval
-    mode, and its config; torch is set to one thread (one decision at a time).
+def load_net(path: str | Path) -> tuple[Any, dict[str, Any]]:
+    """The net at ``path`` (none is shipped: no distilled net has beaten the reference), loaded
+    with ``weights_only``, in eval mode, and its config; torch is set to one thread (one decision
+    at a time).
 
     Raises:
         ConfigError: no file at ``path``, torch missing, or a file :func:`save_net` did not write.
     """
-    file = SHIPPED_NET if path is None else Path(path)
+    file = Path(path)
     if not file.is_file():
         raise ConfigError(f"distilled net {str(file)!r}: no such file (expected one written by "
                           "oi.explorers.distilled.save_net)")
@@ -289,10 +290,12 @@ def load_net(path: str | Path | None = None) -> tuple[Any, dict[str, Any]]:
 
 
 class DistilledExplorer(MethodsExplorer):
-    """:class:`oi.explorers.methods.MethodsExplorer` choosing by :func:`distilled_chooser` with a
-    net from :func:`load_net` (the shipped one by default) at its config's margin."""
+    """:class:`oi.explorers.methods.MethodsExplorer` choosing by :func:`distilled_chooser` with the
+    net at ``path`` (:func:`load_net`) at its config's margin unless ``margin`` is given; a net
+    that reads drawn houses gets a rooms :class:`oi.explorers.posterior.HousePosterior` of its
+    config's ``samples`` (4 by default) seeded by ``seed``."""
 
-    def __init__(self, env: gym.Env[Any, Any] | ExplorationEnv, path: str | Path | None = None,
+    def __init__(self, env: gym.Env[Any, Any] | ExplorationEnv, path: str | Path,
                  margin: float | None = None, seed: int = 0) -> None:
         net, config = load_net(path)
         self.config = config
@@ -302,6 +305,6 @@ class DistilledExplorer(MethodsExplorer):
         super().__init__(env, distilled_chooser(net, self.margin, int(config.get("factor", 4)), houses))
 
 
-__all__ = ["CHANNELS", "CLIP", "METHODS", "OCCUPANCY", "SHIPPED_NET", "DistilledExplorer", "build_value_net",
+__all__ = ["CHANNELS", "CLIP", "METHODS", "OCCUPANCY", "DistilledExplorer", "build_value_net",
            "decision_inputs", "distilled_chooser", "load_net", "moment_inputs", "pool_occupied",
            "predicted_differences", "save_net"]

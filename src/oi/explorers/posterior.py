@@ -563,10 +563,15 @@ class HousePosterior:
     def occupied(self, env: Any, view: RobotView) -> np.ndarray | None:
         """``float32[map]``: the share of this moment's drawn houses occupying each pixel, or
         None where none was drawn (:meth:`draw`)."""
-        drawn, raster = self.draw(env, view)
-        if not drawn:
-            return None
-        return np.mean([~raster.raster(h.free()) for h in drawn], axis=0, dtype=np.float32)
+        return occupied_share(*self.draw(env, view))
+
+
+def occupied_share(houses: list[HouseParts], raster: CellRaster) -> np.ndarray | None:
+    """``float32[map]``: the share of ``houses`` occupying each pixel of the map (``raster``), or
+    None for no house."""
+    if not houses:
+        return None
+    return np.asarray(np.mean([~raster.raster(h.free()) for h in houses], axis=0, dtype=np.float32))
 
 
 def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int = 3000,
@@ -625,10 +630,8 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         if record is not None:
             world = band_world(known, truth, np.inf, p, free, unknown)
             true_costs = imagined_costs(start, view, moment, world, int((world == free).sum()), bound)
-            occupied_share = (np.mean([~raster.raster(h.free()) for h in drawn], axis=0, dtype=np.float32)
-                              if drawn else None)
             record.append({"true": true_costs.tolist(), "samples": table.tolist(), "chosen": chosen,
-                           "drawn": len(drawn), "occupied": occupied_share})
+                           "drawn": len(drawn), "occupied": occupied_share(drawn, raster)})
         return chosen
 
     return choose
