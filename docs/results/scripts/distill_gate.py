@@ -26,12 +26,8 @@ X = g.features(d)
 house = d["house"]
 c = d["costs"]
 best = np.nanmin(c, 1)
-src = np.where(mask, pdl, np.inf)
-src[:, 0] = 0
-ch = np.argmin(src, 1)
-ch = np.where(src[np.arange(len(ch)), ch] < 0, ch, 0)
-PARAMS = {"learning_rate": 0.03, "min_data_in_leaf": 20, "bagging_fraction": 0.8, "bagging_freq": 1,
-          "feature_fraction": 0.8, "verbose": -1, "seed": 0, "num_threads": 1}
+ch = g.posterior_choice(mask, pdl)
+PARAMS = g.PARAMS
 
 # 1. the gate
 tr = (house <= 64)[:, None] & mask

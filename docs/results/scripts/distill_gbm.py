@@ -17,6 +17,18 @@ N_M = 7
 CLIP = 30.0
 
 RADII = (3, 6, 12, 24)
+#: The trees' settings (the objective and leaves set per use).
+PARAMS = {"learning_rate": 0.03, "min_data_in_leaf": 20, "bagging_fraction": 0.8, "bagging_freq": 1,
+          "feature_fraction": 0.8, "verbose": -1, "seed": 0, "num_threads": 1}
+
+
+def posterior_choice(mask, post_d):
+    """Per decision the posterior's choice: the least mean difference among the methods of
+    ``mask``, the reference (0) unless it is below 0."""
+    src = np.where(mask, post_d, np.inf)
+    src[:, 0] = 0
+    ch = np.argmin(src, 1)
+    return np.where(src[np.arange(len(ch)), ch] < 0, ch, 0)
 
 
 def load(paths):
@@ -116,15 +128,10 @@ if __name__ == "__main__":
     split = np.where(house <= train_last, 0, np.where(house <= val_last, 1, 2))
     c = d["costs"]
     best = np.nanmin(c, 1)
-    src = np.where(mask, pdl, np.inf)
-    src[:, 0] = 0
-    ch = np.argmin(src, 1)
-    ch = np.where(src[np.arange(len(ch)), ch] < 0, ch, 0)
+    ch = posterior_choice(mask, pdl)
     for label_name, Y in (("post", pdl), ("true", td)):
         tr = ((split == 0) & (house <= int(sys.argv[5]) if len(sys.argv) > 5 else split == 0))[:, None] & mask
-        params = {"objective": "regression", "learning_rate": 0.03, "num_leaves": 31, "min_data_in_leaf": 20,
-                  "bagging_fraction": 0.8, "bagging_freq": 1, "feature_fraction": 0.8, "verbose": -1,
-                  "seed": 0, "num_threads": 1}
+        params = {**PARAMS, "objective": "regression", "num_leaves": 31}
         model = lgb.train(params, lgb.Dataset(X[tr], np.clip(Y[tr], -clip, clip)), num_boost_round=400)
         for s, name in ((1, "val"), (2, "test")):
             sel = np.flatnonzero(split == s)

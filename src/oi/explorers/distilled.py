@@ -45,6 +45,7 @@ from oi.explorers.prediction import pool_known
 from oi.explorers.qmap import route_cells
 from oi.planning.targets import plan_route
 from oi.planning.view import RobotView
+from oi.utils.torch_nets import load_weights_only, seeded
 
 #: Map channels, in order.
 CHANNELS: tuple[str, ...] = ("free", "obstacle", "unknown", "inside", "robot")
@@ -194,11 +195,7 @@ def build_value_net(width: int = 24, hidden: int = 64, seed: int = 0, occupancy:
                            f - f[:, :1].expand_as(f)], 2)
             return self.head(h).squeeze(2)
 
-    state = torch.random.get_rng_state()
-    torch.manual_seed(seed)
-    net = ValueNet()
-    torch.random.set_rng_state(state)
-    return net
+    return seeded(ValueNet, seed)
 
 
 def predicted_differences(net: Any, inputs: tuple[np.ndarray, np.ndarray, np.ndarray],
@@ -268,22 +265,19 @@ def load_net(path: str | Path) -> tuple[Any, dict[str, Any]]:
         ConfigError: no file at ``path``, torch missing, or a file :func:`save_net` did not write.
     """
     file = Path(path)
-    if not file.is_file():
-        raise ConfigError(f"distilled net {str(file)!r}: no such file (expected one written by "
-                          "oi.explorers.distilled.save_net)")
     try:
-        import torch
-    except ImportError as err:
-        raise ConfigError("the distilled explorer needs torch: pip install 'oi[deep]'") from err
-    try:
-        saved = torch.load(file, map_location="cpu", weights_only=True)
+        saved = load_weights_only(file, "distilled net", "one written by oi.explorers.distilled.save_net")
         config = dict(saved["config"])
         net = build_value_net(int(config["width"]), int(config["hidden"]),
                               occupancy=bool(config.get("occupancy", False)))
         net.load_state_dict(saved["state"])
+    except ConfigError:
+        raise
     except Exception as err:  # a broken or foreign file: say which and why, without a traceback
         raise ConfigError(f"distilled net {str(file)!r} is not a file of oi.explorers.distilled.save_net: "
                           f"{type(err).__name__}: {err}") from err
+    import torch
+
     net.eval()
     torch.set_num_threads(1)
     return net, config

@@ -32,6 +32,7 @@ import numpy as np
 from oi.envs.exploration.constants import FREE, UNKNOWN
 from oi.envs.exploration.env import ExplorationEnv
 from oi.errors import ConfigError
+from oi.utils.torch_nets import load_weights_only
 
 #: Pixels per side of a coarse cell.
 FACTOR: int = 4
@@ -157,20 +158,18 @@ def load_net(path: str | Path | None = None, width: int = 16) -> Any:
         ConfigError: no file at ``path``, torch missing, or a file that is not such a state dict.
     """
     file = SHIPPED_NET if path is None else Path(path)
-    if not file.is_file():
-        raise ConfigError(f"map predictor net {str(file)!r}: no such file (expected a state dict saved by "
-                          "torch.save(net.state_dict()), e.g. docs/results/mappred_net.pt)")
+    expected = "a state dict saved by torch.save(net.state_dict()), e.g. docs/results/mappred_net.pt"
     try:
-        import torch
-    except ImportError as err:
-        raise ConfigError("the map predictor needs torch: pip install 'oi[deep]'") from err
-    try:
-        state = torch.load(file, map_location="cpu", weights_only=True)
+        state = load_weights_only(file, "map predictor net", expected)
         net = build_net(width)
         net.load_state_dict(state)
+    except ConfigError:
+        raise
     except Exception as err:  # a broken or foreign file: say which and why, without a traceback
         raise ConfigError(f"map predictor net {str(file)!r} is not a state dict of the width-{width} U-Net "
                           f"of oi.explorers.prediction.build_net: {type(err).__name__}: {err}") from err
+    import torch
+
     net.eval()
     torch.set_num_threads(1)  # one map at a time: a second thread only spins on a busy machine
     return net

@@ -29,6 +29,7 @@ import numpy as np
 
 from oi.errors import ConfigError
 from oi.explorers.prediction import pool_known
+from oi.utils.torch_nets import seeded
 
 #: Input channels, in order.
 CHANNELS: tuple[str, ...] = ("free", "obstacle", "unknown", "inside", "robot", "target", "route",
@@ -112,11 +113,7 @@ def build_net(width: int = 16, seed: int = 0) -> Any:
             z = torch.cat([z.mean(dim=(2, 3)), z.amax(dim=(2, 3))], dim=1)
             return self.head(z).squeeze(1)
 
-    gen_state = torch.random.get_rng_state()
-    torch.manual_seed(seed)
-    net = QMapNet()
-    torch.random.set_rng_state(gen_state)
-    return net
+    return seeded(QMapNet, seed)
 
 
 def predict(net: Any, inputs: Sequence[np.ndarray] | np.ndarray) -> np.ndarray:
