@@ -20,12 +20,10 @@ import numpy as np
 
 from oi.envs.exploration.env import ExplorationEnv
 from oi.explorers.episode import run_episode
-from oi.explorers.distilled import pool_occupied
+from oi.explorers.distilled import method_routes, pool_occupied
 from oi.explorers.methods import METHODS, MethodsExplorer
 from oi.explorers.posterior import posterior_chooser
 from oi.explorers.prediction import pool_known
-from oi.explorers.qmap import route_cells as coarse_route_cells
-from oi.planning.targets import plan_route
 
 out, first, houses = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 K = int(sys.argv[4]) if len(sys.argv) > 4 else 4
@@ -67,16 +65,9 @@ def chooser(seed):
         costs.append(np.array(r["true"], dtype=float))
         maps.append(pool(np.asarray(explorer.env.known_map)))
         robot.append(view.cell)
-        t = np.full((n, 2), -1, dtype=np.int64)
-        for k, target in enumerate(moment.targets):
-            cells = np.zeros((0, 2), dtype=np.int16)
-            if target is not None:
-                t[k] = target[:2]
-                route = plan_route(view, target[:2], target[2])
-                if route is not None:
-                    cells = coarse_route_cells(route, factor).astype(np.int16)
-            route_cells.append(cells)
-        targets.append(t)
+        goals, routes = method_routes(view, moment, factor)
+        targets.append(np.array([g if g is not None else (-1, -1) for g in goals], dtype=np.int64))
+        route_cells.extend(r.astype(np.int16) for r in routes)
         feats.append(moment.features)
         house_of.append(seed)
         if rng.random() < eps:

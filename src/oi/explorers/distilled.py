@@ -122,6 +122,23 @@ def pool_occupied(occupied: np.ndarray, factor: int) -> np.ndarray:
     return padded.reshape(h, factor, w, factor).mean(axis=(1, 3))
 
 
+def method_routes(view: RobotView, moment: MethodMoment, factor: int = 4
+                  ) -> tuple[list[tuple[int, int] | None], list[np.ndarray]]:
+    """Per method of ``moment`` its target pixel (None without one, or without a route) and the
+    coarse cells of its route from ``view`` (``int64[k, 2]``; empty without a target)."""
+    targets: list[tuple[int, int] | None] = []
+    routes: list[np.ndarray] = []
+    for t in moment.targets:
+        route = plan_route(view, t[:2], t[2]) if t is not None else None
+        if t is None or route is None:
+            targets.append(None)
+            routes.append(np.zeros((0, 2), np.int64))
+        else:
+            targets.append(t[:2])
+            routes.append(route_cells(route, factor))
+    return targets, routes
+
+
 def moment_inputs(known: np.ndarray, view: RobotView, moment: MethodMoment, factor: int = 4,
                   occupied: np.ndarray | None = None
                   ) -> tuple[list[int], tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -130,20 +147,10 @@ def moment_inputs(known: np.ndarray, view: RobotView, moment: MethodMoment, fact
     (with ``occupied``, a map-sized share of drawn houses, its channel pooled by ``factor``)."""
     pooled = pool_known(known, factor)
     shape = (-(-known.shape[0] // factor), -(-known.shape[1] // factor))
-    ref = moment.targets[0]
-    targets: list[tuple[int, int] | None] = []
-    routes: list[np.ndarray] = []
-    candidates: list[int] = []
-    for k, t in enumerate(moment.targets):
-        route = plan_route(view, t[:2], t[2]) if t is not None else None
-        if t is None or route is None:
-            targets.append(None)
-            routes.append(np.zeros((0, 2), np.int64))
-            continue
-        targets.append(t[:2])
-        routes.append(route_cells(route, factor))
-        if k > 0 and ref is not None and t[:2] != ref[:2]:
-            candidates.append(k)
+    targets, routes = method_routes(view, moment, factor)
+    ref = targets[0]
+    candidates = [k for k, t in enumerate(targets)
+                  if k > 0 and t is not None and ref is not None and t != ref]
     share = pool_occupied(occupied, factor) if occupied is not None else None
     return candidates, decision_inputs(pooled, shape, view.cell, targets, routes, factor, occupancy=share)
 
@@ -300,5 +307,5 @@ class DistilledExplorer(MethodsExplorer):
 
 
 __all__ = ["CHANNELS", "CLIP", "METHODS", "OCCUPANCY", "DistilledExplorer", "build_value_net",
-           "decision_inputs", "distilled_chooser", "load_net", "moment_inputs", "pool_occupied",
-           "predicted_differences", "save_net"]
+           "decision_inputs", "distilled_chooser", "load_net", "method_routes", "moment_inputs",
+           "pool_occupied", "predicted_differences", "save_net"]
