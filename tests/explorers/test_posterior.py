@@ -3,6 +3,7 @@ seen, its plumbing is the teacher's on the true house, its errors."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -25,6 +26,7 @@ from oi.errors import ConfigError
 from oi.experiments.studies.explorers import write_large_houses
 from oi.explorers.episode import run_episode
 from oi.explorers.foresight import ForesightExplorer
+from oi.explorers.methods import MethodsExplorer
 from oi.explorers.posterior import CellRaster, PosteriorExplorer, door_pairs, sample_doors
 from oi.explorers.utility import UtilityExplorer
 from oi.planning.kernels import label_components
@@ -116,6 +118,28 @@ def test_the_posterior_explores_without_a_collision() -> None:
     result = run_episode(env, PosteriorExplorer(env, _parts_of, samples=2, seed=3, record=record), seed=0)
     assert result.success and result.collisions == 0
     assert any(np.array(d["samples"])[0].tolist() != d["true"] for d in record)  # not the truth
+    json.dumps(record)  # the default record is plain JSON (a results file holds it)
+
+
+def test_the_record_holds_the_drawn_houses_occupancy_when_asked() -> None:
+    env = ExplorationEnv(map_name="house-3", max_steps=10000)
+    record: list[dict] = []
+    choose = posterior.posterior_chooser(None, samples=2, seed=0, record=record, level="rooms",
+                                         record_occupied=True)
+    checked = []
+
+    def check(explorer, view, moment):  # the drawn houses agree with what is known at the decision
+        k = choose(explorer, view, moment)
+        share, known = record[-1]["occupied"], np.asarray(explorer.env.known_map)
+        if share is not None:
+            assert share.shape == known.shape
+            assert (share[known == view.free_value] == 0).all()
+            assert (share[(known != view.free_value) & (known != view.unknown_value)] == 1).all()
+            checked.append(0 < share[known == view.unknown_value].mean() < 1)
+        return k
+
+    run_episode(env, MethodsExplorer(env, check), seed=0)
+    assert checked and any(checked)
 
 
 def test_bad_settings_and_wrong_parts_are_refused() -> None:

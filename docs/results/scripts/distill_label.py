@@ -49,7 +49,8 @@ def pool(known):
 
 def chooser(seed):
     record: list[dict] = []
-    posterior = posterior_chooser(None, samples=K, seed=seed, record=record, level="rooms")
+    posterior = posterior_chooser(None, samples=K, seed=seed, record=record, level="rooms",
+                                  record_occupied=True)
 
     def choose(explorer, view, moment):
         chosen = posterior(explorer, view, moment)

@@ -576,7 +576,8 @@ def occupied_share(houses: list[HouseParts], raster: CellRaster) -> np.ndarray |
 
 def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int = 3000,
                       record: list[dict[str, Any]] | None = None, level: str = "doors",
-                      distribution: HouseDistribution | None = None, attempts: int = 50) -> Chooser:
+                      distribution: HouseDistribution | None = None, attempts: int = 50,
+                      record_occupied: bool = False) -> Chooser:
     """A :data:`oi.explorers.methods.Chooser`: the method whose mean simulated cost over
     ``samples`` drawn houses is least (the reference on ties).
 
@@ -589,9 +590,10 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         seed: Seed of the draws (one generator per chooser, drawn in decision order).
         bound: Steps after which a simulation stops.
         record: If given, each decision appends ``{"true": costs on the true house, "samples":
-            costs on each drawn house, "chosen": index, "drawn": how many houses were drawn,
-            "occupied": float32[map] the share of the drawn houses occupying each pixel, or None}``
-            (the true costs cost one more simulation per decision).
+            costs on each drawn house, "chosen": index, "drawn": how many houses were drawn}``
+            (the true costs cost one more simulation per decision); with ``record_occupied`` also
+            ``"occupied"``: float32[map] the share of the drawn houses occupying each pixel, or
+            None (:func:`occupied_share`; not JSON, so off by default).
         level: A key of :data:`LEVELS`. ``"doors"`` draws :func:`sample_doors` afresh at every
             decision. ``"rooms"`` draws :func:`sample_house` (room count and corridor from
             ``distribution``, the generator's default by default) and keeps the drawn houses
@@ -630,8 +632,11 @@ def posterior_chooser(parts_of: Any, samples: int = 8, seed: int = 0, bound: int
         if record is not None:
             world = band_world(known, truth, np.inf, p, free, unknown)
             true_costs = imagined_costs(start, view, moment, world, int((world == free).sum()), bound)
-            record.append({"true": true_costs.tolist(), "samples": table.tolist(), "chosen": chosen,
-                           "drawn": len(drawn), "occupied": occupied_share(drawn, raster)})
+            entry = {"true": true_costs.tolist(), "samples": table.tolist(), "chosen": chosen,
+                     "drawn": len(drawn)}
+            if record_occupied:
+                entry["occupied"] = occupied_share(drawn, raster)
+            record.append(entry)
         return chosen
 
     return choose
