@@ -142,8 +142,9 @@ class RunLogger:
         new = not path.is_file() or path.stat().st_size == 0
         handle = path.open("a", newline="")
         writer = csv.writer(handle, lineterminator="\n")
-        if new:
+        if new:  # on disk at once: a second opener of the file must not see it empty and add another
             writer.writerow(columns)
+            handle.flush()
         return handle, writer
 
     def episode(self, frames: int, record: EpisodeRecord) -> None:
