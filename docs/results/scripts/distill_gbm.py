@@ -7,7 +7,8 @@ correlation with the posterior's and the teacher's differences (clipped to +-30)
 (steps per decision over the cheapest method on the true house) at several margins, beside always
 the reference and the posterior's own choice, for trees fitted to the posterior's differences and
 to the teacher's. Needs lightgbm (pip install lightgbm; not a dependency of oi).
-Usage: distill_gbm.py DATA.npz[,DATA2.npz..] TRAIN_LAST VAL_LAST [CLIP [TRAIN_UP_TO]]"""
+Usage: distill_gbm.py DATA.npz[,DATA2.npz..] TRAIN_LAST VAL_LAST [CLIP [TRAIN_UP_TO]]
+(a DATA file with the suffix ":train" holds training houses only, whatever their numbers)"""
 import sys
 
 import lightgbm as lgb
@@ -32,7 +33,13 @@ def posterior_choice(mask, post_d):
 
 
 def load(paths):
-    parts = [dict(np.load(p)) for p in paths]
+    parts = []
+    for path in paths:  # the suffix ":train": every house of the file is a training house
+        name, _, role = path.partition(":")
+        part = dict(np.load(name))
+        if role == "train":
+            part["house"] = -np.abs(part["house"])
+        parts.append(part)
     H = max(p["maps"].shape[2] for p in parts)
     W = max(p["maps"].shape[3] for p in parts)
     out = {k: [] for k in ("maps", "shape", "robot", "targets", "costs", "post", "feats", "house", "drawn",
