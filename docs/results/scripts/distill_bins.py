@@ -9,36 +9,29 @@ import sys
 import numpy as np
 import torch
 
+from distill_gbm import labels, load
 from oi.explorers.distilled import decision_inputs, load_net
 
 torch.set_num_threads(1)
 BINS = ((-99, -15), (-15, -8), (-8, -3), (-3, 0), (0, 3), (3, 10), (10, 99))
 net, config = load_net(sys.argv[1])
 net.eval()
-p = dict(np.load(sys.argv[2]))
-factor, n_m = int(p["factor"]), p["costs"].shape[1]
-routes = np.split(p["route_cells"].astype(np.int64), np.cumsum(p["route_lengths"])[:-1])
-costs, targets = p["costs"], p["targets"]
-with np.errstate(invalid="ignore"):
-    mean = np.nanmean(p["posterior"], axis=1)
-post_d, true_d = mean - mean[:, :1], costs - costs[:, :1]
-same = (targets[:, :, 0] == targets[:, :1, 0]) & (targets[:, :, 1] == targets[:, :1, 1])
-mask = (targets[:, :, 0] >= 0) & ~same & np.isfinite(true_d) & np.isfinite(post_d)
-mask[:, 0] = False
+d = load([sys.argv[2]])
+factor, costs, targets = d["factor"], d["costs"], d["targets"]
+true_d, post_d, mask = labels(d)  # clipped to +-30
 pred = np.zeros_like(post_d)
 with torch.no_grad():
     for i in range(len(costs)):
-        m = p["maps"][i].astype(np.float32) / float(factor * factor)
-        shape = tuple(int(s) for s in p["map_shape"][i])
-        pooled = np.concatenate([m, 1.0 - m.sum(axis=0, keepdims=True)])[:, : shape[0], : shape[1]]
-        x, t, r = decision_inputs(pooled, shape, tuple(p["robot"][i]),
-                                  [tuple(q) if q[0] >= 0 else None for q in targets[i]],
-                                  routes[i * n_m:(i + 1) * n_m], factor)
+        shape = tuple(int(s) for s in d["shape"][i])
+        m = d["maps"][i][:, : shape[0], : shape[1]].astype(np.float32) / float(factor * factor)
+        pooled = np.concatenate([m, 1.0 - m.sum(axis=0, keepdims=True)])
+        x, t, r = decision_inputs(pooled, shape, tuple(d["robot"][i]),
+                                  [tuple(q) if q[0] >= 0 else None for q in targets[i]], d["routes"][i], factor)
         v = net(torch.as_tensor(x[None]), torch.as_tensor(t[None]), torch.as_tensor(r[None]),
-                torch.as_tensor(p["features"][i:i + 1], dtype=torch.float32)).numpy()[0]
+                torch.as_tensor(d["feats"][i:i + 1], dtype=torch.float32)).numpy()[0]
         pred[i] = v - v[0]
 print(f"{sys.argv[1]} on {sys.argv[2]}: {len(costs)} decisions, {int(mask.sum())} pairs")
 for lo, hi in BINS:
     s = mask & (post_d >= lo) & (post_d < hi)
-    print(f"posterior in [{lo:4d}, {hi:3d}): {int(s.sum()):5d} pairs, teacher {np.clip(true_d[s], -30, 30).mean():6.2f}, "
+    print(f"posterior in [{lo:4d}, {hi:3d}): {int(s.sum()):5d} pairs, teacher {true_d[s].mean():6.2f}, "
           f"net {pred[s].mean():6.2f}, net below -5 {np.mean(pred[s] < -5):.2f}")

@@ -11,20 +11,14 @@ import sys
 
 import numpy as np
 
+from distill_gbm import labels, load
+
 MARGINS = (0.0, 1.0, 2.0, 3.0, 5.0, 8.0, 12.0)
 SDS = (0.0, 1.0, 2.0, 4.0, 6.0, 8.0, 10.0, 12.0, 16.0)
 
-parts = [np.load(p.partition(":")[0]) for p in sys.argv[1].split(",")]
-post = np.concatenate([p["posterior"] for p in parts])
-costs = np.concatenate([p["costs"] for p in parts])
-targets = np.concatenate([p["targets"] for p in parts])
-with np.errstate(invalid="ignore"):
-    mean = np.nanmean(post, axis=1)
-post_d, true_d = mean - mean[:, :1], costs - costs[:, :1]
-same = (targets[:, :, 0] == targets[:, :1, 0]) & (targets[:, :, 1] == targets[:, :1, 1])
-mask = (targets[:, :, 0] >= 0) & ~same & np.isfinite(true_d) & np.isfinite(post_d)
-mask[:, 0] = False
-label = np.clip(np.nan_to_num(post_d), -30, 30)
+d = load(sys.argv[1].split(","))
+costs = d["costs"]
+_, label, mask = labels(d)  # the posterior's mean differences, clipped to +-30
 best = np.nanmin(costs, axis=1)
 idx = np.arange(len(costs))
 
